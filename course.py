@@ -1,0 +1,107 @@
+#!/usr/bin/env python3
+"""Set up and run the imu-lab course. Works the same on Linux, macOS and Windows.
+
+    python course.py          open the course in JupyterLab at the start notebook
+    python course.py test     run the whole test suite (unit tests and every notebook)
+    python course.py setup    only create or update the course's environment
+
+(On Windows type ``py`` instead of ``python``; on some Linux and macOS machines it is
+``python3``.) The first run creates a virtual environment in ``.venv`` beside this
+file from the pinned versions in ``environment.txt`` and installs the ``imu_lab``
+package from this folder in editable mode, so changes to its source take effect.
+Later runs reuse it, and update it when environment.txt or pyproject.toml change.
+Needs only Python 3.10 or newer and access to the Python package index.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import subprocess
+import sys
+import venv
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent
+VENV = ROOT / ".venv"
+STAMP = VENV / "imu-lab-installed.txt"
+START = "notebooks/00_start_here.ipynb"
+
+
+def venv_python() -> Path:
+    if os.name == "nt":
+        return VENV / "Scripts" / "python.exe"
+    return VENV / "bin" / "python"
+
+
+def wanted_stamp() -> str:
+    h = hashlib.sha256()
+    for name in ("environment.txt", "pyproject.toml"):
+        h.update((ROOT / name).read_bytes())
+    h.update(sys.version.split()[0].encode())
+    return h.hexdigest()
+
+
+def run(cmd: list) -> None:
+    print("$", " ".join(str(c) for c in cmd), flush=True)
+    subprocess.run([str(c) for c in cmd], check=True, cwd=ROOT)
+
+
+def setup() -> Path:
+    """Create or update .venv; return its python."""
+    if sys.version_info < (3, 10):  # noqa: UP036 - this file may be started by an older Python
+        sys.exit(f"imu-lab needs Python 3.10 or newer; this is {sys.version.split()[0]}. "
+                 "Install a newer Python from python.org and run this again with it.")
+    py = venv_python()
+    if py.exists() and STAMP.exists() and STAMP.read_text().strip() == wanted_stamp():
+        return py
+    if not py.exists():
+        print(f"Creating the course environment in {VENV} (first run only; a few minutes) ...", flush=True)
+        try:
+            venv.EnvBuilder(with_pip=True).create(VENV)
+        except Exception as exc:  # e.g. Debian/Ubuntu without the python3-venv package
+            sys.exit(f"Could not create a virtual environment: {exc}\n"
+                     "On Debian or Ubuntu install it with: sudo apt install python3-venv")
+    run([py, "-m", "pip", "install", "--disable-pip-version-check", "-q", "-r", ROOT / "environment.txt"])
+    run([py, "-m", "pip", "install", "--disable-pip-version-check", "-q", "--no-deps", "-e", ROOT])
+    STAMP.write_text(wanted_stamp() + "\n")
+    print("The course environment is ready.", flush=True)
+    return py
+
+
+def lab(py: Path, extra: list[str]) -> int:
+    # Local machine only (127.0.0.1), with JupyterLab's usual login token, which it prints.
+    cmd = [py, "-m", "jupyter", "lab", "--ip=127.0.0.1", f"--ServerApp.root_dir={ROOT}"]
+    if hasattr(os, "geteuid") and os.geteuid() == 0:
+        cmd.append("--allow-root")  # JupyterLab refuses to run as root without it
+    cmd += [*extra, START]
+    print("Starting JupyterLab; it opens in your browser. Stop it with Ctrl+C.", flush=True)
+    try:
+        return subprocess.call([str(c) for c in cmd], cwd=ROOT)
+    except KeyboardInterrupt:
+        return 0
+
+
+def test(py: Path, extra: list[str]) -> int:
+    return subprocess.call([str(py), "-m", "pytest", *extra], cwd=ROOT)
+
+
+def main(argv: list[str]) -> int:
+    what = argv[0] if argv else "lab"
+    extra = argv[1:]
+    if what in ("-h", "--help", "help"):
+        print(__doc__)
+        return 0
+    if what not in ("lab", "test", "setup"):
+        print(f"unknown command {what!r}\n{__doc__}")
+        return 2
+    py = setup()
+    if what == "lab":
+        return lab(py, extra)
+    if what == "test":
+        return test(py, extra)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

@@ -1,0 +1,54 @@
+"""imu-lab: how an inertial measurement unit tells a body's attitude.
+
+One small module per estimator step; read any of them from a notebook with
+``imu_lab.tilt??``. The conventions every module follows are in
+:mod:`imu_lab.conventions`.
+"""
+
+from pathlib import Path
+
+from . import conventions, rotations, selfcheck, simulate, tilt
+from .conventions import G, deg, rad, wrap_angle
+from .recording import Recording, load_recording
+from .selfcheck import check, check_function
+from .tilt import course_form_error, gravity_in_body, tilt_course, tilt_exact
+from .validate import IMULabError
+
+__version__ = "0.1.0"
+
+#: The folder of the shipped recordings (``data/`` in the checkout).
+DATA_DIR = Path(__file__).resolve().parent.parent / "data"
+COURSE_RECORDING = DATA_DIR / "sim_course.npz"
+
+
+def course_recording() -> Recording:
+    """The course's default recording (simulated; see ``data/README.md``)."""
+    if not COURSE_RECORDING.exists():
+        raise IMULabError(
+            f"the course recording {COURSE_RECORDING} is missing; regenerate it from the course folder with "
+            "`python -m imu_lab.simulate --seed 1 --out data/sim_course.npz` (in the course's environment)"
+        )
+    return load_recording(COURSE_RECORDING)
+
+__all__ = [
+    "DATA_DIR",
+    "G",
+    "IMULabError",
+    "Recording",
+    "check",
+    "check_function",
+    "course_recording",
+    "conventions",
+    "course_form_error",
+    "deg",
+    "gravity_in_body",
+    "load_recording",
+    "rad",
+    "rotations",
+    "selfcheck",
+    "simulate",
+    "tilt",
+    "tilt_course",
+    "tilt_exact",
+    "wrap_angle",
+]

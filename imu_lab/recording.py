@@ -1,0 +1,231 @@
+"""The recording: one shape for every source of IMU data.
+
+A :class:`Recording` holds time-stamped samples on one timeline, in the package's
+units and frames (:mod:`imu_lab.conventions`):
+
+=============  ========  ===========================================================
+channel        shape     meaning
+=============  ========  ===========================================================
+``t``          (N,)      time, s, strictly increasing
+``acc``        (N, 3)    accelerometer, m/s^2, body frame (+g on the up axis at rest)
+``gyr``        (N, 3)    gyroscope body rates p, q, r, rad/s
+``mag``        (N, 3)    magnetometer, uT, body frame; optional. A magnetometer that
+                         runs slower than the IMU is held between its samples
+                         (sample-and-hold) and its own rate is ``mag_rate``.
+``ref_quat``   (N, 4)    ground-truth attitude, quaternion [w, x, y, z] body -> world;
+                         optional; NaN rows where the reference was lost
+=============  ========  ===========================================================
+
+Besides the channels: a ``name``, a ``provenance`` line (where the data came from),
+``simulated`` (True for the simulator's output: lessons label it so), named time
+``segments`` such as ``{"rest": (0.0, 10.0)}``, and ``extras``: further named
+arrays with N rows (for a simulated recording, the true body rates and the
+true specific force).
+
+The project's own file format is a NumPy ``.npz`` archive with one array per
+channel and a JSON header; :meth:`Recording.save` and :func:`load_recording`
+write and read it.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .validate import IMULabError
+
+FORMAT = "imu-lab recording"
+FORMAT_VERSION = 1
+_CHANNELS = ("acc", "gyr", "mag", "ref_quat")
+_WIDTH = {"acc": 3, "gyr": 3, "mag": 3, "ref_quat": 4}
+
+
+@dataclass
+class Recording:
+    t: np.ndarray
+    acc: np.ndarray
+    gyr: np.ndarray
+    mag: np.ndarray | None = None
+    ref_quat: np.ndarray | None = None
+    name: str = "recording"
+    provenance: str = ""
+    simulated: bool = False
+    mag_rate: float | None = None
+    segments: dict[str, tuple[float, float]] = field(default_factory=dict)
+    extras: dict[str, np.ndarray] = field(default_factory=dict)
+
+    def __post_init__(self):
+        self.t = np.asarray(self.t, dtype=float)
+        if self.t.ndim != 1 or self.t.size < 2:
+            raise IMULabError(
+                f"recording {self.name!r}: time must be a 1-D array of at least 2 samples; "
+                f"got shape {self.t.shape}"
+            )
+        n = self.t.size
+        if not np.all(np.isfinite(self.t)):
+            raise IMULabError(f"recording {self.name!r}: time has NaN or inf values")
+        dt = np.diff(self.t)
+        if np.any(dt <= 0):
+            i = int(np.argmax(dt <= 0))
+            raise IMULabError(
+                f"recording {self.name!r}: time must be strictly increasing, but "
+                f"t[{i + 1}] = {self.t[i + 1]!r} follows t[{i}] = {self.t[i]!r}; "
+                "sort the samples and drop duplicate timestamps"
+            )
+        for ch in _CHANNELS:
+            a = getattr(self, ch)
+            if a is None:
+                continue
+            a = np.asarray(a, dtype=float)
+            w = _WIDTH[ch]
+            if a.shape != (n, w):
+                hint = " (it looks transposed: pass .T)" if a.shape == (w, n) else ""
+                raise IMULabError(
+                    f"recording {self.name!r}: {ch} must have shape ({n}, {w}) to match "
+                    f"{n} time stamps; got {a.shape}{hint}"
+                )
+            if ch != "ref_quat" and not np.all(np.isfinite(a)):
+                raise IMULabError(
+                    f"recording {self.name!r}: {ch} has NaN or inf values; only the "
+                    "reference (ref_quat) may have gaps"
+                )
+            setattr(self, ch, a)
+        self.extras = {k: np.asarray(v) for k, v in self.extras.items()}
+        for k, v in self.extras.items():
+            if v.shape[:1] != (n,):
+                raise IMULabError(
+                    f"recording {self.name!r}: extra {k!r} must have {n} rows; got {v.shape}"
+                )
+        self.segments = {k: (float(a), float(b)) for k, (a, b) in self.segments.items()}
+
+    # --- derived quantities -------------------------------------------------
+    def __len__(self) -> int:
+        return self.t.size
+
+    @property
+    def fs(self) -> float:
+        """Sample rate in Hz, from the median sample interval."""
+        return 1.0 / float(np.median(np.diff(self.t)))
+
+    @property
+    def duration(self) -> float:
+        """Time from the first to the last sample, s."""
+        return float(self.t[-1] - self.t[0])
+
+    @property
+    def label(self) -> str:
+        """The name, marked ``(simulated)`` when the data is simulated: use it in titles."""
+        return f"{self.name} (simulated)" if self.simulated else self.name
+
+    def __repr__(self) -> str:
+        chans = [c for c in _CHANNELS if getattr(self, c) is not None]
+        return (
+            f"Recording({self.label!r}: {len(self)} samples, {self.duration:.4g} s at "
+            f"{self.fs:.1f} Hz, channels {', '.join(chans)}"
+            + (f", segments {', '.join(self.segments)}" if self.segments else "")
+            + ")"
+        )
+
+    # --- slicing --------------------------------------------------------------
+    def _take(self, idx: np.ndarray, suffix: str) -> Recording:
+        t = self.t[idx]
+        segs = {}
+        for k, (a, b) in self.segments.items():
+            a2, b2 = max(a, t[0]), min(b, t[-1])
+            if a2 < b2:
+                segs[k] = (a2, b2)
+        return Recording(
+            t=t,
+            acc=self.acc[idx],
+            gyr=self.gyr[idx],
+            mag=None if self.mag is None else self.mag[idx],
+            ref_quat=None if self.ref_quat is None else self.ref_quat[idx],
+            name=self.name + suffix,
+            provenance=self.provenance,
+            simulated=self.simulated,
+            mag_rate=self.mag_rate,
+            segments=segs,
+            extras={k: v[idx] for k, v in self.extras.items()},
+        )
+
+    def between(self, t0: float, t1: float) -> Recording:
+        """The samples with ``t0 <= t <= t1`` (s), as a new recording."""
+        idx = np.flatnonzero((self.t >= t0) & (self.t <= t1))
+        if idx.size < 2:
+            raise IMULabError(
+                f"recording {self.name!r} has fewer than 2 samples between {t0} s and {t1} s; "
+                f"it spans {self.t[0]:.3f} s to {self.t[-1]:.3f} s"
+            )
+        return self._take(idx, f"[{t0:g}-{t1:g} s]")
+
+    def segment(self, name: str) -> Recording:
+        """The named segment (for example ``"rest"``) as a new recording."""
+        if name not in self.segments:
+            raise IMULabError(
+                f"recording {self.name!r} has no segment {name!r}; it has: "
+                + (", ".join(self.segments) or "none")
+            )
+        t0, t1 = self.segments[name]
+        sub = self.between(t0, t1)
+        sub.name = f"{self.name}[{name}]"
+        return sub
+
+    # --- the project's file format ------------------------------------------
+    def save(self, path) -> Path:
+        """Write the recording as an ``.npz`` archive (the project's own format)."""
+        path = Path(path)
+        if path.suffix != ".npz":
+            raise IMULabError(f"recordings are saved as .npz files; got {path.name!r}")
+        header = {
+            "format": FORMAT,
+            "version": FORMAT_VERSION,
+            "name": self.name,
+            "provenance": self.provenance,
+            "simulated": self.simulated,
+            "mag_rate": self.mag_rate,
+            "segments": self.segments,
+            "units": {"t": "s", "acc": "m/s^2", "gyr": "rad/s", "mag": "uT", "ref_quat": "1"},
+            "extras": sorted(self.extras),
+        }
+        arrays = {"t": self.t, "acc": self.acc, "gyr": self.gyr}
+        for ch in ("mag", "ref_quat"):
+            if getattr(self, ch) is not None:
+                arrays[ch] = getattr(self, ch)
+        arrays.update({f"extra_{k}": v for k, v in self.extras.items()})
+        np.savez_compressed(path, header=np.array(json.dumps(header)), **arrays)
+        return path
+
+
+def load_recording(path) -> Recording:
+    """Read a recording written by :meth:`Recording.save`."""
+    path = Path(path)
+    if not path.exists():
+        raise IMULabError(f"no recording at {path}; check the path (relative paths start at {Path.cwd()})")
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            header = json.loads(str(z["header"]))
+            arrays = {k: z[k] for k in z.files if k != "header"}
+    except (OSError, ValueError, KeyError) as e:
+        raise IMULabError(f"{path} is not an imu-lab recording (.npz written by Recording.save): {e}") from e
+    if header.get("format") != FORMAT:
+        raise IMULabError(f"{path} is not an imu-lab recording (its header names {header.get('format')!r})")
+    if header.get("version", 0) > FORMAT_VERSION:
+        raise IMULabError(
+            f"{path} was written by a newer imu-lab (format version {header['version']}); update the course"
+        )
+    return Recording(
+        t=arrays["t"],
+        acc=arrays["acc"],
+        gyr=arrays["gyr"],
+        mag=arrays.get("mag"),
+        ref_quat=arrays.get("ref_quat"),
+        name=header["name"],
+        provenance=header["provenance"],
+        simulated=bool(header["simulated"]),
+        mag_rate=header.get("mag_rate"),
+        segments={k: tuple(v) for k, v in header.get("segments", {}).items()},
+        extras={k: arrays[f"extra_{k}"] for k in header.get("extras", [])},
+    )

@@ -1,0 +1,111 @@
+"""Self-checks for the exercises: one short, deterministic verdict and a hint.
+
+A check never prints the expected answer; it says whether yours is right and,
+if not, in which direction it is off and where to look. An exercise cell the
+student has not filled in yet holds ``...`` (Ellipsis) or ``None``; the check then
+says "not done yet" instead of failing.
+
+Example::
+
+    my_pitch_deg = ...          # your answer
+    check("pitch at rest", my_pitch_deg, expected=12.3, tol=0.5, unit="deg",
+          hint="use tilt_exact on the mean of the rest segment")
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable
+
+import numpy as np
+
+PASS = "correct"
+FAIL = "not yet"
+TODO = "not done yet"
+
+
+def _is_todo(answer) -> bool:
+    return answer is None or answer is Ellipsis
+
+
+def _say(name: str, verdict: str, detail: str = "") -> str:
+    line = f"[{name}] {verdict}" + (f": {detail}" if detail else "")
+    print(line)
+    return verdict
+
+
+def check(name: str, answer, expected, tol: float, unit: str = "", hint: str = "") -> None:
+    """Compare a number (or array) with the expected one to within ``tol``; print the verdict.
+
+    The verdict is one line: ``[name] correct``, ``[name] not yet: ...`` (which way
+    the answer is off, and the hint) or ``[name] not done yet`` while the answer is
+    still ``...``. Use :func:`verdict` to get it as a string instead.
+    """
+    verdict(name, answer, expected, tol, unit, hint)
+
+
+def check_function(name: str, func, reference, inputs, tol: float, hint: str = "") -> None:
+    """Run the student's function against the reference on each input; print the verdict.
+
+    See :func:`function_verdict`.
+    """
+    function_verdict(name, func, reference, inputs, tol, hint)
+
+
+def verdict(name: str, answer, expected, tol: float, unit: str = "", hint: str = "") -> str:
+    """Compare a number (or array) with the expected one to within ``tol``.
+
+    Prints one line and returns the verdict: ``"correct"``, ``"not yet"`` or
+    ``"not done yet"``.
+    """
+    if _is_todo(answer):
+        return _say(name, TODO, "replace the ... in the exercise cell with your answer, then run this check again")
+    try:
+        a = np.asarray(answer, dtype=float)
+        e = np.asarray(expected, dtype=float)
+        a_b, e_b = np.broadcast_arrays(a, e)
+    except (TypeError, ValueError):
+        return _say(name, FAIL, f"expected a number or an array of shape {np.shape(expected)}; got {answer!r}")
+    if not np.all(np.isfinite(a_b)):
+        return _say(name, FAIL, "your answer contains NaN or inf" + (f"; hint: {hint}" if hint else ""))
+    diff = a_b - e_b
+    if np.all(np.abs(diff) <= tol):
+        return _say(name, PASS, f"within {tol:g} {unit}".rstrip())
+    worst = diff.flat[int(np.argmax(np.abs(diff)))]
+    direction = "too large" if worst > 0 else "too small"
+    where = "" if a_b.ndim == 0 else f" (at {int(np.sum(np.abs(diff) > tol))} of {diff.size} entries)"
+    return _say(name, FAIL, f"off by more than {tol:g} {unit}".rstrip() + f", {direction}{where}"
+                + (f"; hint: {hint}" if hint else ""))
+
+
+def function_verdict(
+    name: str,
+    func: Callable | None,
+    reference: Callable,
+    inputs: Iterable,
+    tol: float,
+    hint: str = "",
+) -> str:
+    """Call the student's ``func`` and the ``reference`` on each input; compare the results.
+
+    A ``func`` that is ``...``/``None`` or whose body is still ``...`` (returns
+    Ellipsis) gives "not done yet". An exception is reported by type and message.
+    """
+    if _is_todo(func):
+        return _say(name, TODO, "write the function in the exercise cell, then run this check again")
+    inputs = list(inputs)
+    for k, x in enumerate(inputs):
+        try:
+            got = func(*x) if isinstance(x, tuple) else func(x)
+        except Exception as exc:  # the student's code: report, don't crash the notebook
+            return _say(name, FAIL, f"your function raised {type(exc).__name__}: {exc}")
+        if _is_todo(got):
+            return _say(name, TODO, "your function still returns ...; write its body, then run this check again")
+        want = reference(*x) if isinstance(x, tuple) else reference(x)
+        try:
+            ok = np.allclose(np.asarray(got, dtype=float), np.asarray(want, dtype=float), atol=tol, rtol=0)
+        except (TypeError, ValueError):
+            return _say(name, FAIL, f"test {k + 1}: expected a result shaped like {np.shape(want)}; got {got!r}")
+        if not ok:
+            return _say(name, FAIL, f"test {k + 1} of {len(inputs)} gives a different result"
+                        + (f"; hint: {hint}" if hint else ""))
+    return _say(name, PASS, f"all {len(inputs)} tests agree to within {tol:g}")

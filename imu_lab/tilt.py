@@ -1,0 +1,145 @@
+"""Roll and pitch from gravity (lesson 01).
+
+At rest the accelerometer measures only the reaction to gravity. In the body
+frame that is the world vector ``[0, 0, g]`` rotated by the inverse attitude::
+
+    a_B = R^T [0, 0, g]
+
+Rotating about the vertical (yaw) leaves ``[0, 0, g]`` unchanged, so **yaw cannot
+be read from the accelerometer**; only roll ``phi`` and pitch ``theta`` can.
+
+Two inverses are given, and they assume different rotation orders:
+
+``tilt_course``
+    The course's formulas, as printed::
+
+        theta = atan(-a_x / a_z)
+        phi   = atan(a_y / (-a_x sin theta + a_z cos theta))
+
+    The derivation removes pitch first and reads roll from the de-pitched
+    vector. That is the exact inverse for the order ``R = Rx(phi) Ry(theta)``,
+    for which ``a_B = g [-sin theta cos phi, sin phi, cos theta cos phi]``.
+    ``atan`` cannot tell quadrants apart: it fails past 90 deg and upside down.
+
+``tilt_exact``
+    The exact inverse for the course's printed matrix ``R = Ry(theta) Rx(phi)``
+    (the aerospace Z-Y-X order used everywhere in this package), for which
+    ``a_B = g [-sin theta, sin phi cos theta, cos phi cos theta]``::
+
+        theta = atan2(-a_x, sqrt(a_y^2 + a_z^2))
+        phi   = atan2(a_y, a_z)
+
+    Exact for every attitude except gimbal lock (theta = +/-90 deg, where
+    ``a_y = a_z = 0`` and roll is undefined).
+
+Both take ``acc`` of shape (3,) or (N, 3) in any unit (only the direction
+matters) and return ``(phi, theta)`` in rad. Both hold only while the body is not
+accelerating: a linear acceleration adds to gravity and tilts the estimate.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .conventions import G
+from .rotations import Rx, Ry, euler_to_matrix
+from .validate import IMULabError, finite, no_zero_rows, vectors
+
+
+def _acc(acc):
+    a, single = vectors(acc, "acc")
+    finite(a, "acc")
+    no_zero_rows(a, "acc", "acceleration vector")
+    return a, single
+
+
+def _out(phi, theta, single):
+    return (float(phi[0]), float(theta[0])) if single else (phi, theta)
+
+
+def tilt_course(acc):
+    """Roll and pitch (rad) by the course's formulas (exact for ``R = Rx(phi) Ry(theta)``).
+
+    ``theta = atan(-a_x / a_z)``, ``phi = atan(a_y / (-a_x sin theta + a_z cos theta))``.
+
+    Valid for a nearly stationary body at small attitude; both angles stay in
+    (-90, 90) deg whatever the attitude, so an upside-down sensor (a_z < 0) gives
+    a wrong answer without complaint. ``a_z = 0`` exactly is refused.
+    """
+    a, single = _acc(acc)
+    ax, ay, az = a.T
+    if np.any(az == 0):
+        raise IMULabError(
+            "tilt_course divides by a_z, which is exactly 0 in "
+            f"{int(np.sum(az == 0))} sample(s) (pitch or roll at 90 deg); use tilt_exact"
+        )
+    theta = np.arctan(-ax / az)
+    den = -ax * np.sin(theta) + az * np.cos(theta)
+    phi = np.arctan(ay / den)
+    return _out(phi, theta, single)
+
+
+def tilt_exact(acc):
+    """Roll and pitch (rad), the exact inverse for the Z-Y-X order ``R = Ry(theta) Rx(phi)``.
+
+    ``theta = atan2(-a_x, sqrt(a_y^2 + a_z^2))`` in [-90, 90] deg,
+    ``phi = atan2(a_y, a_z)`` in (-180, 180] deg, so upside down works too.
+    """
+    a, single = _acc(acc)
+    ax, ay, az = a.T
+    theta = np.arctan2(-ax, np.hypot(ay, az))
+    phi = np.arctan2(ay, az)
+    return _out(phi, theta, single)
+
+
+def gravity_in_body(phi, theta, psi=0.0, g: float = G, order: str = "zyx"):
+    """What a resting accelerometer reads, ``a_B = R^T [0, 0, g]`` (m/s^2), shape (..., 3).
+
+    ``order="zyx"`` uses ``R = Rz(psi) Ry(theta) Rx(phi)`` (the package's convention,
+    the course's printed matrix); ``order="xy"`` uses ``R = Rx(phi) Ry(theta)``, the
+    order the course's formulas invert (yaw ignored). The result does not depend on
+    ``psi`` for ``"zyx"``: that is why yaw is unobservable from gravity.
+    """
+    if order == "zyx":
+        R = euler_to_matrix(phi, theta, psi)
+    elif order == "xy":
+        phi, theta = np.broadcast_arrays(np.asarray(phi, float), np.asarray(theta, float))
+        R = Rx(phi) @ Ry(theta)
+    else:
+        raise IMULabError(f"order must be 'zyx' or 'xy'; got {order!r}")
+    up = np.array([0.0, 0.0, g])
+    return np.einsum("...ji,j->...i", R, up)
+
+
+def course_form_error(phi, theta):
+    """How far the course formulas are from the truth for a body at (phi, theta) (rad).
+
+    The body's gravity reading is made with the package's Z-Y-X convention; the
+    course formulas are applied to it. Returns ``(err_phi, err_theta)`` in rad,
+    estimate minus truth, with the shape of the broadcast inputs.
+    """
+    a = gravity_in_body(phi, theta)
+    shape = a.shape[:-1]
+    est_phi, est_theta = tilt_course(a.reshape(-1, 3))
+    return (
+        (np.asarray(est_phi) - np.broadcast_to(phi, shape).ravel()).reshape(shape),
+        (np.asarray(est_theta) - np.broadcast_to(theta, shape).ravel()).reshape(shape),
+    )
+
+
+def course_form_valid_up_to(tol: float, max_angle: float = np.radians(90), n: int = 361) -> float:
+    """The largest angle A (rad) such that the course formulas stay within ``tol`` (rad)
+    of the truth for every |phi|, |theta| <= A (Z-Y-X convention).
+
+    Computed on an (n x n) grid, so the answer is good to about ``2 max_angle / (n - 1)``.
+    """
+    g = np.linspace(-max_angle, max_angle, n)
+    P, T = np.meshgrid(g, g)
+    ep, et = course_form_error(P, T)
+    worst = np.maximum(np.abs(ep), np.abs(et))
+    box = np.maximum(np.abs(P), np.abs(T))
+    bad = box[worst > tol]
+    if not bad.size:
+        return float(max_angle)
+    levels = np.abs(g)
+    return float(levels[levels < bad.min()].max())
