@@ -75,7 +75,9 @@ def lab(py: Path, extra: list[str]) -> int:
     if hasattr(os, "geteuid") and os.geteuid() == 0:
         cmd.append("--allow-root")  # JupyterLab refuses to run as root without it
     cmd += [*extra, START]
-    print("Starting JupyterLab; it opens in your browser. Stop it with Ctrl+C.", flush=True)
+    print("Starting JupyterLab; it opens the start notebook in your browser. If no browser window appears,\n"
+          "open the http://127.0.0.1 link it prints below (it carries the login token), then double-click\n"
+          f"{START} in the file browser on the left. Stop JupyterLab with Ctrl+C here.", flush=True)
     try:
         return subprocess.call([str(c) for c in cmd], cwd=ROOT)
     except KeyboardInterrupt:
