@@ -1,0 +1,49 @@
+"""Every lesson in a real browser: JupyterLab in headless Chromium.
+
+Each notebook (a copy) is opened, run top to bottom, checked for error output, and
+every slider is moved with the keyboard; its figure must change. A screenshot of
+each lesson goes to build/screenshots/. Without Chromium the tests are skipped
+with an install hint, except in CI (CI=true), where that is a failure.
+"""
+
+import os
+from pathlib import Path
+
+import pytest
+
+from tools import browser
+
+ROOT = Path(__file__).resolve().parent.parent
+NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))
+SHOTS = ROOT / "build" / "screenshots"
+
+
+def _unavailable() -> str | None:
+    try:
+        import playwright  # noqa: F401
+    except ImportError:
+        return "Playwright is not installed (python course.py setup installs it); " + browser.INSTALL_HINT
+    if browser.find_chromium() is None:
+        return "Chromium was not found; " + browser.INSTALL_HINT
+    return None
+
+
+@pytest.fixture(scope="module")
+def lab():
+    why = _unavailable()
+    if why:
+        if os.environ.get("CI"):
+            pytest.fail(f"browser tests cannot run in CI: {why}")
+        pytest.skip(why)
+    with browser.jupyterlab(NOTEBOOKS) as (base, token), browser.chromium() as ctx:
+        yield ctx, base, token
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
+def test_lesson_in_browser(lab, path):
+    ctx, base, token = lab
+    res = browser.run_notebook(ctx, base, token, path.name, screenshot=SHOTS / f"{path.stem}.png")
+    assert res["errors"] == [], f"{path.name} shows error output in the browser: {res['errors'][:3]}"
+    stuck = [s["index"] for s in res["sliders"] if not s["changed"]]
+    assert not stuck, f"{path.name}: moving slider(s) {stuck} did not change the figure"
+    assert res["run_s"] < 60, f"{path.name} took {res['run_s']:.0f} s to run in the browser"

@@ -1,0 +1,175 @@
+"""Drive the course in a real browser: JupyterLab in headless Chromium, through Playwright.
+
+Used by ``tests/test_browser.py`` and ``tools/benchmark.py``. JupyterLab serves a
+*copy* of the notebooks from a throwaway folder (JupyterLab autosaves, and the
+course's notebooks must never be written by a test), on 127.0.0.1 with a random
+token, with throwaway settings, workspace and runtime folders.
+
+Chromium comes from the system (Debian/Ubuntu: ``apt-get install chromium``);
+``IMU_LAB_CHROMIUM`` names another executable.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import secrets
+import shutil
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+import urllib.request
+from contextlib import contextmanager
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+CHROMIUM_ARGS = [
+    "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run", "--disable-background-networking",
+    "--disable-component-update", "--disable-sync",
+]
+IDLE = ".jp-Notebook-ExecutionIndicator[data-status='idle']"
+# True when a visible kernel indicator says idle and no cell is waiting or running ([*])
+IDLE_JS = (
+    "() => Array.from(document.querySelectorAll(\"" + IDLE.replace('"', '\\"') + "\"))"
+    ".some(e => e.offsetParent !== null)"
+    " && !Array.from(document.querySelectorAll('.jp-InputPrompt')).some(e => e.textContent.includes('*'))"
+)
+INSTALL_HINT = (
+    "the browser tests need Chromium and Playwright's Python package. Install Chromium with your system's "
+    "package manager (Debian/Ubuntu: sudo apt-get install chromium; macOS: brew install --cask chromium) or "
+    "point IMU_LAB_CHROMIUM at a Chromium or Chrome executable. Playwright comes with the course environment."
+)
+
+
+def find_chromium() -> str | None:
+    for cand in (os.environ.get("IMU_LAB_CHROMIUM"), "chromium", "chromium-browser", "/usr/bin/chromium"):
+        if cand and (path := shutil.which(cand)):
+            return path
+    return None
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@contextmanager
+def jupyterlab(notebooks: list[Path]):
+    """Start JupyterLab on copies of ``notebooks``; yield ``(base_url, token)``."""
+    tmp = Path(tempfile.mkdtemp(prefix="imu-lab-browser-"))
+    work = tmp / "course" / "notebooks"
+    work.mkdir(parents=True)
+    for nb in notebooks:
+        shutil.copy(nb, work / nb.name)
+    settings = tmp / "settings" / "@jupyterlab" / "apputils-extension"
+    settings.mkdir(parents=True)
+    (settings / "notification.jupyterlab-settings").write_text(
+        json.dumps({"fetchNews": "false", "checkForUpdates": False})
+    )
+    port, token = _free_port(), secrets.token_hex(16)
+    env = dict(
+        os.environ,
+        JUPYTERLAB_SETTINGS_DIR=str(tmp / "settings"),
+        JUPYTERLAB_WORKSPACES_DIR=str(tmp / "workspaces"),
+        JUPYTER_RUNTIME_DIR=str(tmp / "runtime"),
+        JUPYTER_CONFIG_DIR=str(tmp / "config"),
+    )
+    cmd = [sys.executable, "-m", "jupyter", "lab", "--no-browser", "--ip=127.0.0.1", f"--port={port}",
+           f"--IdentityProvider.token={token}", f"--ServerApp.root_dir={tmp / 'course'}"]
+    if hasattr(os, "geteuid") and os.geteuid() == 0:
+        cmd.append("--allow-root")
+    log = open(tmp / "jupyterlab.log", "w")
+    server = subprocess.Popen(cmd, env=env, stdout=log, stderr=subprocess.STDOUT)
+    base = f"http://127.0.0.1:{port}"
+    try:
+        deadline = time.time() + 60
+        while True:
+            try:
+                with urllib.request.urlopen(f"{base}/api/status?token={token}", timeout=2):
+                    break
+            except OSError:
+                if server.poll() is not None or time.time() > deadline:
+                    raise RuntimeError(f"JupyterLab did not start; see {tmp / 'jupyterlab.log'}") from None
+                time.sleep(0.3)
+        yield base, token
+    finally:
+        server.terminate()
+        try:
+            server.wait(10)
+        except subprocess.TimeoutExpired:
+            server.kill()
+        log.close()
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+@contextmanager
+def chromium():
+    """A headless Chromium browser context (Playwright), with a throwaway profile."""
+    from playwright.sync_api import sync_playwright
+
+    exe = find_chromium()
+    if exe is None:
+        raise RuntimeError(INSTALL_HINT)
+    profile = tempfile.mkdtemp(prefix="imu-lab-chromium-")
+    with sync_playwright() as p:
+        ctx = p.chromium.launch_persistent_context(
+            profile, executable_path=exe, headless=True, args=CHROMIUM_ARGS, viewport={"width": 1400, "height": 1000}
+        )
+        try:
+            yield ctx
+        finally:
+            ctx.close()
+            shutil.rmtree(profile, ignore_errors=True)
+
+
+def run_notebook(ctx, base: str, token: str, name: str, screenshot: Path | None = None) -> dict:
+    """Open notebook ``name``, run all cells, move every slider; return what happened.
+
+    The result has ``errors`` (texts of error/stderr outputs), ``sliders`` (one entry per
+    slider: did its figure change, and the seconds from key press to the new image),
+    and ``run_s`` (seconds from opening to the kernel being idle after Run All).
+    """
+    page = ctx.new_page()
+    try:
+        t0 = time.perf_counter()
+        page.goto(f"{base}/lab/tree/notebooks/{name}?token={token}")
+        page.wait_for_function(IDLE_JS, timeout=90_000, polling=200)
+        page.click("li.lm-MenuBar-item:has-text('Run')")
+        page.click(".lm-Menu-item:has-text('Run All Cells')")
+        time.sleep(0.5)  # let the first cells be queued
+        page.wait_for_function(IDLE_JS, timeout=120_000, polling=200)
+        run_s = time.perf_counter() - t0
+        errors = page.locator(
+            ".jp-OutputArea-output[data-mime-type='application/vnd.jupyter.stderr']"
+        ).all_inner_texts()
+        sliders = []
+        handles = page.locator(".widget-interact .widget-slider .noUi-handle")
+        for i in range(handles.count()):
+            handle = handles.nth(i)
+            handle.scroll_into_view_if_needed()
+            box = handle.locator("xpath=ancestor::div[contains(@class, 'widget-interact')]").first
+            img = box.locator(".widget-output img").first
+            before = img.get_attribute("src", timeout=10_000)
+            handle.focus()
+            t1 = time.perf_counter()
+            page.keyboard.press("ArrowRight")
+            changed = False
+            while time.perf_counter() - t1 < 15:
+                try:
+                    if img.get_attribute("src", timeout=500) not in (None, before):
+                        changed = True
+                        break
+                except Exception:  # the image is being replaced
+                    pass
+                time.sleep(0.01)
+            sliders.append({"index": i, "changed": changed, "key_to_image_s": time.perf_counter() - t1})
+        page.wait_for_function(IDLE_JS, timeout=60_000, polling=200)
+        if screenshot is not None:
+            screenshot.parent.mkdir(parents=True, exist_ok=True)
+            page.screenshot(path=str(screenshot))
+        return {"name": name, "run_s": run_s, "errors": errors, "sliders": sliders}
+    finally:
+        page.close(run_before_unload=False)
