@@ -7,7 +7,7 @@ One small module per estimator step; read any of them from a notebook with
 
 from pathlib import Path
 
-from . import conventions, rotations, selfcheck, simulate, tilt
+from . import conventions, heading, magnetometer, rotations, selfcheck, simulate, tilt
 from .conventions import G, deg, rad, wrap_angle
 from .recording import Recording, load_recording
 from .selfcheck import check, check_function
@@ -42,7 +42,9 @@ __all__ = [
     "course_form_error",
     "deg",
     "gravity_in_body",
+    "heading",
     "load_recording",
+    "magnetometer",
     "rad",
     "rotations",
     "selfcheck",

@@ -20,6 +20,7 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
 
 
 def load_cases():
@@ -40,23 +41,69 @@ def time_case(run, repeat):
     return statistics.median(times)
 
 
-def time_notebooks():
+# Appended to a notebook after it has run: moves every slider of every interactive figure
+# MOVES times in the kernel (each move runs the callback: compute and draw the PNG) and
+# prints the median seconds per slider as JSON.
+SLIDER_PROBE = """
+import json as _json, statistics as _st, time as _time
+import ipywidgets as _w
+from ipywidgets.widgets.widget import _instances as _inst
+_res = []
+for _i, _box in enumerate([w for w in list(_inst.values()) if isinstance(w, _w.interactive)]):
+    for _s in _box.kwargs_widgets:
+        if not hasattr(_s, "step"):
+            continue
+        _v0, _times = _s.value, []
+        for _k in range({moves}):
+            _t = _time.perf_counter()
+            _s.value = _v0 + _s.step if _k % 2 == 0 else _v0
+            _times.append(_time.perf_counter() - _t)
+        _res.append({{"widget": _i, "slider": _s.description, "median_s": _st.median(_times)}})
+print("SLIDERS" + _json.dumps(_res))
+"""
+
+
+def time_notebooks(moves=20):
     import nbformat
     from nbclient import NotebookClient
 
     for path in sorted((ROOT / "notebooks").glob("*.ipynb")):
         nb = nbformat.read(path, as_version=4)
-        t0 = time.perf_counter()
+        nb.cells.append(nbformat.v4.new_code_cell(SLIDER_PROBE.format(moves=moves)))
         resources = {"metadata": {"path": str(path.parent)}}
         client = NotebookClient(nb, timeout=300, kernel_name="python3", resources=resources)
-        client.execute()
-        yield path.name, time.perf_counter() - t0
+        t0 = time.perf_counter()
+        with client.setup_kernel():
+            for i, cell in enumerate(nb.cells[:-1]):
+                client.execute_cell(cell, i)
+            run_s = time.perf_counter() - t0
+            client.execute_cell(nb.cells[-1], len(nb.cells) - 1)
+        text = "".join(o.get("text", "") for o in nb.cells[-1].outputs if o.get("output_type") == "stream")
+        sliders = json.loads(text.split("SLIDERS", 1)[1]) if "SLIDERS" in text else []
+        yield path.name, run_s, sliders
+
+
+def browser_latency(presses=10):
+    """Key press to new image in JupyterLab in Chromium, median over ``presses`` per slider."""
+    from tools import browser
+
+    if browser.find_chromium() is None:
+        print("\n(browser latency not measured: " + browser.INSTALL_HINT + ")")
+        return []
+    out = []
+    notebooks = sorted((ROOT / "notebooks").glob("*.ipynb"))
+    with browser.jupyterlab(notebooks) as (base, token), browser.chromium() as ctx:
+        for nb in notebooks:
+            res = browser.run_notebook(ctx, base, token, nb.name, presses=presses)
+            out += [{"notebook": nb.name, **s} for s in res["sliders"]]
+    return out
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--repeat", type=int, default=7)
     ap.add_argument("--no-notebooks", action="store_true")
+    ap.add_argument("--no-browser", action="store_true")
     ap.add_argument("--json", type=Path, default=ROOT / "bench-results" / "benchmark.json")
     args = ap.parse_args()
     result = {"python": sys.version.split()[0], "machine": platform.machine(), "steps": [], "notebooks": []}
@@ -72,13 +119,22 @@ def main():
             result["steps"].append(row)
             print(f"| {name} | {n:,} | {t * 1e3:.1f} | {rate / 1e6:.1f} M | {t / base:.2f}x |", flush=True)
     if not args.no_notebooks:
-        print("\n| notebook | run time (s) |\n|---|---:|")
+        print("\n| notebook | run time (s) | sliders | slider compute+redraw, median of 20 moves (ms) |")
+        print("|---|---:|---:|---|")
         total = 0.0
-        for name, t in time_notebooks():
+        for name, t, sliders in time_notebooks():
             total += t
-            result["notebooks"].append({"name": name, "seconds": t})
-            print(f"| {name} | {t:.1f} |", flush=True)
-        print(f"| **all notebooks** | **{total:.1f}** |")
+            result["notebooks"].append({"name": name, "seconds": t, "sliders": sliders})
+            lat = ", ".join(f"{s['median_s'] * 1e3:.0f}" for s in sliders) or "-"
+            print(f"| {name} | {t:.1f} | {len(sliders)} | {lat} |", flush=True)
+        print(f"| **all notebooks** | **{total:.1f}** | | |")
+    if not args.no_browser:
+        lat = browser_latency()
+        result["browser"] = lat
+        if lat:
+            print("\n| notebook | slider | key press to new image, median of 10 (ms) |\n|---|---:|---:|")
+            for s in lat:
+                print(f"| {s['notebook']} | {s['index']} | {s['median_s'] * 1e3:.0f} |")
     args.json.parent.mkdir(parents=True, exist_ok=True)
     args.json.write_text(json.dumps(result, indent=2))
     print(f"\nwritten: {args.json}")

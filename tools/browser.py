@@ -16,6 +16,7 @@ import os
 import secrets
 import shutil
 import socket
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -125,11 +126,12 @@ def chromium():
             shutil.rmtree(profile, ignore_errors=True)
 
 
-def run_notebook(ctx, base: str, token: str, name: str, screenshot: Path | None = None) -> dict:
+def run_notebook(ctx, base: str, token: str, name: str, screenshot: Path | None = None, presses: int = 1) -> dict:
     """Open notebook ``name``, run all cells, move every slider; return what happened.
 
     The result has ``errors`` (texts of error/stderr outputs), ``sliders`` (one entry per
-    slider: did its figure change, and the seconds from key press to the new image),
+    slider: did its figure change after each of ``presses`` key presses, and the median
+    seconds from key press to the new image),
     and ``run_s`` (seconds from opening to the kernel being idle after Run All).
     """
     page = ctx.new_page()
@@ -152,20 +154,24 @@ def run_notebook(ctx, base: str, token: str, name: str, screenshot: Path | None 
             handle.scroll_into_view_if_needed()
             box = handle.locator("xpath=ancestor::div[contains(@class, 'widget-interact')]").first
             img = box.locator(".widget-output img").first
-            before = img.get_attribute("src", timeout=10_000)
             handle.focus()
-            t1 = time.perf_counter()
-            page.keyboard.press("ArrowRight")
-            changed = False
-            while time.perf_counter() - t1 < 15:
-                try:
-                    if img.get_attribute("src", timeout=500) not in (None, before):
-                        changed = True
-                        break
-                except Exception:  # the image is being replaced
-                    pass
-                time.sleep(0.01)
-            sliders.append({"index": i, "changed": changed, "key_to_image_s": time.perf_counter() - t1})
+            times, changed = [], True
+            for k in range(presses):
+                before = img.get_attribute("src", timeout=10_000)
+                t1 = time.perf_counter()
+                page.keyboard.press("ArrowRight" if k % 2 == 0 else "ArrowLeft")
+                ok = False
+                while time.perf_counter() - t1 < 15:
+                    try:
+                        if img.get_attribute("src", timeout=500) not in (None, before):
+                            ok = True
+                            break
+                    except Exception:  # the image is being replaced
+                        pass
+                    time.sleep(0.005)
+                times.append(time.perf_counter() - t1)
+                changed = changed and ok
+            sliders.append({"index": i, "changed": changed, "median_s": statistics.median(times)})
         page.wait_for_function(IDLE_JS, timeout=60_000, polling=200)
         if screenshot is not None:
             screenshot.parent.mkdir(parents=True, exist_ok=True)

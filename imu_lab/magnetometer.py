@@ -1,0 +1,757 @@
+"""Magnetometer calibration: hard iron, soft iron and how well a recording covers the sphere (lesson 05).
+
+The model
+---------
+A magnetometer on a board does not read the Earth's field ``m_B`` (body frame, uT)
+alone. Iron and electronics that ride with the sensor add a constant field of their
+own, the **hard iron** ``h`` (uT), and bend the Earth's field, the **soft iron**, a
+3x3 matrix ``D`` near the identity::
+
+    m_raw = D m_B + h + noise                       (sensor frame, uT)
+
+Calibration inverts it. Every calibration in this module is the pair (h, S) of::
+
+    m_cal = S (m_raw - h)                           (S = D^-1 when the fit is exact)
+
+applied by :func:`apply_calibration`. Since ``|m_B|`` is the same whatever the attitude
+(the local field strength F), the raw readings of a body turned every way lie on an
+ellipsoid centred on ``h``; ``S`` maps it back to the sphere of radius F. Both ``h`` and
+``D`` ride with the sensor, so they are found from, and applied to, readings in the
+sensor frame, before any tilt correction (:mod:`imu_lab.heading` also offers the
+course's other order, for comparison).
+
+Two methods
+-----------
+The course's min/max (:func:`calibrate_minmax`)
+    Hard iron per axis ``h_i = (max m_i + min m_i) / 2``. Soft iron per axis, on the
+    hard-iron corrected readings ``m_iH = m_i - h_i``::
+
+        r = sqrt(max|m_xH|^2 + max|m_yH|^2 + max|m_zH|^2),    S = diag(r / max|m_iH|)
+
+    With this ``r`` the calibrated readings lie on a sphere of radius r, about sqrt(3)
+    times the field; pass ``field_uT`` to scale to the field instead (heading uses
+    only the direction and does not care). Min/max can only undo stretching along the
+    sensor's axes (a diagonal S), it reads each axis from two single samples (so one
+    outlier moves it), and it needs readings near all six axis directions.
+Least-squares ellipsoid fit (:func:`calibrate_ellipsoid`)
+    Fits the quadric ``x^T A x + 2 b^T x + d = 0`` to all readings under the
+    constraint ``4 J - I^2 = 1`` (``I = tr A``, ``J`` the sum of A's principal 2x2
+    minors), which guarantees an ellipsoid for the near-spherical shapes of real
+    sensors. That is the direct ellipsoid-specific fit of Q. Li and J. G. Griffiths,
+    "Least squares ellipsoid specific fitting", Proc. Geometric Modeling and
+    Processing 2004, IEEE, pp. 335-340, solved as their generalised eigenproblem.
+    From the quadric: ``h = -A^-1 b``, ``(m - h)^T M (m - h) = 1`` with
+    ``M = A / (h^T A h - d)``, and ``S = F M^(1/2)``, the symmetric square root,
+    scaled to a stated field magnitude F (``field_uT``). S is a full symmetric
+    matrix: it undoes stretching along any directions. (A rotation of the frame cannot
+    be seen from field magnitudes alone; the symmetric S is the choice that adds none.)
+    Readings far off the fitted ellipsoid are dropped and the fit repeated
+    (``reject_outliers``).
+
+Coverage and quality
+--------------------
+:func:`coverage` counts how many near-equal-area direction bins on the sphere the
+readings reach (seen from the centre of a sphere fitted to them) and names the regions
+they miss; the calibrations warn (:class:`CoverageWarning`) or refuse
+(:class:`~imu_lab.validate.IMULabError`) when it is too poor for their method
+(:data:`COVERAGE_LIMITS`). Success is measured by :func:`magnitude_spread`, the
+relative spread ``std|m_cal| / mean|m_cal|`` (0 for a perfect calibration, apart from
+noise), and, when roll and pitch are known, by the spread of the dip angle
+(:func:`dip_angle`): the field's angle below the horizon is the same in every attitude.
+
+Sample-and-hold
+---------------
+A magnetometer usually runs slower than the accelerometer and gyro (100 Hz against
+200 Hz in the course recording), and a recording holds its last reading on the IMU
+timeline. Use only the distinct samples (:func:`distinct_indices`): a held copy is not
+a new measurement, so keeping it counts the same reading twice (uneven weights when
+the rates are not in a whole-number ratio, and coverage, sample counts and residual
+statistics that overstate the evidence); and a held value belongs to the instant it
+was read, so comparing it with the attitude of a later tick adds a time lag of up to
+one magnetometer period.
+
+Units: uT in, uT out (any unit works if used throughout); angles in rad.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .rotations import Rx, Ry
+from .validate import IMULabError, finite, vectors
+
+#: Coverage limits per method: below ``warn`` a warning, below ``raise`` an error.
+#: ``pole_gap_deg``: min/max also warns when any of the six axis directions is farther
+#: than this from every reading (its max or min is then read short). ``thickness``: the
+#: fit refuses readings flatter than this (:attr:`Coverage.thickness`): points near one
+#: plane, such as a turn about one axis, lie on many ellipsoids.
+COVERAGE_LIMITS = {
+    "minmax": {"warn": 0.50, "raise": 0.05, "pole_gap_deg": 20.0},
+    "ellipsoid": {"warn": 0.40, "raise": 0.10, "thickness": 0.10},
+}
+
+_POLES = {"+x": (1, 0, 0), "-x": (-1, 0, 0), "+y": (0, 1, 0), "-y": (0, -1, 0), "+z": (0, 0, 1), "-z": (0, 0, -1)}
+
+
+class CoverageWarning(UserWarning):
+    """The calibration readings cover too little of the sphere for the chosen method."""
+
+
+@dataclass(frozen=True, eq=False)
+class Calibration:
+    """A magnetometer calibration ``m_cal = S (m_raw - h)``.
+
+    ``h`` (3,) uT, ``S`` (3, 3); ``method`` names how it was found; ``frame`` is the
+    frame of the readings it applies to ("sensor", or "horizon" for the course's
+    order of :func:`imu_lab.heading.calibrate_course_order`); ``field_uT`` the field
+    magnitude it scales to (None when the method sets its own scale);
+    ``n_samples`` readings used, ``n_rejected`` dropped as outliers.
+    """
+
+    h: np.ndarray
+    S: np.ndarray
+    method: str
+    frame: str = "sensor"
+    field_uT: float | None = None
+    n_samples: int = 0
+    n_rejected: int = 0
+    coverage: float | None = field(default=None, compare=False)
+
+    def apply(self, m) -> np.ndarray:
+        """``S (m - h)`` for readings (3,) or (N, 3); see :func:`apply_calibration`."""
+        return apply_calibration(m, self)
+
+
+@dataclass(frozen=True, eq=False)
+class Coverage:
+    """How much of the sphere of directions a set of readings reaches.
+
+    ``fraction`` of the ``n_bins`` direction bins hit (0..1); ``bin_deg`` their size;
+    ``regions``: for each face of the cube around the sphere (+x, -x, +y, -y, +z, -z:
+    the directions closest to that axis) the fraction of its bins hit; ``pole_gap_deg``:
+    for each of the six axis directions the angle to the nearest reading; ``missing``:
+    the faces with fewer than half their bins hit; ``center`` (uT): the point the
+    directions are seen from; ``thickness``: the smallest over the largest standard
+    deviation of the readings along their principal axes (about 1 for a full sphere,
+    0.5 for a hemisphere, near 0 for readings on one plane).
+    """
+
+    fraction: float
+    n_bins: int
+    bin_deg: float
+    regions: dict
+    pole_gap_deg: dict
+    missing: tuple
+    center: np.ndarray
+    thickness: float
+
+    def summary(self) -> str:
+        """One line: the fraction covered and the regions missed."""
+        miss = ", ".join(self.missing) if self.missing else "none"
+        return (f"{100 * self.fraction:.0f}% of {self.n_bins} direction bins ({self.bin_deg:g} deg) covered; "
+                f"regions missing: {miss}")
+
+
+# --------------------------------------------------------------------------------------
+# Input
+# --------------------------------------------------------------------------------------
+def _mag(m, name="mag", min_rows=1) -> np.ndarray:
+    a, _ = vectors(m, name)
+    finite(a, name)
+    if a.shape[0] < min_rows:
+        raise IMULabError(f"{name} needs at least {min_rows} readings for this; got {a.shape[0]}")
+    return a
+
+
+def distinct_indices(t, mag_rate: float | None) -> np.ndarray:
+    """Indices of the samples at which a sample-and-hold magnetometer actually read.
+
+    ``t`` (N,) s on the IMU timeline; ``mag_rate`` (Hz) the magnetometer's own rate,
+    as in :attr:`Recording.mag_rate`. A new reading is taken in the first IMU tick of
+    each magnetometer period ``[k / mag_rate, (k + 1) / mag_rate)``; the ticks after it
+    in the same period repeat it. The first sample is always kept. ``mag_rate=None``
+    (a magnetometer at the IMU rate) keeps every sample.
+
+    Why only these: a held copy is not a new measurement (counting it doubles some
+    readings and not others, and overstates the evidence), and it belongs to the
+    instant it was read, not to the later tick that repeats it.
+    """
+    t = np.asarray(t, dtype=float)
+    if t.ndim != 1 or t.size < 1:
+        raise IMULabError(f"t must be a 1-D array of times (s); got shape {t.shape}")
+    if mag_rate is None:
+        return np.arange(t.size)
+    if mag_rate <= 0:
+        raise IMULabError(f"mag_rate must be positive (Hz); got {mag_rate}")
+    period = np.floor(t * mag_rate + 1e-6)
+    keep = np.ones(t.size, dtype=bool)
+    keep[1:] = period[1:] != period[:-1]
+    return np.flatnonzero(keep)
+
+
+def distinct_samples(rec) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The magnetometer's own samples of a :class:`~imu_lab.recording.Recording`.
+
+    Returns ``(idx, t, mag)``: their indices on the recording's timeline, times (s) and
+    readings (uT). See :func:`distinct_indices` for why the held copies are left out.
+    """
+    if rec.mag is None:
+        raise IMULabError(f"recording {rec.name!r} has no magnetometer channel (mag)")
+    idx = distinct_indices(rec.t, rec.mag_rate)
+    return idx, rec.t[idx], rec.mag[idx]
+
+
+# --------------------------------------------------------------------------------------
+# Applying and distorting
+# --------------------------------------------------------------------------------------
+def apply_calibration(m, cal: Calibration) -> np.ndarray:
+    """Calibrated readings ``m_cal = S (m - h)``, shape like ``m`` ((3,) or (N, 3)), uT.
+
+    The readings must be in ``cal.frame`` (the sensor frame for every calibration of
+    this module).
+    """
+    a, single = vectors(m, "mag")
+    out = (a - np.asarray(cal.h, float)) @ np.asarray(cal.S, float).T
+    return out[0] if single else out
+
+
+def distort(m_true, h=(0.0, 0.0, 0.0), D=None) -> np.ndarray:
+    """What a distorted magnetometer reads: ``m_raw = D m_true + h`` (no noise), uT.
+
+    ``m_true`` (N, 3) the field in the sensor frame; ``h`` (3,) the hard iron; ``D``
+    (3, 3) the soft iron (identity if None). The inverse of :func:`apply_calibration`
+    with ``S = D^-1``.
+    """
+    a, single = vectors(m_true, "m_true")
+    D = np.eye(3) if D is None else np.asarray(D, float)
+    if D.shape != (3, 3):
+        raise IMULabError(f"the soft-iron matrix D must be 3x3; got shape {D.shape}")
+    out = a @ D.T + np.asarray(h, float)
+    return out[0] if single else out
+
+
+# --------------------------------------------------------------------------------------
+# Min/max (the course's method)
+# --------------------------------------------------------------------------------------
+def hard_iron_minmax(m) -> np.ndarray:
+    """The course's hard-iron offset, ``h_i = (max m_i + min m_i) / 2`` per axis (uT), shape (3,)."""
+    a = _mag(m, min_rows=2)
+    return 0.5 * (a.max(axis=0) + a.min(axis=0))
+
+
+def soft_iron_course(m, h, field_uT: float | None = None) -> np.ndarray:
+    """The course's per-axis soft-iron scaling, a diagonal (3, 3) matrix.
+
+    On the hard-iron corrected readings ``m_iH = m_i - h_i``::
+
+        S_ii = r / max|m_iH|,   r = sqrt(max|m_xH|^2 + max|m_yH|^2 + max|m_zH|^2)
+
+    or ``r = field_uT`` when given (then the calibrated readings have about the field's
+    magnitude; with the course's r they have about sqrt(3) times it).
+    """
+    a = _mag(m, min_rows=2) - np.asarray(h, float)
+    peak = np.abs(a).max(axis=0)
+    if np.any(peak == 0):
+        axis = "xyz"[int(np.argmin(peak))]
+        raise IMULabError(f"the hard-iron corrected readings on axis {axis} are all zero: they do not vary along it "
+                          "(a turn about that axis only?), so no scale can be read; sweep every way, or leave the "
+                          "soft iron out (soft=False)")
+    r = float(np.sqrt(np.sum(peak**2))) if field_uT is None else float(field_uT)
+    return np.diag(r / peak)
+
+
+def calibrate_minmax(m, soft: bool = True, field_uT: float | None = None, check: str = "warn") -> Calibration:
+    """The course's calibration: min/max hard iron and (if ``soft``) per-axis soft iron.
+
+    ``m`` (N, 3) raw readings in the sensor frame, uT, covering the sphere (distinct
+    samples only; see :func:`distinct_indices`). ``soft=False`` gives ``S = I``.
+    ``check``: what to do when :func:`coverage` is too poor for min/max ("warn",
+    "raise" or "off"; see :data:`COVERAGE_LIMITS`).
+    """
+    a = _mag(m, min_rows=6)
+    cov = check_coverage(a, "minmax", action=check)
+    h = hard_iron_minmax(a)
+    S = soft_iron_course(a, h, field_uT) if soft else np.eye(3)
+    return Calibration(h=h, S=S, method="min/max" + (" + per-axis scale" if soft else ""),
+                       field_uT=field_uT if soft else None, n_samples=a.shape[0], coverage=cov.fraction)
+
+
+# --------------------------------------------------------------------------------------
+# Ellipsoid fit (Li & Griffiths 2004)
+# --------------------------------------------------------------------------------------
+# The constraint 4J - I^2 = v1^T C1 v1 for v1 = [a, b, c, f, g, h] (k = 4 in Li & Griffiths).
+_C1 = np.array([
+    [-1.0, 1.0, 1.0, 0.0, 0.0, 0.0],
+    [1.0, -1.0, 1.0, 0.0, 0.0, 0.0],
+    [1.0, 1.0, -1.0, 0.0, 0.0, 0.0],
+    [0.0, 0.0, 0.0, -4.0, 0.0, 0.0],
+    [0.0, 0.0, 0.0, 0.0, -4.0, 0.0],
+    [0.0, 0.0, 0.0, 0.0, 0.0, -4.0],
+])
+
+
+def fit_ellipsoid(m) -> tuple[np.ndarray, np.ndarray]:
+    """Least-squares ellipsoid through points ``m`` (N, 3): centre ``h`` (3,) and ``M`` (3, 3).
+
+    The fitted surface is ``(m - h)^T M (m - h) = 1`` with M symmetric positive definite.
+    Li & Griffiths (2004): the quadric
+    ``a x^2 + b y^2 + c z^2 + 2f yz + 2g xz + 2h xy + 2p x + 2q y + 2r z + d = 0``
+    minimising the algebraic residual ``|D v|^2`` subject to ``4J - I^2 = 1``, which
+    is the eigenvector of the largest eigenvalue of ``C1^-1 (S11 - S12 S22^-1 S21)``.
+    The points are centred and scaled first, for conditioning. Needs at least 10
+    points that are not on one plane or conic.
+    """
+    a = _mag(m, "points", min_rows=10)
+    mu = a.mean(axis=0)
+    s = float(np.sqrt(np.mean(np.sum((a - mu) ** 2, axis=1))))
+    if s == 0:
+        raise IMULabError("all readings are the same point; no ellipsoid can be fitted")
+    x, y, z = ((a - mu) / s).T
+    design = np.column_stack([x * x, y * y, z * z, 2 * y * z, 2 * x * z, 2 * x * y,
+                              2 * x, 2 * y, 2 * z, np.ones_like(x)])
+    scatter = design.T @ design
+    s11, s12, s22 = scatter[:6, :6], scatter[:6, 6:], scatter[6:, 6:]
+    if np.linalg.cond(s22) > 1e12:
+        raise IMULabError("the readings lie on a plane (or nearly); an ellipsoid cannot be fitted to them")
+    t = -np.linalg.solve(s22, s12.T)
+    eigval, eigvec = np.linalg.eig(np.linalg.solve(_C1, s11 + s12 @ t))
+    eigval = np.real(eigval)
+    v1 = np.real(eigvec[:, int(np.argmax(eigval))])
+    v2 = t @ v1
+    qa, qb, qc, qf, qg, qh = v1
+    A = np.array([[qa, qh, qg], [qh, qb, qf], [qg, qf, qc]])
+    b = v2[:3]
+    d = v2[3]
+    try:
+        c = -np.linalg.solve(A, b)
+    except np.linalg.LinAlgError:
+        raise IMULabError("the fitted quadric has no centre; the readings do not outline an ellipsoid") from None
+    k = float(c @ A @ c - d)
+    M = A / k if k != 0 else A * np.nan
+    lam = np.linalg.eigvalsh(M) if np.all(np.isfinite(M)) else np.array([np.nan])
+    if not np.all(lam > 0):
+        raise IMULabError("the fitted quadric is not an ellipsoid (the readings cover too little of the sphere, "
+                          "or are too noisy); record a wider sweep")
+    return mu + s * c, M / s**2
+
+
+def _sqrtm_spd(M: np.ndarray) -> np.ndarray:
+    lam, V = np.linalg.eigh(M)
+    return (V * np.sqrt(lam)) @ V.T
+
+
+def soft_iron_from_ellipsoid(M, field_uT: float | None = None) -> np.ndarray:
+    """The symmetric correction ``S = F M^(1/2)`` that maps ``(m - h)^T M (m - h) = 1`` onto the sphere of radius F.
+
+    ``F = field_uT``; if None, the radius of the sphere with the ellipsoid's volume,
+    ``(det M)^(-1/6)`` (the product of the semi-axes, to the power 1/3).
+    """
+    M = np.asarray(M, float)
+    F = float(np.linalg.det(M) ** (-1 / 6)) if field_uT is None else float(field_uT)
+    return F * _sqrtm_spd(M)
+
+
+def calibrate_ellipsoid(
+    m, field_uT: float | None = None, reject_outliers: bool = True, n_sigma: float = 5.0, check: str = "warn"
+) -> Calibration:
+    """Hard iron and full symmetric soft iron from a least-squares ellipsoid fit (:func:`fit_ellipsoid`).
+
+    ``m`` (N, 3) raw readings in the sensor frame, uT (distinct samples only).
+    ``field_uT``: the field magnitude F the calibrated readings should have (for
+    example the World Magnetic Model's total intensity where you are); None keeps the
+    ellipsoid's own mean radius. ``reject_outliers``: drop readings whose radius after
+    calibration is more than ``n_sigma`` robust standard deviations (1.4826 x median
+    absolute deviation) from the median, and fit again (up to 5 rounds).
+    ``check``: what to do when :func:`coverage` is too poor for a fit.
+    """
+    a = _mag(m, min_rows=10)
+    cov = check_coverage(a, "ellipsoid", action=check)
+    keep = np.ones(a.shape[0], dtype=bool)
+    for _ in range(5 if reject_outliers else 1):
+        h, M = fit_ellipsoid(a[keep])
+        S = soft_iron_from_ellipsoid(M, field_uT)
+        if not reject_outliers:
+            break
+        r = np.linalg.norm((a - h) @ S.T, axis=1)
+        med = np.median(r[keep])
+        sigma = 1.4826 * np.median(np.abs(r[keep] - med))
+        new = np.abs(r - med) <= max(n_sigma * sigma, 1e-9 * med)
+        if np.array_equal(new, keep) or new.sum() < 10:
+            break
+        keep = new
+    return Calibration(h=h, S=S, method="ellipsoid fit (Li & Griffiths 2004)", field_uT=field_uT,
+                       n_samples=int(keep.sum()), n_rejected=int((~keep).sum()), coverage=cov.fraction)
+
+
+# --------------------------------------------------------------------------------------
+# Coverage
+# --------------------------------------------------------------------------------------
+def sphere_fit(m) -> tuple[np.ndarray, float]:
+    """Centre (3,) and radius of the least-squares sphere ``|m - c|^2 = r^2`` (linear in c and r^2 - |c|^2)."""
+    a = _mag(m, min_rows=4)
+    design = np.column_stack([2 * a, np.ones(a.shape[0])])
+    sol, *_ = np.linalg.lstsq(design, np.sum(a * a, axis=1), rcond=None)
+    c = sol[:3]
+    return c, float(np.sqrt(max(sol[3] + c @ c, 0.0)))
+
+
+def _bins(bin_deg: float):
+    n_bands = max(1, round(180.0 / bin_deg))
+    centres = (np.arange(n_bands) + 0.5) * np.pi / n_bands
+    n_az = np.maximum(1, np.round(360.0 * np.sin(centres) / bin_deg)).astype(int)
+    return n_bands, n_az, np.concatenate([[0], np.cumsum(n_az)])
+
+
+def _bin_of(u: np.ndarray, bin_deg: float) -> np.ndarray:
+    n_bands, n_az, start = _bins(bin_deg)
+    colat = np.arccos(np.clip(u[:, 2], -1.0, 1.0))
+    az = np.mod(np.arctan2(u[:, 1], u[:, 0]), 2 * np.pi)
+    band = np.minimum((colat / np.pi * n_bands).astype(int), n_bands - 1)
+    cell = (az / (2 * np.pi) * n_az[band]).astype(int) % n_az[band]
+    return start[band] + cell
+
+
+def _bin_centres(bin_deg: float) -> np.ndarray:
+    n_bands, n_az, _ = _bins(bin_deg)
+    out = []
+    for b in range(n_bands):
+        colat = (b + 0.5) * np.pi / n_bands
+        az = (np.arange(n_az[b]) + 0.5) * 2 * np.pi / n_az[b]
+        out.append(np.column_stack([np.sin(colat) * np.cos(az), np.sin(colat) * np.sin(az),
+                                    np.full(az.size, np.cos(colat))]))
+    return np.vstack(out)
+
+
+def _face(u: np.ndarray) -> np.ndarray:
+    k = np.argmax(np.abs(u), axis=1)
+    pos = u[np.arange(u.shape[0]), k] > 0
+    return 2 * k + np.where(pos, 0, 1)  # 0:+x 1:-x 2:+y 3:-y 4:+z 5:-z
+
+
+def coverage(m, center=None, bin_deg: float = 20.0) -> Coverage:
+    """How much of the sphere of directions the readings ``m`` (N, 3) reach, seen from ``center``.
+
+    ``center`` (uT, 3,): the point to look from; None uses the centre of the
+    least-squares sphere through the readings (:func:`sphere_fit`), which stays near
+    the hard iron even when the readings cover one side only. The sphere is cut into
+    bands of ``bin_deg`` colatitude, each band into about ``360 sin(colatitude) /
+    bin_deg`` azimuth bins (near-equal area); the fraction of bins hit is returned with
+    the regions missed (see :class:`Coverage`).
+    """
+    a = _mag(m, min_rows=4)
+    c = sphere_fit(a)[0] if center is None else np.asarray(center, float)
+    v = a - c
+    n = np.linalg.norm(v, axis=1)
+    u = v[n > 0] / n[n > 0, None]
+    centres = _bin_centres(bin_deg)
+    hit = np.zeros(centres.shape[0], dtype=bool)
+    hit[np.unique(_bin_of(u, bin_deg))] = True
+    face = _face(centres)
+    names = list(_POLES)
+    regions = {nm: float(hit[face == i].mean()) for i, nm in enumerate(names)}
+    gaps = {nm: float(np.degrees(np.arccos(np.clip((u @ np.array(p, float)).max(), -1.0, 1.0))))
+            for nm, p in _POLES.items()}
+    missing = tuple(nm for nm in names if regions[nm] < 0.5)
+    sv = np.linalg.svd(a - a.mean(axis=0), compute_uv=False)
+    return Coverage(fraction=float(hit.mean()), n_bins=int(hit.size), bin_deg=float(bin_deg), regions=regions,
+                    pole_gap_deg=gaps, missing=missing, center=c, thickness=float(sv[-1] / sv[0]) if sv[0] else 0.0)
+
+
+def coverage_problem(cov: Coverage, method: str) -> str:
+    """Why ``cov`` is too poor for ``method`` ("minmax" or "ellipsoid"), or "" when it is good enough.
+
+    The text names the coverage, the limit (:data:`COVERAGE_LIMITS`), the regions missed
+    and what to do; :func:`check_coverage` warns or raises with it.
+    """
+    if method not in COVERAGE_LIMITS:
+        raise IMULabError(f"method must be one of {sorted(COVERAGE_LIMITS)}; got {method!r}")
+    lim = COVERAGE_LIMITS[method]
+    problems = []
+    if cov.fraction < lim["warn"]:
+        problems.append(f"below the {100 * lim['warn']:.0f}% this method needs")
+    if cov.thickness < lim.get("thickness", 0.0):
+        problems.append(f"they lie close to one plane (thickness {cov.thickness:.2f}), as in a turn about one axis, "
+                        "and many ellipsoids pass through them")
+    if "pole_gap_deg" in lim:
+        far = [f"{nm} by {g:.0f} deg" for nm, g in cov.pole_gap_deg.items() if g > lim["pole_gap_deg"]]
+        if far:
+            problems.append("min/max needs readings near all six axis directions; they miss " + ", ".join(far))
+    if not problems:
+        return ""
+    label = {"minmax": "min/max", "ellipsoid": "ellipsoid fit"}[method]
+    return (f"magnetometer calibration ({label}): the readings cover {100 * cov.fraction:.0f}% of the sphere of "
+            f"directions ({cov.bin_deg:g}-deg bins), " + "; ".join(problems)
+            + f"; regions missing: {', '.join(cov.missing) or 'none'}. Record a figure-8 sweep while turning "
+            "about the vertical so that the sensor points every way"
+            + ("" if method == "ellipsoid" else ", or use calibrate_ellipsoid"))
+
+
+def check_coverage(m, method: str, center=None, action: str = "warn", bin_deg: float = 20.0) -> Coverage:
+    """Measure :func:`coverage` and act on it when it is too poor for ``method`` ("minmax" or "ellipsoid").
+
+    ``action``: "warn" issues a :class:`CoverageWarning` below the method's ``warn``
+    limit (:data:`COVERAGE_LIMITS`; for min/max also when an axis direction is missed)
+    and raises IMULabError below its ``raise`` limit; "raise" raises in both cases;
+    "off" only measures. Returns the :class:`Coverage`.
+    """
+    if method not in COVERAGE_LIMITS:
+        raise IMULabError(f"method must be one of {sorted(COVERAGE_LIMITS)}; got {method!r}")
+    if action not in ("warn", "raise", "off"):
+        raise IMULabError(f"action must be 'warn', 'raise' or 'off'; got {action!r}")
+    cov = coverage(m, center, bin_deg)
+    msg = coverage_problem(cov, method) if action != "off" else ""
+    if not msg:
+        return cov
+    lim = COVERAGE_LIMITS[method]
+    if action == "raise" or cov.fraction < lim["raise"] or cov.thickness < lim.get("thickness", 0.0):
+        raise IMULabError(msg)
+    warnings.warn(msg, CoverageWarning, stacklevel=3)
+    return cov
+
+
+# --------------------------------------------------------------------------------------
+# Quality
+# --------------------------------------------------------------------------------------
+def magnitude_spread(m) -> float:
+    """Relative spread of the field magnitude, ``std|m| / mean|m|`` (0 means every reading has one length)."""
+    a = _mag(m, min_rows=2)
+    r = np.linalg.norm(a, axis=1)
+    if r.mean() == 0:
+        raise IMULabError("all readings are zero; the spread of |m| is undefined")
+    return float(r.std() / r.mean())
+
+
+def dip_angle(m_cal, phi, theta) -> np.ndarray:
+    """The field's dip below the horizon (rad), from calibrated readings and the known roll and pitch.
+
+    The readings are turned into the horizon frame, ``m_H = Ry(theta) Rx(phi) m_cal``
+    (z up), and ``dip = atan2(-m_Hz, sqrt(m_Hx^2 + m_Hy^2))``: positive when the field
+    points down (the northern hemisphere). A good calibration gives the same dip in
+    every attitude. ``phi``, ``theta`` (rad) of shape () or (N,).
+    """
+    a, single = vectors(m_cal, "m_cal")
+    R = Ry(np.asarray(theta, float)) @ Rx(np.asarray(phi, float))
+    mh = np.einsum("...ij,...j->...i", R, a[0] if single else a)
+    dip = np.arctan2(-mh[..., 2], np.hypot(mh[..., 0], mh[..., 1]))
+    return float(dip) if np.ndim(dip) == 0 else dip
+
+
+def dip_spread(m_cal, phi, theta) -> float:
+    """Standard deviation (rad) of :func:`dip_angle` over the readings."""
+    return float(np.std(dip_angle(m_cal, phi, theta)))
+
+
+def soft_iron_error(S_est, S_true) -> float:
+    """Relative error of a soft-iron correction, ``||S_est - S_true||_F / ||S_true||_F``."""
+    S_est, S_true = np.asarray(S_est, float), np.asarray(S_true, float)
+    return float(np.linalg.norm(S_est - S_true) / np.linalg.norm(S_true))
+
+
+# --------------------------------------------------------------------------------------
+# Quality, per stage
+# --------------------------------------------------------------------------------------
+def offset_error(h_est, h_true, field_uT: float) -> float:
+    """Hard-iron error as a fraction of the field magnitude, ``|h_est - h_true| / F``."""
+    return float(np.linalg.norm(np.asarray(h_est, float) - np.asarray(h_true, float)) / field_uT)
+
+
+def compare_methods(m, h_true, S_true, field_uT: float) -> dict:
+    """Both calibrations on the same readings, held against a known distortion (a simulation's).
+
+    ``m`` (N, 3) raw readings; ``h_true`` (3,) uT and ``S_true`` (3, 3) the correction
+    that undoes the distortion; ``field_uT`` the field magnitude. Runs min/max (scaled to
+    the field), the ellipsoid fit without and with outlier rejection, with the coverage
+    check off. Returns ``{method: {"offset": ..., "soft": ..., "spread": ..., "cal": ...}}``:
+    the offset error as a fraction of the field (:func:`offset_error`), the soft-iron
+    error (:func:`soft_iron_error`) and the spread of ``|m|`` after calibration.
+    """
+    a = _mag(m, min_rows=10)
+    cals = {
+        "min/max": calibrate_minmax(a, field_uT=field_uT, check="off"),
+        "fit, no rejection": calibrate_ellipsoid(a, field_uT, reject_outliers=False, check="off"),
+        "fit": calibrate_ellipsoid(a, field_uT, check="off"),
+    }
+    return {k: {"offset": offset_error(c.h, h_true, field_uT), "soft": soft_iron_error(c.S, S_true),
+                "spread": magnitude_spread(c.apply(a)), "cal": c} for k, c in cals.items()}
+
+
+# --------------------------------------------------------------------------------------
+# The slider experiment: add hard and soft iron to a simulated field
+# --------------------------------------------------------------------------------------
+def _great_circles(F: float, n: int = 181) -> np.ndarray:
+    """The field turned once about each sensor axis: circles in the y-z, z-x and x-y planes, (3, n, 3)."""
+    a = np.linspace(0, 2 * np.pi, n)
+    c, s, z = np.cos(a), np.sin(a), np.zeros_like(a)
+    return F * np.stack([np.column_stack([z, c, s]), np.column_stack([s, z, c]), np.column_stack([c, s, z])])
+
+
+def distortion_demo(hx: float = 20.0, hy: float = -10.0, hz: float = 0.0, scale_x: float = 1.2,
+                    scale_y: float = 0.9, shear_xy: float = 0.0, field_uT: float = 50.0) -> dict:
+    """The numbers behind the distortion sliders.
+
+    An ideal field of ``field_uT`` is turned once about each sensor axis (three circles)
+    and distorted, ``m_raw = D m + h``, with ``h = [hx, hy, hz]`` uT and
+    ``D = [[scale_x, shear_xy, 0], [shear_xy, scale_y, 0], [0, 0, 1]]``. The course's
+    min/max calibration (scaled to the field) is run on the raw readings. Returns the
+    circles (``"true"``, ``"raw"``, ``"minmax"``, each (3, n, 3), uT), ``h``, ``D``,
+    the min/max ``calibration`` and the relative spread of ``|m|`` before and after it.
+    """
+    h = np.array([hx, hy, hz], float)
+    D = np.array([[scale_x, shear_xy, 0.0], [shear_xy, scale_y, 0.0], [0.0, 0.0, 1.0]])
+    if np.linalg.eigvalsh(D).min() <= 0:
+        raise IMULabError("the soft-iron matrix must stay positive definite: lower the shear or raise the scales")
+    true = _great_circles(field_uT)
+    raw = true @ D.T + h
+    flat = raw.reshape(-1, 3)
+    cal = calibrate_minmax(flat, field_uT=field_uT, check="off")
+    fixed = (raw - cal.h) @ cal.S.T
+    return {"true": true, "raw": raw, "minmax": fixed, "h": h, "D": D, "calibration": cal,
+            "spread_raw": magnitude_spread(flat), "spread_minmax": magnitude_spread(fixed.reshape(-1, 3))}
+
+
+# --------------------------------------------------------------------------------------
+# Figures
+# --------------------------------------------------------------------------------------
+_PAIRS = ((0, 1), (1, 2), (2, 0))
+_AXES = "xyz"
+_STAGE_COLORS = ("tab:red", "tab:orange", "tab:blue", "tab:green", "tab:purple")
+_TICKS = (-100, 0, 100)
+
+
+def _ring(ax, F):
+    a = np.linspace(0, 2 * np.pi, 181)
+    ax.plot(F * np.cos(a), F * np.sin(a), "k--", lw=0.8)
+
+
+def pair_plot(stages: dict, field_uT: float | None = None, title: str = ""):
+    """The x-y, y-z and z-x pair plots of readings, one row per stage of calibration (up to five).
+
+    ``stages`` maps a label to readings (N, 3) uT. Every panel has the same scale; a
+    dashed circle of radius ``field_uT`` around the origin shows where the readings of a
+    calibrated magnetometer lie.
+    """
+    import matplotlib.pyplot as plt
+
+    if not 1 <= len(stages) <= len(_STAGE_COLORS):
+        raise IMULabError(f"pair_plot draws 1 to {len(_STAGE_COLORS)} stages; got {len(stages)}")
+    arrays = [np.asarray(m, float) for m in stages.values()]
+    lim = 1.05 * max(float(np.abs(a).max()) for a in arrays)
+    n = len(arrays)
+    fig, axs = plt.subplots(n, 3, figsize=(10.5, 3.4 * n + 0.4), squeeze=False)
+    for row, (label, m, col) in enumerate(zip(stages, arrays, _STAGE_COLORS[:n], strict=True)):
+        for ax, (i, j) in zip(axs[row], _PAIRS, strict=True):
+            ax.plot(m[:, i], m[:, j], ".", ms=1.2, color=col)
+            if field_uT:
+                _ring(ax, field_uT)
+            ax.axhline(0, color="0.7", lw=0.5)
+            ax.axvline(0, color="0.7", lw=0.5)
+            ax.set_xlim(-lim, lim)
+            ax.set_ylim(-lim, lim)
+            ax.set_aspect("equal")
+            ax.set_xlabel(f"m_{_AXES[i]} (uT)")
+            ax.set_ylabel(f"m_{_AXES[j]} (uT)")
+            ax.set_title(f"{label}: {_AXES[i]}-{_AXES[j]}", fontsize=9, color=col)
+    if title:
+        fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def sphere_view(stages: dict, field_uT: float | None = None, title: str = ""):
+    """A 3D view of readings at several stages, with a wire sphere of radius ``field_uT`` at the origin."""
+    if not 1 <= len(stages) <= len(_STAGE_COLORS):
+        raise IMULabError(f"draws 1 to {len(_STAGE_COLORS)} stages; got {len(stages)}")
+    import matplotlib.pyplot as plt
+
+    fig = plt.figure(figsize=(6.5, 6))
+    ax = fig.add_subplot(projection="3d")
+    for (label, m), col in zip(stages.items(), _STAGE_COLORS[: len(stages)], strict=True):
+        m = np.asarray(m, float)[::2]
+        ax.plot(m[:, 0], m[:, 1], m[:, 2], ".", ms=1.2, color=col, label=label)
+    if field_uT:
+        u, v = np.meshgrid(np.linspace(0, 2 * np.pi, 25), np.linspace(0, np.pi, 13))
+        ax.plot_wireframe(field_uT * np.cos(u) * np.sin(v), field_uT * np.sin(u) * np.sin(v),
+                          field_uT * np.cos(v), color="0.6", lw=0.4)
+    allm = np.vstack([np.asarray(m, float) for m in stages.values()])
+    lo, hi = allm.min(), allm.max()
+    for setlim in (ax.set_xlim, ax.set_ylim, ax.set_zlim):
+        setlim(lo, hi)
+    ax.set_box_aspect((1, 1, 1))
+    ax.set_xlabel("m_x (uT)")
+    ax.set_ylabel("m_y (uT)")
+    ax.set_zlabel("m_z (uT)")
+    ax.legend(loc="upper left", fontsize=8, markerscale=6)
+    ax.set_title(title, fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def magnitude_plot(t, stages: dict, field_uT: float | None = None, title: str = ""):
+    """The field magnitude ``|m|`` (uT) over time at several stages, and its histogram."""
+    if not 1 <= len(stages) <= len(_STAGE_COLORS):
+        raise IMULabError(f"draws 1 to {len(_STAGE_COLORS)} stages; got {len(stages)}")
+    import matplotlib.pyplot as plt
+
+    fig, (ax, axh) = plt.subplots(1, 2, figsize=(12, 3.6), width_ratios=(3, 1), sharey=True)
+    for (label, m), col in zip(stages.items(), _STAGE_COLORS[: len(stages)], strict=True):
+        r = np.linalg.norm(np.asarray(m, float), axis=1)
+        ax.plot(t, r, lw=0.7, color=col, label=f"{label}: spread {100 * r.std() / r.mean():.1f} %")
+        axh.hist(r, bins=60, orientation="horizontal", color=col, alpha=0.6)
+    if field_uT:
+        ax.axhline(field_uT, color="k", ls="--", lw=0.8)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("|m| (uT)")
+    axh.set_xlabel("readings")
+    ax.legend(fontsize=8, loc="best")
+    ax.set_title(title, fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def show_distortion(hx: float = 20.0, hy: float = -10.0, hz: float = 0.0, scale_x: float = 1.2,
+                    scale_y: float = 0.9, shear_xy: float = 0.0):
+    """Draw :func:`distortion_demo`: the three circles true (dashed), raw (red) and after min/max (blue)."""
+    import matplotlib.pyplot as plt
+
+    d = distortion_demo(hx, hy, hz, scale_x, scale_y, shear_xy)
+    F = 50.0
+    fig, axs = plt.subplots(1, 3, figsize=(11, 3.9))
+    for ax, (i, j), k in zip(axs, _PAIRS, (2, 0, 1), strict=True):  # the circle about axis k lies in the i-j plane
+        ax.plot(d["true"][k][:, i], d["true"][k][:, j], "k--", lw=0.8, label="true field")
+        ax.plot(d["raw"][k][:, i], d["raw"][k][:, j], color="tab:red", lw=1.5, label="raw")
+        ax.plot(d["minmax"][k][:, i], d["minmax"][k][:, j], color="tab:blue", lw=1.5, label="after min/max")
+        ax.plot(*d["h"][[i, j]], "+", color="tab:red", ms=10)
+        ax.set_xlim(-115, 115)
+        ax.set_ylim(-115, 115)
+        ax.set_xticks(_TICKS)  # fixed ticks and layout keep a redraw fast (no tick search, no tight_layout)
+        ax.set_yticks(_TICKS)
+        ax.set_aspect("equal")
+        ax.set_xlabel(f"m_{_AXES[i]} (uT)")
+        ax.set_ylabel(f"m_{_AXES[j]} (uT)")
+        ax.set_title(f"turn about {_AXES[k]}: {_AXES[i]}-{_AXES[j]} plane", fontsize=9)
+    axs[0].legend(fontsize=7, loc="lower left")
+    h_est = d["calibration"].h
+    fig.suptitle(f"hard iron set [{hx:.0f}, {hy:.0f}, {hz:.0f}] uT, min/max finds "
+                 f"[{h_est[0]:.1f}, {h_est[1]:.1f}, {h_est[2]:.1f}] uT; spread of |m| "
+                 f"{100 * d['spread_raw']:.1f} % raw, {100 * d['spread_minmax']:.1f} % after (field {F:g} uT)",
+                 fontsize=9)
+    fig.subplots_adjust(left=0.06, right=0.99, bottom=0.13, top=0.86, wspace=0.3)
+    return fig
+
+
+def distortion_explorer():
+    """Sliders for hard iron (three axes) and soft iron (two scales and a shear), drawing :func:`show_distortion`."""
+    from .widgets import explorer, slider
+
+    return explorer(
+        show_distortion,
+        hx=slider(20.0, -60.0, 60.0, 1.0, "hard iron h_x", "uT"),
+        hy=slider(-10.0, -60.0, 60.0, 1.0, "hard iron h_y", "uT"),
+        hz=slider(0.0, -60.0, 60.0, 1.0, "hard iron h_z", "uT"),
+        scale_x=slider(1.2, 0.6, 1.4, 0.02, "soft iron: scale x"),
+        scale_y=slider(0.9, 0.6, 1.4, 0.02, "soft iron: scale y"),
+        shear_xy=slider(0.0, -0.3, 0.3, 0.02, "soft iron: shear x-y"),
+    )

@@ -1,0 +1,265 @@
+import warnings
+
+import numpy as np
+import pytest
+from scipy.optimize import least_squares
+
+import imu_lab
+from imu_lab import IMULabError
+from imu_lab import magnetometer as mg
+from imu_lab.rotations import euler_to_matrix, quat_to_euler
+from imu_lab.simulate import BERLIN, ICM20948, hold_indices, sphere_coverage
+
+SPEC = ICM20948.mag  # the distortion the course recording was made with (simulate_course defaults)
+F = BERLIN.total_uT
+S_TRUE = np.linalg.inv(SPEC.S)  # the correction that undoes it: m_cal = S (m_raw - h)
+
+
+def fibonacci_sphere(n, radius=1.0):
+    k = np.arange(n) + 0.5
+    z = 1 - 2 * k / n
+    a = np.pi * (1 + 5**0.5) * k
+    r = np.sqrt(1 - z * z)
+    return radius * np.column_stack([r * np.cos(a), r * np.sin(a), z])
+
+
+@pytest.fixture(scope="module")
+def rec():
+    return imu_lab.course_recording()
+
+
+@pytest.fixture(scope="module")
+def sweep(rec):
+    """The figure-8 calibration sweep: (segment, distinct indices, distinct raw readings)."""
+    f8 = rec.segment("figure8")
+    idx, _, m = mg.distinct_samples(f8)
+    return f8, idx, m
+
+
+@pytest.fixture(scope="module")
+def hemisphere(sweep):
+    """The sweep's readings whose true body field points to +z only: one half of the sphere."""
+    f8, idx, m = sweep
+    return m[f8.extras["true_mag"][idx, 2] > 0]
+
+
+# --- the data -------------------------------------------------------------------------
+@pytest.mark.parametrize("fs, rate", [(200.0, 100.0), (250.0, 100.0), (100.0, 100.0), (400.0, 30.0)])
+def test_distinct_indices_are_the_simulators_read_instants(fs, rate):
+    n = 1000
+    t = np.arange(n) / fs
+    np.testing.assert_array_equal(mg.distinct_indices(t, rate), np.unique(hold_indices(n, fs, rate)))
+
+
+def test_recording_holds_each_reading_twice_and_distinct_samples_drop_the_copies(sweep):
+    f8, idx, m = sweep
+    assert f8.mag_rate == 100.0 and len(f8.t) == 8001
+    assert len(idx) == 4001
+    held = np.setdiff1d(np.arange(len(f8.t)), idx)
+    np.testing.assert_array_equal(f8.mag[held], f8.mag[held - 1])  # the copies repeat the reading before
+    # a few true readings repeat the one before (quantised to 0.15 uT), so the read instants come from the
+    # clock, not from spotting changes: 3 of 4000 here
+    same = np.all(np.diff(m, axis=0) == 0, axis=1)
+    assert 0 < same.sum() < 10
+
+
+def test_recording_is_the_simulators_distortion_of_the_true_field(sweep):
+    f8, idx, m = sweep
+    resid = m - (f8.extras["true_mag"][idx] @ SPEC.S.T + SPEC.h)
+    # what is left is the sensor noise (0.4 uT) and the 0.15 uT quantisation
+    assert 0.35 < resid.std() < 0.45
+    assert abs(resid.mean()) < 0.05
+
+
+# --- the ellipsoid fit ----------------------------------------------------------------
+def test_ellipsoid_fit_is_exact_on_a_noise_free_ellipsoid():
+    R = euler_to_matrix(0.4, -0.7, 1.1)
+    D = R @ np.diag([1.35, 0.9, 1.1]) @ R.T  # symmetric, axes 1.5 : 1 apart, turned
+    h = np.array([-31.0, 12.5, 44.0])
+    m = mg.distort(fibonacci_sphere(400, F), h, D)
+    cal = mg.calibrate_ellipsoid(m, field_uT=F)
+    np.testing.assert_allclose(cal.h, h, atol=1e-8)
+    np.testing.assert_allclose(cal.S, np.linalg.inv(D), atol=1e-10)
+    np.testing.assert_allclose(np.linalg.norm(cal.apply(m), axis=1), F, rtol=1e-10)
+    # with no stated field the scale is the radius of the sphere of equal volume
+    free = mg.calibrate_ellipsoid(m)
+    np.testing.assert_allclose(free.S, np.linalg.det(D) ** (1 / 3) * np.linalg.inv(D), rtol=1e-9)
+
+
+def test_ellipsoid_fit_agrees_with_a_geometric_least_squares_fit(sweep):
+    _, _, m = sweep
+    cal = mg.calibrate_ellipsoid(m, field_uT=F)
+
+    def residual(p):
+        S = np.array([[p[3], p[4], p[5]], [p[4], p[6], p[7]], [p[5], p[7], p[8]]])
+        return np.linalg.norm((m - p[:3]) @ S.T, axis=1) - F
+
+    p0 = np.r_[m.mean(axis=0), 1, 0, 0, 1, 0, 1]
+    sol = least_squares(residual, p0)
+    S_geo = np.array([[sol.x[3], sol.x[4], sol.x[5]], [sol.x[4], sol.x[6], sol.x[7]], [sol.x[5], sol.x[7], sol.x[8]]])
+    assert np.linalg.norm(cal.h - sol.x[:3]) < 0.05  # uT
+    assert mg.soft_iron_error(cal.S, S_geo) < 2e-3
+
+
+def test_ellipsoid_fit_recovers_the_course_distortion(sweep):
+    _, _, m = sweep
+    cal = mg.calibrate_ellipsoid(m, field_uT=F)
+    assert mg.offset_error(cal.h, SPEC.h, F) < 0.01
+    assert mg.soft_iron_error(cal.S, S_TRUE) < 0.02
+    assert cal.n_rejected == 0 and cal.n_samples == 4001
+    # after calibration |m| varies only by the noise, 0.4 uT of 50 (0.8 %); raw it varies by tens of percent
+    assert mg.magnitude_spread(cal.apply(m)) < 0.012
+    assert mg.magnitude_spread(m) > 0.2
+
+
+def test_dip_angle_is_constant_after_calibration(sweep):
+    f8, idx, m = sweep
+    phi, theta, _ = quat_to_euler(f8.ref_quat[idx])
+    cal = mg.calibrate_ellipsoid(m, field_uT=F)
+    dip = mg.dip_angle(cal.apply(m), phi, theta)
+    assert np.degrees(dip.mean()) == pytest.approx(BERLIN.dip_deg, abs=0.2)
+    assert np.degrees(mg.dip_spread(cal.apply(m), phi, theta)) < 1.0
+    hard_only = mg.apply_calibration(m, mg.Calibration(h=SPEC.h, S=np.eye(3), method="true h only"))
+    assert np.degrees(mg.dip_spread(hard_only, phi, theta)) > 2.0
+    assert np.degrees(mg.dip_spread(m, phi, theta)) > 20.0
+
+
+# --- min/max ----------------------------------------------------------------------------
+def test_minmax_recovers_the_offset_with_good_coverage(sweep):
+    _, _, m = sweep
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", mg.CoverageWarning)  # the sweep misses +y by 29 deg: min/max warns
+        cal = mg.calibrate_minmax(m, field_uT=F)
+    assert mg.offset_error(cal.h, SPEC.h, F) < 0.05
+    # on readings that reach all six axis directions it does better still
+    rng = np.random.default_rng(5)
+    full = mg.distort(fibonacci_sphere(4000, F), SPEC.h, SPEC.S) + rng.normal(0, SPEC.noise_std, (4000, 3))
+    assert mg.offset_error(mg.calibrate_minmax(full).h, SPEC.h, F) < 0.02
+
+
+def test_course_soft_iron_formula_on_an_axis_aligned_ellipsoid():
+    semi = np.array([40.0, 50.0, 60.0])
+    h = np.array([5.0, -7.0, 9.0])
+    m = mg.distort(fibonacci_sphere(2000), h, np.diag(semi))
+    np.testing.assert_allclose(mg.hard_iron_minmax(m), h, atol=0.05)
+    cal = mg.calibrate_minmax(m, check="off")
+    peak = np.abs(m - cal.h).max(axis=0)
+    r = np.sqrt(np.sum(peak**2))
+    np.testing.assert_allclose(np.diag(cal.S), r / peak)
+    assert r == pytest.approx(np.sqrt(np.sum(semi**2)), rel=1e-3)
+    # the course's r makes the sphere about sqrt(3) times the field; field_uT scales it to the field
+    np.testing.assert_allclose(np.linalg.norm(cal.apply(m), axis=1), r, rtol=2e-3)
+    scaled = mg.calibrate_minmax(m, field_uT=F, check="off")
+    np.testing.assert_allclose(np.linalg.norm(scaled.apply(m), axis=1), F, rtol=2e-3)
+
+
+def test_minmax_cannot_undo_a_turned_soft_iron_but_the_fit_can(sweep):
+    _, _, m = sweep
+    mm = mg.calibrate_minmax(m, field_uT=F, check="off")
+    el = mg.calibrate_ellipsoid(m, field_uT=F)
+    assert mg.soft_iron_error(mm.S, S_TRUE) > 0.03  # the off-diagonal terms are out of its reach
+    assert mg.magnitude_spread(mm.apply(m)) > 3 * mg.magnitude_spread(el.apply(m))
+
+
+def test_one_outlier_ruins_minmax_but_not_the_fit(sweep):
+    _, _, m = sweep
+    bad = m.copy()
+    bad[1234] = SPEC.h + [150.0, 0.0, 0.0]  # one glitch, 150 uT off on x
+    mm = mg.calibrate_minmax(bad, field_uT=F, check="off")
+    assert mg.offset_error(mm.h, SPEC.h, F) > 0.5
+    el = mg.calibrate_ellipsoid(bad, field_uT=F)
+    assert el.n_rejected == 1
+    assert mg.offset_error(el.h, SPEC.h, F) < 0.01
+    assert mg.soft_iron_error(el.S, S_TRUE) < 0.02
+    plain = mg.calibrate_ellipsoid(bad, field_uT=F, reject_outliers=False)
+    assert mg.soft_iron_error(plain.S, S_TRUE) > 3 * mg.soft_iron_error(el.S, S_TRUE)
+
+
+def test_poor_coverage_ruins_minmax_more_than_the_fit(hemisphere):
+    with pytest.warns(mg.CoverageWarning, match=r"cover 49% .*-z by 90 deg"):
+        mm = mg.calibrate_minmax(hemisphere, field_uT=F)
+    assert mg.offset_error(mm.h, SPEC.h, F) > 0.3
+    el = mg.calibrate_ellipsoid(hemisphere, field_uT=F)  # 49 % is enough for a fit: no warning
+    assert mg.offset_error(el.h, SPEC.h, F) < 0.02
+    assert mg.soft_iron_error(el.S, S_TRUE) < 0.02
+
+
+# --- coverage -----------------------------------------------------------------------------
+def test_coverage_of_the_full_sphere_and_of_one_hemisphere():
+    full = mg.coverage(fibonacci_sphere(5000, F) + SPEC.h)
+    assert full.fraction == 1.0 and full.missing == ()
+    np.testing.assert_allclose(full.center, SPEC.h, atol=1e-9)
+    assert max(full.pole_gap_deg.values()) < 2.0
+    u = fibonacci_sphere(5000, F)
+    half = mg.coverage(u[u[:, 2] > 0] + SPEC.h)
+    assert 0.5 < half.fraction < 0.6  # the equator's band of bins is half in
+    assert half.regions["+z"] == 1.0 and half.regions["-z"] == 0.0
+    assert "-z" in half.missing and "+z" not in half.missing
+    assert half.pole_gap_deg["-z"] > 89.0
+    np.testing.assert_allclose(half.center, SPEC.h, atol=1e-6)  # the sphere fit finds the centre from one side
+
+
+def test_coverage_agrees_with_the_simulators_binning(sweep):
+    f8, idx, m = sweep
+    true_dirs = f8.extras["true_mag"][idx]
+    assert mg.coverage(true_dirs, center=np.zeros(3)).fraction == pytest.approx(sphere_coverage(true_dirs))
+    assert mg.coverage(m).fraction == pytest.approx(0.91, abs=0.01)
+
+
+def test_coverage_check_warns_raises_or_stays_quiet(hemisphere):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        mg.check_coverage(hemisphere, "ellipsoid")  # good enough for a fit
+        mg.check_coverage(hemisphere, "minmax", action="off")
+    with pytest.raises(IMULabError, match="min/max"):
+        mg.check_coverage(hemisphere, "minmax", action="raise")
+    assert mg.coverage_problem(mg.coverage(fibonacci_sphere(5000)), "minmax") == ""
+
+
+def test_a_level_turn_is_too_little_for_either_method(rec):
+    # a level turn: the readings draw one circle, on one plane
+    _, _, ring = mg.distinct_samples(rec.between(69.0, 78.0))
+    cov = mg.coverage(ring)
+    assert cov.fraction < 0.2 and cov.thickness < 0.05
+    with pytest.raises(IMULabError, match=r"cover 17% .*close to one plane"):
+        mg.calibrate_ellipsoid(ring, field_uT=F)
+    with pytest.warns(mg.CoverageWarning, match="min/max needs readings near all six axis directions"):
+        mg.calibrate_minmax(ring)
+
+
+def test_a_circle_of_readings_is_refused_by_the_fit():
+    a = np.linspace(0, 2 * np.pi, 300, endpoint=False)
+    ring = np.column_stack([18.7 * np.cos(a), 18.7 * np.sin(a), np.full(a.size, -46.4)]) + SPEC.h
+    with pytest.raises(IMULabError, match="close to one plane"):
+        mg.calibrate_ellipsoid(ring, field_uT=F)
+
+
+# --- input and helpers ----------------------------------------------------------------------
+def test_bad_input_is_refused_with_a_hint():
+    with pytest.raises(IMULabError, match="transposed"):
+        mg.hard_iron_minmax(np.zeros((3, 50)))
+    m = fibonacci_sphere(100)
+    m[7, 1] = np.nan
+    with pytest.raises(IMULabError, match="NaN"):
+        mg.calibrate_ellipsoid(m)
+    with pytest.raises(IMULabError, match="at least 10"):
+        mg.fit_ellipsoid(fibonacci_sphere(9))
+    with pytest.raises(IMULabError, match="action"):
+        mg.check_coverage(fibonacci_sphere(100), "minmax", action="loud")
+
+
+def test_apply_undoes_distort():
+    D = np.array([[1.1, 0.05, 0.0], [0.05, 0.95, -0.02], [0.0, -0.02, 1.0]])
+    h = np.array([1.0, 2.0, 3.0])
+    m = fibonacci_sphere(50, F)
+    cal = mg.Calibration(h=h, S=np.linalg.inv(D), method="exact")
+    np.testing.assert_allclose(cal.apply(mg.distort(m, h, D)), m, atol=1e-12)
+    np.testing.assert_allclose(mg.apply_calibration(mg.distort(m[0], h, D), cal), m[0], atol=1e-12)
+
+
+def test_distortion_demo_defaults():
+    d = mg.distortion_demo()
+    np.testing.assert_allclose(d["calibration"].h, d["h"], atol=1e-9)  # no shear: the circles reach every pole
+    assert d["spread_minmax"] < 1e-3 < d["spread_raw"]
+    sheared = mg.distortion_demo(shear_xy=0.2)
+    assert sheared["spread_minmax"] > 0.05  # per-axis scaling cannot undo a shear
