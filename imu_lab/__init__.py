@@ -7,8 +7,10 @@ One small module per estimator step; read any of them from a notebook with
 
 from pathlib import Path
 
-from . import conventions, heading, magnetometer, rotations, selfcheck, simulate, tilt
+from . import conventions, datasets, heading, loaders, magnetometer, rotations, selfcheck, simulate, tilt
 from .conventions import G, deg, rad, wrap_angle
+from .datasets import load_broad
+from .loaders import load_csv, load_mat, load_phyphox
 from .recording import Recording, load_recording
 from .selfcheck import check, check_function
 from .tilt import course_form_error, gravity_in_body, tilt_course, tilt_exact
@@ -31,6 +33,12 @@ def course_recording() -> Recording:
     return load_recording(COURSE_RECORDING)
 
 __all__ = [
+    "datasets",
+    "load_broad",
+    "load_csv",
+    "load_mat",
+    "load_phyphox",
+    "loaders",
     "DATA_DIR",
     "G",
     "IMULabError",
