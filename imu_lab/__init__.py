@@ -7,7 +7,7 @@ One small module per estimator step; read any of them from a notebook with
 
 from pathlib import Path
 
-from . import conventions, datasets, heading, loaders, magnetometer, rotations, selfcheck, simulate, tilt
+from . import conventions, datasets, gyro, heading, loaders, magnetometer, noise, rotations, selfcheck, simulate, tilt
 from .conventions import G, deg, rad, wrap_angle
 from .datasets import load_broad
 from .loaders import load_csv, load_mat, load_phyphox
@@ -50,9 +50,11 @@ __all__ = [
     "course_form_error",
     "deg",
     "gravity_in_body",
+    "gyro",
     "heading",
     "load_recording",
     "magnetometer",
+    "noise",
     "rad",
     "rotations",
     "selfcheck",

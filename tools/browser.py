@@ -137,18 +137,21 @@ def run_notebook(ctx, base: str, token: str, name: str, screenshot: Path | None 
     page = ctx.new_page()
     try:
         t0 = time.perf_counter()
-        page.goto(f"{base}/lab/tree/notebooks/{name}?token={token}")
+        # reset: start from an empty workspace, so no earlier notebook's tab is restored
+        page.goto(f"{base}/lab/tree/notebooks/{name}?token={token}&reset")
+        page.wait_for_selector(f".lm-TabBar-tab.lm-mod-current:has-text('{name}')", timeout=90_000)
         page.wait_for_function(IDLE_JS, timeout=90_000, polling=200)
         page.click("li.lm-MenuBar-item:has-text('Run')")
         page.click(".lm-Menu-item:has-text('Run All Cells')")
         time.sleep(0.5)  # let the first cells be queued
         page.wait_for_function(IDLE_JS, timeout=120_000, polling=200)
         run_s = time.perf_counter() - t0
-        errors = page.locator(
+        panel = page.locator(".jp-NotebookPanel:not(.lm-mod-hidden)")
+        errors = panel.locator(
             ".jp-OutputArea-output[data-mime-type='application/vnd.jupyter.stderr']"
         ).all_inner_texts()
         sliders = []
-        handles = page.locator(".widget-interact .widget-slider .noUi-handle")
+        handles = panel.locator(".widget-interact .widget-slider .noUi-handle")
         for i in range(handles.count()):
             handle = handles.nth(i)
             handle.scroll_into_view_if_needed()

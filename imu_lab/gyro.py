@@ -1,0 +1,613 @@
+"""The gyroscope: body rates, angles by integration, drift, and the bias (lesson 02).
+
+Sensor model (per axis, rad/s)::
+
+    y(t) = omega(t) + b + n(t)
+
+``omega`` the true body rate, ``b`` a bias (nearly constant), ``n`` white noise of
+density ``N`` (rad/s/sqrt(Hz)). Sampled at ``fs``, the white noise has a per-sample
+standard deviation ``N sqrt(fs)``; averaged over ``tau`` seconds it falls to
+``N / sqrt(tau)`` (the Allan-deviation convention, :mod:`imu_lab.noise`; the
+simulator uses the same one).
+
+Body rates and Euler-angle rates
+--------------------------------
+The gyro measures body rates ``(p, q, r)`` about the body axes, not the rates of
+roll, pitch and yaw. For ``R = Rz(psi) Ry(theta) Rx(phi)`` (see
+:mod:`imu_lab.conventions`)::
+
+    phi_dot   = p + (q sin phi + r cos phi) tan theta
+    theta_dot =      q cos phi - r sin phi
+    psi_dot   =     (q sin phi + r cos phi) / cos theta
+
+At level (``phi = theta = 0``) the two agree; at tilt they do not, and at
+``theta = +/-90 deg`` (gimbal lock) the Euler rates are undefined.
+
+Angle by integration
+--------------------
+``theta(t) = theta_0 + integral_0^t omega dt``, on samples ``t_k``:
+
+* rectangle (forward Euler):  ``theta_{k+1} = theta_k + omega_k (t_{k+1} - t_k)``
+* trapezoid:                  ``theta_{k+1} = theta_k + (omega_k + omega_{k+1}) / 2 (t_{k+1} - t_k)``
+
+The trapezoid is exact for a rate that changes linearly between samples; the
+rectangle lags by ``omega_dot dt / 2`` per unit time.
+
+In 3D the attitude quaternion (body -> world, ``[w, x, y, z]``) follows
+``q_dot = 1/2 q * [0, omega]``; over one step with the rate held constant::
+
+    q_{k+1} = q_k * exp(1/2 omega dt_k),   exp(1/2 v) = [cos(|v|/2), sin(|v|/2) v / |v|]
+
+with ``omega = omega_k`` (rectangle) or ``(omega_k + omega_{k+1}) / 2`` (trapezoid).
+The increments are multiplied on the right because ``omega`` is in the body frame.
+
+Drift
+-----
+Integrating ``y`` instead of ``omega`` adds an angle error
+
+    e(t) = b t + integral_0^t n dt,
+
+a bias grows **linearly**, ``b t``; white noise grows as an **angle random walk**
+with standard deviation ``N sqrt(t)``. Together (rms over many runs)
+``sqrt((b t)^2 + N^2 t)``; the bias term wins after ``t* = (N / b)^2``.
+
+Bias from a stationary segment
+------------------------------
+At rest ``omega = 0``, so the mean reading is the bias, known to within the
+standard error ``std / sqrt(n) = N / sqrt(T)`` for a segment of ``T`` seconds of
+white noise. Stationary samples are found by thresholds on the (smoothed) rate
+magnitude and on ``| |a| - g |``, kept only in runs of a minimum duration.
+
+Units: rad/s, rad, s, m/s^2. Arrays of samples are (N,) or (N, 3), one row per sample.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import matplotlib.pyplot as plt
+import numpy as np
+from scipy.integrate import cumulative_trapezoid
+from scipy.ndimage import uniform_filter1d
+
+from .conventions import G
+from .rotations import quat_angle, quat_to_euler
+from .validate import IMULabError, finite, vectors
+
+_DPS = np.pi / 180.0
+_METHODS = ("rectangle", "trapezoid")
+
+
+# --------------------------------------------------------------------------------------
+# Input checks
+# --------------------------------------------------------------------------------------
+def _gyr(gyr, name: str = "gyr") -> tuple[np.ndarray, bool]:
+    w, single = vectors(gyr, name)
+    finite(w, name)
+    return w, single
+
+
+def _times(t, n: int) -> np.ndarray:
+    t = np.asarray(t, dtype=float)
+    if t.ndim != 1 or t.size != n:
+        raise IMULabError(f"t must be a 1-D array of {n} sample times (s), one per row of the rates; got {t.shape}")
+    finite(t, "t")
+    if n > 1 and np.any(np.diff(t) <= 0):
+        raise IMULabError("t must be strictly increasing; sort the samples and drop duplicate time stamps")
+    return t
+
+
+def _method(method: str) -> str:
+    if method not in _METHODS:
+        raise IMULabError(f"method must be 'rectangle' or 'trapezoid'; got {method!r}")
+    return method
+
+
+# --------------------------------------------------------------------------------------
+# Rates
+# --------------------------------------------------------------------------------------
+def rates(gyr, bias=None) -> np.ndarray:
+    """The rate estimate straight from the gyro: ``omega = y - b`` (rad/s), shape of ``gyr``.
+
+    The gyro measures rate directly, so the estimate is the reading itself, less a
+    known bias (3 values, rad/s) if one is given. (Lesson 03 adds a low-pass filter.)
+    """
+    w, single = _gyr(gyr)
+    if bias is not None:
+        w = w - _bias3(bias)
+    return w[0] if single else w
+
+
+def _bias3(bias) -> np.ndarray:
+    b = np.asarray(bias, dtype=float)
+    if b.shape not in ((), (3,)):
+        raise IMULabError(f"bias must be one number or 3 values (rad/s, x y z); got shape {b.shape}")
+    return finite(np.broadcast_to(b, (3,)), "bias")
+
+
+def euler_rate_matrix(phi, theta) -> np.ndarray:
+    """The matrix ``W`` with ``[phi_dot, theta_dot, psi_dot] = W [p, q, r]`` (Z-Y-X), shape (..., 3, 3).
+
+    ``W = [[1, sin phi tan theta, cos phi tan theta], [0, cos phi, -sin phi],
+    [0, sin phi / cos theta, cos phi / cos theta]]``. Refuses |theta| within 1e-9 rad
+    of 90 deg, where yaw and roll rates are undefined (gimbal lock).
+    """
+    phi, theta = np.broadcast_arrays(np.asarray(phi, float), np.asarray(theta, float))
+    ct = np.cos(theta)
+    if np.any(np.abs(ct) < 1e-9):
+        raise IMULabError(
+            "pitch theta is at +/-90 deg (gimbal lock) in "
+            f"{int(np.sum(np.abs(ct) < 1e-9))} sample(s): Euler-angle rates are undefined there; "
+            "integrate quaternions instead (integrate_quat)"
+        )
+    sf, cf, tt = np.sin(phi), np.cos(phi), np.tan(theta)
+    o, z = np.ones_like(phi), np.zeros_like(phi)
+    rows = [o, sf * tt, cf * tt, z, cf, -sf, z, sf / ct, cf / ct]
+    return np.stack(rows, axis=-1).reshape(phi.shape + (3, 3))
+
+
+def euler_rates(phi, theta, gyr) -> np.ndarray:
+    """Roll, pitch and yaw rates ``[phi_dot, theta_dot, psi_dot]`` (rad/s) from body rates.
+
+    ``phi``, ``theta`` (rad) are the attitude at each sample, shape () or (N,);
+    ``gyr`` the body rates ``[p, q, r]`` (rad/s), (3,) or (N, 3). Returns the shape of ``gyr``.
+    See the module docstring for the equations.
+    """
+    w, single = _gyr(gyr)
+    W = euler_rate_matrix(phi, theta)
+    out = np.einsum("...ij,...j->...i", W, w)
+    return out[0] if single and out.ndim == 2 else out
+
+
+def body_rates(phi, theta, euler_dot) -> np.ndarray:
+    """Body rates ``[p, q, r]`` (rad/s) from Euler-angle rates (the inverse of :func:`euler_rates`)::
+
+        p = phi_dot - psi_dot sin theta
+        q = theta_dot cos phi + psi_dot sin phi cos theta
+        r = -theta_dot sin phi + psi_dot cos phi cos theta
+    """
+    e, single = _gyr(euler_dot, "euler_dot")
+    phi, theta = np.broadcast_arrays(np.asarray(phi, float), np.asarray(theta, float))
+    sf, cf, st, ct = np.sin(phi), np.cos(phi), np.sin(theta), np.cos(theta)
+    fd, td, pd = e[..., 0], e[..., 1], e[..., 2]
+    out = np.stack([fd - pd * st, td * cf + pd * sf * ct, -td * sf + pd * cf * ct], axis=-1)
+    return out[0] if single and out.ndim == 2 else out
+
+
+# --------------------------------------------------------------------------------------
+# Integration
+# --------------------------------------------------------------------------------------
+def integrate(rate, t, angle0=0.0, method: str = "trapezoid") -> np.ndarray:
+    """Angle (rad) by integrating a rate (rad/s): ``theta_k = theta_0 + sum of steps``.
+
+    ``rate`` is (N,) or (N, k) (each column integrated on its own), ``t`` the N sample
+    times (s, need not be evenly spaced), ``angle0`` the angle at ``t[0]``. ``method``
+    is ``"rectangle"`` (forward Euler, ``omega_k dt_k``) or ``"trapezoid"``
+    (``(omega_k + omega_{k+1}) dt_k / 2``, via scipy's ``cumulative_trapezoid``).
+    Returns an array of the shape of ``rate``; its first row is ``angle0``.
+    """
+    w = np.asarray(rate, dtype=float)
+    if w.ndim not in (1, 2):
+        raise IMULabError(f"rate must have shape (N,) or (N, k); got {w.shape}")
+    finite(w, "rate")
+    t = _times(t, w.shape[0])
+    if _method(method) == "trapezoid":
+        steps = cumulative_trapezoid(w, t, axis=0, initial=0.0)
+    else:
+        dt = np.diff(t).reshape((-1,) + (1,) * (w.ndim - 1))
+        steps = np.concatenate([np.zeros((1,) + w.shape[1:]), np.cumsum(w[:-1] * dt, axis=0)])
+    return np.asarray(angle0, dtype=float) + steps
+
+
+def _qmul(a1, a2, b1, b2):
+    """Hamilton product of quaternions held as complex pairs, ``q = z1 + z2 j``.
+
+    With ``z1 = w + x i`` and ``z2 = y + z i`` (so ``q = w + x i + y j + z k``) and
+    ``j c = conj(c) j``, the product ``(a1 + a2 j)(b1 + b2 j)`` is::
+
+        (a1 b1 - a2 conj(b2)) + (a1 b2 + a2 conj(b1)) j
+
+    four complex products instead of sixteen real ones, which numpy does faster.
+    """
+    return a1 * b1 - a2 * np.conj(b2), a1 * b2 + a2 * np.conj(b1)
+
+
+def _prefix_product(z1: np.ndarray, z2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """All running products ``P_k = q_0 * q_1 * ... * q_k`` of n quaternions (complex pairs, see :func:`_qmul`).
+
+    A product of quaternions cannot be summed like angles, but it is associative, so
+    pairs can be multiplied first: ``e_i = q_{2i} q_{2i+1}``, the running products of
+    the ``e`` are the odd ``P``, and one more product each gives the even ones. That is
+    about ``2 n`` vectorised products in ``log2(n)`` rounds instead of ``n`` Python steps.
+    """
+    n = z1.size
+    if n == 1:
+        return z1.copy(), z2.copy()
+    h = n // 2
+    o1, o2 = _prefix_product(*_qmul(z1[0 : 2 * h : 2], z2[0 : 2 * h : 2], z1[1 : 2 * h : 2], z2[1 : 2 * h : 2]))
+    p1, p2 = np.empty_like(z1), np.empty_like(z2)
+    p1[0], p2[0] = z1[0], z2[0]
+    p1[1 : 2 * h : 2], p2[1 : 2 * h : 2] = o1, o2  # P_1, P_3, ...
+    n_even = (n - 1) // 2  # P_2, P_4, ... = P_1 q_2, P_3 q_4, ...
+    if n_even:
+        p1[2::2], p2[2::2] = _qmul(o1[:n_even], o2[:n_even], z1[2::2], z2[2::2])
+    return p1, p2
+
+
+# Taylor coefficients of cos(h) and sin(h) / h in powers of u = h^2: (-1)^j / (2j)! and (-1)^j / (2j + 1)!
+_COS = tuple((-1) ** j / math.factorial(2 * j) for j in range(7))
+_SINC = tuple((-1) ** j / math.factorial(2 * j + 1) for j in range(7))
+
+
+def _half_angle(angle2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``cos(a/2)`` and ``sin(a/2) / a`` from the squared angle ``a^2`` of one step (rad^2).
+
+    One step turns by a small angle (|omega| dt is 0.01 rad at 115 deg/s and 200 Hz),
+    where seven terms of the Taylor series are exact to rounding for ``a/2 <= 0.25 rad``
+    and cost less than np.cos and np.sin; the few larger steps use the functions.
+    """
+    u = 0.25 * angle2
+    c = np.full_like(u, _COS[-1])
+    k = np.full_like(u, _SINC[-1])
+    for cc, ks in zip(_COS[-2::-1], _SINC[-2::-1], strict=True):  # Horner
+        c *= u
+        c += cc
+        k *= u
+        k += ks
+    k *= 0.5
+    big = np.flatnonzero(u > 0.0625)
+    if big.size:
+        a = np.sqrt(angle2[big])
+        c[big] = np.cos(0.5 * a)
+        k[big] = np.sin(0.5 * a) / a
+    return c, k
+
+
+def _increments(w: np.ndarray, t: np.ndarray, method: str) -> tuple[np.ndarray, np.ndarray]:
+    """The N-1 step quaternions ``exp(1/2 omega dt_k)`` as complex pairs ``(w + x i, y + z i)``."""
+    dt = np.diff(t)
+    if method == "trapezoid":
+        v = (w[:-1] + w[1:]) * (0.5 * dt)[:, None]
+    else:
+        v = w[:-1] * dt[:, None]
+    c, k = _half_angle(np.einsum("ij,ij->i", v, v))
+    z1 = np.empty(c.size, dtype=complex)
+    z2 = np.empty(c.size, dtype=complex)
+    z1.real = c
+    z1.imag = k * v[:, 0]
+    z2.real = k * v[:, 1]
+    z2.imag = k * v[:, 2]
+    return z1, z2
+
+
+def integrate_quat(gyr, t, q0=(1.0, 0.0, 0.0, 0.0), method: str = "trapezoid") -> np.ndarray:
+    """Attitude quaternions (N, 4) from body rates (N, 3, rad/s) at times ``t`` (s).
+
+    ``q_{k+1} = q_k * exp(1/2 omega dt_k)`` starting from ``q0`` ([w, x, y, z], body ->
+    world, the attitude at ``t[0]``); ``omega`` is the rate at the start of each step
+    (``"rectangle"``) or the mean of its two ends (``"trapezoid"``). Exact when the rate
+    is constant over each step, so for any constant body rate. The running product is
+    formed pairwise (:func:`_prefix_product`): 10^6 samples take tens of milliseconds.
+    """
+    w, _ = _gyr(gyr)
+    t = _times(t, w.shape[0])
+    q0 = np.asarray(q0, dtype=float)
+    if q0.shape != (4,) or not np.all(np.isfinite(q0)) or np.linalg.norm(q0) == 0:
+        raise IMULabError(f"q0 must be one quaternion [w, x, y, z] (4 finite values, not all 0); got {q0!r}")
+    q0 = q0 / np.linalg.norm(q0)
+    out = np.empty((w.shape[0], 2), dtype=complex)  # viewed as (N, 4) floats [w, x, y, z] below
+    out[0] = q0[0] + 1j * q0[1], q0[2] + 1j * q0[3]
+    if w.shape[0] > 1:
+        z1, z2 = _increments(w, t, _method(method))
+        z1[:1], z2[:1] = _qmul(out[0, :1], out[0, 1:], z1[:1], z2[:1])  # q0 * e_0, then * e_1 * ...
+        out[1:, 0], out[1:, 1] = _prefix_product(z1, z2)
+    return out.view(float)
+
+
+# --------------------------------------------------------------------------------------
+# Drift prediction
+# --------------------------------------------------------------------------------------
+def bias_drift(t, bias) -> np.ndarray:
+    """Angle error (rad) of a constant bias ``b`` (rad/s) after ``t`` seconds: ``b t``."""
+    return np.asarray(bias, dtype=float) * np.asarray(t, dtype=float)
+
+
+def random_walk_drift(t, noise_density) -> np.ndarray:
+    """Standard deviation (rad) of the angle random walk of white rate noise: ``N sqrt(t)``.
+
+    ``noise_density`` N in rad/s/sqrt(Hz) (= rad/sqrt(s)); ``t`` in s, >= 0.
+    """
+    t = np.asarray(t, dtype=float)
+    if np.any(t < 0):
+        raise IMULabError("random_walk_drift: times must be >= 0 (s since the integration started)")
+    return float(noise_density) * np.sqrt(t)
+
+
+def total_drift(t, bias, noise_density) -> np.ndarray:
+    """Rms angle error (rad) over many runs: ``sqrt((b t)^2 + N^2 t)``."""
+    return np.hypot(bias_drift(t, bias), random_walk_drift(t, noise_density))
+
+
+def crossover_time(bias, noise_density) -> float:
+    """The time (s) after which the bias term outgrows the random walk: ``t* = (N / b)^2``."""
+    if bias == 0:
+        return float("inf")
+    return float((noise_density / bias) ** 2)
+
+
+def drift_demo(
+    bias: float, noise_density: float, duration: float = 60.0, fs: float = 100.0, n_runs: int = 200, seed: int = 0
+) -> dict:
+    """Integrate a gyro at rest (``y = b + n``) ``n_runs`` times and hold the errors against the prediction.
+
+    The rate is ``bias`` (rad/s) plus white noise of density ``noise_density``
+    (rad/s/sqrt(Hz), per-sample std ``N sqrt(fs)``); each run is integrated from 0 by the
+    rectangle rule. Returns a dict of arrays: ``t`` (s), ``runs`` (n_runs, n) angle
+    errors (rad), ``rms`` and ``mean`` over the runs, and the predictions ``bias_line``
+    (``b t``), ``walk`` (``N sqrt(t)``) and ``total``.
+    """
+    if duration <= 0 or fs <= 0 or n_runs < 2:
+        raise IMULabError("drift_demo needs duration > 0 s, fs > 0 Hz and at least 2 runs")
+    n = int(round(duration * fs)) + 1
+    t = np.arange(n) / fs
+    rng = np.random.default_rng(seed)
+    y = bias + rng.standard_normal((n_runs, n - 1)) * (noise_density * np.sqrt(fs))
+    runs = np.zeros((n_runs, n))
+    np.cumsum(y / fs, axis=1, out=runs[:, 1:])
+    return {
+        "t": t,
+        "runs": runs,
+        "rms": np.sqrt(np.mean(runs**2, axis=0)),
+        "mean": runs.mean(axis=0),
+        "bias_line": bias_drift(t, bias),
+        "walk": random_walk_drift(t, noise_density),
+        "total": total_drift(t, bias, noise_density),
+    }
+
+
+# --------------------------------------------------------------------------------------
+# Stationary segments and the bias
+# --------------------------------------------------------------------------------------
+def _fs(t: np.ndarray) -> float:
+    return 1.0 / float(np.median(np.diff(t)))
+
+
+def stationary_mask(
+    gyr, acc, t, rate_threshold: float = 0.5 * _DPS, acc_threshold: float = 0.5, window: float = 0.2,
+    bias=None, g: float = G,
+) -> np.ndarray:
+    """Samples (N,) bool where the sensor looks still.
+
+    Both readings are first averaged over ``window`` seconds (centred), then a sample is
+    still when ``|omega - b| < rate_threshold`` (rad/s) and ``| |a| - g | < acc_threshold``
+    (m/s^2). ``bias`` (rad/s, 3 values) defaults to 0: a MEMS gyro's zero-rate offset
+    can reach several deg/s, so without it the rate threshold must lie above it
+    (:func:`detect_stationary` handles this with two passes). A horizontal acceleration
+    changes ``|a|`` only to second order, ``a_h^2 / (2 g)``: a level body sliding on a
+    table can look still.
+    """
+    w, _ = _gyr(gyr)
+    a, _ = vectors(acc, "acc")
+    finite(a, "acc")
+    if a.shape != w.shape:
+        raise IMULabError(f"gyr and acc must have the same shape; got {w.shape} and {a.shape}")
+    t = _times(t, w.shape[0])
+    size = max(1, int(round(window * _fs(t))))
+    ws = uniform_filter1d(w, size, axis=0, mode="nearest")
+    acs = uniform_filter1d(a, size, axis=0, mode="nearest")
+    if bias is not None:
+        ws = ws - _bias3(bias)
+    return (np.linalg.norm(ws, axis=1) < rate_threshold) & (np.abs(np.linalg.norm(acs, axis=1) - g) < acc_threshold)
+
+
+def stationary_segments(mask, t, min_duration: float = 2.0) -> list[tuple[float, float]]:
+    """Runs of True in ``mask`` lasting at least ``min_duration`` s, as (first, last) sample times (s)."""
+    m = np.asarray(mask, dtype=bool)
+    t = _times(t, m.size)
+    edges = np.diff(np.concatenate([[0], m.astype(np.int8), [0]]))
+    starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
+    return [(float(t[i]), float(t[j])) for i, j in zip(starts, stops, strict=True) if t[j] - t[i] >= min_duration]
+
+
+def segments_mask(t, segments) -> np.ndarray:
+    """Samples (N,) bool inside any of the ``(t0, t1)`` segments (s, both ends included)."""
+    t = np.asarray(t, dtype=float)
+    m = np.zeros(t.shape, dtype=bool)
+    for t0, t1 in segments:
+        m |= (t >= t0) & (t <= t1)
+    return m
+
+
+class Stationary(NamedTuple):
+    """What :func:`detect_stationary` found: the mask (N,), the segments (s) and the first-pass bias (rad/s)."""
+
+    mask: np.ndarray
+    segments: list[tuple[float, float]]
+    first_bias: np.ndarray
+
+
+def detect_stationary(
+    gyr, acc, t, rate_threshold: float = 0.5 * _DPS, acc_threshold: float = 0.5, min_duration: float = 2.0,
+    window: float = 0.2, first_pass: float = 10.0 * _DPS, g: float = G,
+) -> Stationary:
+    """Find the stationary segments of a recording, in two passes.
+
+    1. With no bias known, threshold the rate at ``first_pass`` (rad/s; above the
+       zero-rate offset of the part, +/-5 deg/s per axis for the course's gyro) and take
+       the median reading of the still runs as a first bias.
+    2. Threshold again at ``rate_threshold`` around that bias; keep runs of at least
+       ``min_duration`` s.
+
+    See :func:`stationary_mask` for the thresholds. Raises :class:`IMULabError` when no
+    still run is long enough.
+    """
+    w, _ = _gyr(gyr)
+    t = _times(t, w.shape[0])
+    loose = segments_mask(t, stationary_segments(
+        stationary_mask(w, acc, t, first_pass, acc_threshold, window, None, g), t, min_duration))
+    if not loose.any():
+        raise IMULabError(
+            f"no still stretch of at least {min_duration:g} s was found (rate below {np.degrees(first_pass):.1f} deg/s "
+            f"and | |a| - g | below {acc_threshold:g} m/s^2); record a few seconds at rest or loosen the thresholds"
+        )
+    first_bias = np.median(w[loose], axis=0)
+    mask = stationary_mask(w, acc, t, rate_threshold, acc_threshold, window, first_bias, g)
+    segs = stationary_segments(mask, t, min_duration)
+    return Stationary(segments_mask(t, segs), segs, first_bias)
+
+
+class BiasEstimate(NamedTuple):
+    """A bias estimate (rad/s, 3 values), its standard error (rad/s) and the number of samples used."""
+
+    bias: np.ndarray
+    stderr: np.ndarray
+    n: int
+
+
+def estimate_bias(gyr, mask=None) -> BiasEstimate:
+    """The gyro bias as the mean reading over still samples (``mask``; all samples if None).
+
+    Standard error ``std / sqrt(n)`` per axis: for white noise of density N over T
+    seconds that is ``N / sqrt(T)``. A slowly wandering bias (bias instability) is
+    not in it.
+    """
+    w, _ = _gyr(gyr)
+    if mask is not None:
+        mask = np.asarray(mask, dtype=bool)
+        if mask.shape != (w.shape[0],):
+            raise IMULabError(f"mask must have one entry per sample, shape ({w.shape[0]},); got {mask.shape}")
+        w = w[mask]
+    if w.shape[0] < 2:
+        raise IMULabError("estimate_bias needs at least 2 still samples; the mask selects fewer")
+    return BiasEstimate(w.mean(axis=0), w.std(axis=0, ddof=1) / np.sqrt(w.shape[0]), int(w.shape[0]))
+
+
+def remove_bias(gyr, bias) -> np.ndarray:
+    """``gyr - bias``: the readings with a bias (rad/s, one number or 3 values) taken off."""
+    return rates(gyr, bias)
+
+
+def fit_bias(t, rate, reference) -> float:
+    """The constant bias (rad/s) that makes the integrated rate follow a reference angle best.
+
+    Least squares on ``I(t) - b (t - t0) = ref(t) - ref(t0)``, with ``I`` the trapezoid
+    integral of ``rate`` (rad/s, (N,)) and ``reference`` the true angle (rad, (N,),
+    unwrapped)::
+
+        b = sum((I - ref + ref_0) (t - t0)) / sum((t - t0)^2)
+
+    This is what tuning the offset by hand until the curves lie on top of each other
+    converges to.
+    """
+    w = np.asarray(rate, dtype=float)
+    ref = np.asarray(reference, dtype=float)
+    if w.ndim != 1 or ref.shape != w.shape:
+        raise IMULabError(f"rate and reference must be 1-D arrays of equal length; got {w.shape} and {ref.shape}")
+    finite(ref, "reference")
+    t = _times(t, w.size)
+    s = t - t[0]
+    resid = integrate(w, t) - (ref - ref[0])
+    return float(np.sum(resid * s) / np.sum(s * s))
+
+
+def bias_tuning(t, rate, reference, bias: float) -> dict:
+    """Integrate ``rate - bias`` (rad/s) from the reference's first value; compare with the reference (rad).
+
+    Returns ``t``, ``angle``, ``reference`` (rad, unwrapped), ``error`` (rad) and the
+    ``final_error`` and ``rms_error`` (rad).
+    """
+    ref = np.unwrap(np.asarray(reference, dtype=float))
+    angle = integrate(np.asarray(rate, dtype=float) - bias, t, angle0=ref[0])
+    err = angle - ref
+    return {"t": np.asarray(t, float), "angle": angle, "reference": ref, "error": err,
+            "final_error": float(err[-1]), "rms_error": float(np.sqrt(np.mean(err**2)))}
+
+
+# --------------------------------------------------------------------------------------
+# Figures (each returns the matplotlib Figure it drew)
+# --------------------------------------------------------------------------------------
+def show_integration(t, ref_quat, estimates: dict, title: str = ""):
+    """Yaw (deg, unwrapped) and the total attitude error (deg) of integrated quaternions against the truth.
+
+    ``estimates`` maps a label to (N, 4) quaternions on the same times ``t`` as ``ref_quat``.
+    """
+    fig, axs = plt.subplots(1, 2, figsize=(11, 3.8))
+    axs[0].plot(t, np.degrees(np.unwrap(quat_to_euler(ref_quat)[2])), "k", lw=1.5, label="ground truth")
+    for label, q in estimates.items():
+        axs[0].plot(t, np.degrees(np.unwrap(quat_to_euler(q)[2])), lw=0.9, label=label)
+        axs[1].plot(t, np.degrees(quat_angle(q, ref_quat)), lw=0.9, label=label)
+    axs[0].set(xlabel="time (s)", ylabel="yaw psi (deg)", title=f"yaw: {title}" if title else "yaw")
+    axs[1].set(xlabel="time (s)", ylabel="attitude error (deg)", yscale="log",
+               title="angle between estimate and truth")
+    axs[0].legend(fontsize=8, loc="best")
+    fig.tight_layout()
+    return fig
+
+
+def show_drift(bias_dps: float = 0.005, noise_dps_rthz: float = 0.015, duration: float = 60.0, seed: int = 0):
+    """The drift slider's figure: runs of an integrated gyro at rest, and rms error against the prediction."""
+    d = drift_demo(bias_dps * _DPS, noise_dps_rthz * _DPS, duration=duration, seed=seed)
+    t = d["t"]
+    fig, axs = plt.subplots(1, 2, figsize=(11, 3.8))
+    axs[0].plot(t, np.degrees(d["runs"][:8].T), lw=0.6, color="0.6")
+    axs[0].plot(t, np.degrees(d["bias_line"]), "tab:red", lw=1.5, label="b t")
+    for s in (1, -1):
+        axs[0].plot(t, np.degrees(d["bias_line"] + s * d["walk"]), "tab:blue", lw=1.2, ls="--",
+                    label="b t +/- N sqrt(t)" if s == 1 else None)
+    axs[0].set(xlabel="time (s)", ylabel="angle error (deg)", title="8 runs of an integrated gyro at rest")
+    axs[0].legend(fontsize=8, loc="upper left")
+    k = slice(1, None)
+    ax = axs[1]
+    ax.loglog(t[k], np.degrees(d["rms"][k]), "k", lw=1.8, label="rms over 200 runs (measured)")
+    ax.loglog(t[k], np.degrees(d["total"][k]), "tab:purple", lw=1.0, ls=":", label="prediction sqrt((bt)^2 + N^2 t)")
+    if bias_dps:
+        ax.loglog(t[k], np.degrees(np.abs(d["bias_line"][k])), "tab:red", lw=1.0, label="b t  (slope 1)")
+    if noise_dps_rthz:
+        ax.loglog(t[k], np.degrees(d["walk"][k]), "tab:blue", lw=1.0, ls="--", label="N sqrt(t)  (slope 1/2)")
+    tx = crossover_time(bias_dps, noise_dps_rthz) if bias_dps and noise_dps_rthz else np.inf
+    if t[1] < tx < t[-1]:
+        ax.axvline(tx, color="0.5", lw=0.8)
+        ax.text(tx, ax.get_ylim()[0], f" t* = {tx:.3g} s", fontsize=8, va="bottom")
+    ax.set(xlabel="time (s)", ylabel="rms angle error (deg)",
+           title=f"b = {bias_dps:g} deg/s, N = {noise_dps_rthz:g} deg/s/sqrt(Hz)")
+    ax.legend(fontsize=8, loc="upper left")
+    fig.tight_layout()
+    return fig
+
+
+def drift_explorer():
+    """Sliders for the bias and the noise density, drawing :func:`show_drift`."""
+    from .widgets import explorer, slider
+
+    return explorer(
+        show_drift,
+        bias_dps=slider(0.005, 0.0, 0.1, 0.001, "bias b", "deg/s"),
+        noise_dps_rthz=slider(0.015, 0.0, 0.1, 0.001, "noise density N", "deg/s/sqrt(Hz)"),
+    )
+
+
+def show_bias_tuning(t, rate, reference, bias_dps: float = 0.0, title: str = ""):
+    """The exercise's figure: the angle integrated with your bias against the reference, and the error."""
+    d = bias_tuning(t, rate, reference, bias_dps * _DPS)
+    fig, axs = plt.subplots(1, 2, figsize=(11, 3.8))
+    axs[0].plot(d["t"], np.degrees(d["reference"]), "k", lw=1.5, label="reference")
+    axs[0].plot(d["t"], np.degrees(d["angle"]), "tab:orange", lw=1.0, label=f"integrated, bias {bias_dps:.3f} deg/s")
+    axs[0].set(xlabel="time (s)", ylabel="angle (deg)", title=title)
+    axs[0].legend(fontsize=8, loc="best")
+    axs[1].plot(d["t"], np.degrees(d["error"]), "tab:orange", lw=1.0)
+    axs[1].axhline(0, color="k", lw=0.5)
+    end, rms = np.degrees(d["final_error"]), np.degrees(d["rms_error"])
+    axs[1].set(xlabel="time (s)", ylabel="error (deg)", title=f"error at the end {end:+.2f} deg, rms {rms:.2f} deg")
+    fig.tight_layout()
+    return fig
+
+
+def bias_tuning_explorer(t, rate, reference, title: str = "", limit_dps: float = 5.0):
+    """A bias slider (deg/s, +/- ``limit_dps``) drawing :func:`show_bias_tuning`."""
+    from .widgets import explorer, slider
+
+    def draw(bias_dps):
+        return show_bias_tuning(t, rate, reference, bias_dps, title)
+
+    return explorer(draw, bias_dps=slider(0.0, -limit_dps, limit_dps, 0.01, "your bias", "deg/s"))

@@ -1,0 +1,263 @@
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pytest
+
+from imu_lab import IMULabError, gyro
+from imu_lab.rotations import euler_to_quat, quat_angle, quat_conj, quat_from_rotvec, quat_multiply, quat_to_euler
+from imu_lab.simulate import GyroSpec, simulate_course
+
+D = np.radians
+
+
+@pytest.fixture(scope="module")
+def course():
+    return simulate_course(seed=1)
+
+
+def uneven_times(n, seed=0):
+    rng = np.random.default_rng(seed)
+    return np.concatenate([[0.3], 0.3 + np.cumsum(rng.uniform(0.002, 0.008, n - 1))])
+
+
+# --- single-axis integration ------------------------------------------------------------
+@pytest.mark.parametrize("method", ["rectangle", "trapezoid"])
+def test_constant_rate_integrates_to_a_straight_line(method):
+    t = uneven_times(5000)
+    angle = gyro.integrate(np.full(t.size, 0.7), t, angle0=0.2, method=method)
+    np.testing.assert_allclose(angle, 0.2 + 0.7 * (t - t[0]), rtol=0, atol=1e-12)
+
+
+def test_trapezoid_is_exact_for_a_linear_rate_and_rectangle_lags_by_half_a_step():
+    t = uneven_times(4000, seed=1)
+    a, c = 0.4, -0.3  # rate = a + c t
+    exact = a * (t - t[0]) + c * (t**2 - t[0] ** 2) / 2
+    np.testing.assert_allclose(gyro.integrate(a + c * t, t), exact, rtol=0, atol=1e-12)
+    # evenly spaced: the rectangle rule is off by exactly -c dt (t - t0) / 2
+    dt = 0.01
+    tu = np.arange(1000) * dt
+    rect = gyro.integrate(a + c * tu, tu, method="rectangle")
+    np.testing.assert_allclose(rect - (a * tu + c * tu**2 / 2), -c * dt * tu / 2, rtol=0, atol=1e-12)
+
+
+def test_integrate_takes_columns_and_a_start_per_column():
+    t = np.arange(101) * 0.01
+    rates = np.column_stack([np.ones(101), -2 * np.ones(101), np.zeros(101)])
+    angle = gyro.integrate(rates, t, angle0=[1.0, 0.0, -1.0])
+    np.testing.assert_allclose(angle[-1], [2.0, -2.0, -1.0], atol=1e-12)
+
+
+# --- quaternion integration --------------------------------------------------------------
+@pytest.mark.parametrize("method", ["rectangle", "trapezoid"])
+def test_constant_body_rate_gives_the_closed_form_rotation(method):
+    fs, n = 100.0, 20001
+    t = np.arange(n) / fs
+    omega = np.array([0.3, -0.5, 0.8])
+    q0 = euler_to_quat(D(20), D(-35), D(110))
+    q = gyro.integrate_quat(np.tile(omega, (n, 1)), t, q0, method=method)
+    # q(t) = q0 * exp(omega t / 2), the body rate applied on the right
+    closed = quat_multiply(q0, quat_from_rotvec(np.outer(t, omega)))
+    np.testing.assert_allclose(q, closed, rtol=0, atol=1e-11)
+    assert np.abs(np.linalg.norm(q, axis=1) - 1).max() < 1e-12
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 4, 5, 4097])
+@pytest.mark.parametrize("method", ["rectangle", "trapezoid"])
+def test_pairwise_product_equals_the_step_by_step_product(n, method):
+    rng = np.random.default_rng(n)
+    w = rng.standard_normal((n, 3)) * 2.0
+    t = uneven_times(n, seed=n)
+    q0 = euler_to_quat(0.1, 0.2, 0.3)
+    q = gyro.integrate_quat(w, t, q0, method=method)
+    ref = [q0]
+    for k in range(n - 1):
+        wk = (w[k] + w[k + 1]) / 2 if method == "trapezoid" else w[k]
+        ref.append(quat_multiply(ref[-1], quat_from_rotvec(wk * (t[k + 1] - t[k]))))
+    np.testing.assert_allclose(q, np.array(ref), rtol=0, atol=1e-12)
+
+
+def test_large_steps_use_the_exact_half_angle():
+    # 3 rad per step is far outside the series' range: the exact branch must take over
+    w = np.tile([300.0, 0.0, 0.0], (3, 1))
+    q = gyro.integrate_quat(w, np.array([0.0, 0.01, 0.02]), method="rectangle")
+    np.testing.assert_allclose(q[1], [np.cos(1.5), np.sin(1.5), 0, 0], atol=1e-14)
+    np.testing.assert_allclose(q[2], [np.cos(3.0), np.sin(3.0), 0, 0], atol=1e-14)
+
+
+def test_integrating_the_true_body_rates_follows_the_simulated_reference(course):
+    w, t, ref = course.extras["true_gyr"], course.t, course.ref_quat
+    err_trap = np.degrees(quat_angle(gyro.integrate_quat(w, t, ref[0]), ref)).max()
+    err_rect = np.degrees(quat_angle(gyro.integrate_quat(w, t, ref[0], method="rectangle"), ref)).max()
+    assert err_trap < 0.05  # deg, over 153 s of turns up to 120 deg/s
+    assert err_trap < err_rect < 1.0
+    # multiplying the increments on the wrong side (as if the rates were in the world frame) is far off
+    k0 = int(course.segments["figure8"][0] * course.fs)
+    left = [ref[k0]]
+    for k in range(k0, k0 + 1000):
+        left.append(quat_multiply(quat_from_rotvec((w[k] + w[k + 1]) / 2 / course.fs), left[-1]))
+    assert np.degrees(quat_angle(np.array(left), ref[k0 : k0 + 1001])).max() > 5.0
+
+
+# --- body rates and Euler rates ------------------------------------------------------------
+def test_euler_rates_equal_body_rates_at_level():
+    w = np.random.default_rng(0).standard_normal((50, 3))
+    np.testing.assert_allclose(gyro.euler_rates(0.0, 0.0, w), w, atol=1e-15)
+
+
+def test_euler_rates_at_tilt_follow_the_formula():
+    phi, theta = D(30), D(40)
+    p, q, r = 0.1, -0.2, 0.3
+    got = gyro.euler_rates(phi, theta, [p, q, r])
+    sf, cf, tt, ct = np.sin(phi), np.cos(phi), np.tan(theta), np.cos(theta)
+    np.testing.assert_allclose(
+        got, [p + (q * sf + r * cf) * tt, q * cf - r * sf, (q * sf + r * cf) / ct], atol=1e-15
+    )
+    # a pure body yaw rate r at 40 deg pitch and 30 deg roll: yaw turns faster than r
+    assert gyro.euler_rates(phi, theta, [0, 0, r])[2] == pytest.approx(r * cf / ct)
+
+
+def test_euler_rates_match_differentiated_euler_angles():
+    # an attitude history with known angle rates; body rates from omega = 2 conj(q) dq/dt
+    t = np.linspace(0, 4, 40001)
+    phi, theta, psi = 0.6 * np.sin(1.3 * t), 0.5 * np.cos(0.7 * t), 2.0 * t - 0.3 * t**2
+    rates = np.column_stack([0.78 * np.cos(1.3 * t), -0.35 * np.sin(0.7 * t), 2.0 - 0.6 * t])
+    q = euler_to_quat(phi, theta, psi)
+    omega = 2 * quat_multiply(quat_conj(q), np.gradient(q, t, axis=0, edge_order=2))[:, 1:]
+    np.testing.assert_allclose(gyro.euler_rates(phi, theta, omega)[5:-5], rates[5:-5], atol=1e-6)
+    np.testing.assert_allclose(gyro.body_rates(phi, theta, rates)[5:-5], omega[5:-5], atol=1e-6)
+
+
+def test_body_rates_invert_euler_rates():
+    rng = np.random.default_rng(3)
+    phi, theta = rng.uniform(-3, 3, 200), rng.uniform(-1.5, 1.5, 200)
+    w = rng.standard_normal((200, 3))
+    np.testing.assert_allclose(gyro.body_rates(phi, theta, gyro.euler_rates(phi, theta, w)), w, atol=1e-10)
+
+
+def test_gimbal_lock_is_refused():
+    with pytest.raises(IMULabError, match="gimbal lock"):
+        gyro.euler_rates(0.0, np.pi / 2, [0.0, 0.0, 1.0])
+
+
+def test_a_tilted_turn_is_short_when_only_r_is_integrated(course):
+    # third turn of the course: 360 deg about the vertical at 30 deg pitch (94.5 s to 103.5 s)
+    sel = (course.t >= 94.5) & (course.t <= 103.5)
+    turn = np.degrees(gyro.integrate(course.extras["true_gyr"][sel, 2], course.t[sel])[-1])
+    assert turn == pytest.approx(360 * np.cos(D(30)), abs=0.05)
+
+
+# --- drift ---------------------------------------------------------------------------------
+def test_bias_drift_is_linear_and_noise_drift_grows_as_sqrt_t():
+    d = gyro.drift_demo(D(0.1), 0.0, duration=30, fs=50, n_runs=3)
+    np.testing.assert_allclose(d["runs"], np.tile(D(0.1) * d["t"], (3, 1)), atol=1e-12)
+    N = D(0.02)
+    d = gyro.drift_demo(0.0, N, duration=60, fs=100, n_runs=800, seed=4)
+    late = d["t"] > 1.0
+    rel = d["rms"][late] / (N * np.sqrt(d["t"][late]))
+    assert np.abs(rel - 1).max() < 0.12  # 800 runs: the rms is good to about 2.5 %
+    assert np.abs(d["rms"][-1] / d["walk"][-1] - 1) < 0.08
+
+
+def test_drift_formulas():
+    assert gyro.total_drift(100.0, 0.001, 0.01) == pytest.approx(np.hypot(0.1, 0.1))
+    assert gyro.crossover_time(0.001, 0.01) == pytest.approx(100.0)
+    assert gyro.crossover_time(0.0, 0.01) == np.inf
+    with pytest.raises(IMULabError):
+        gyro.random_walk_drift(-1.0, 0.01)
+
+
+# --- stationary segments and the bias ------------------------------------------------------
+def test_detection_finds_the_simulated_rest_segments(course):
+    found = gyro.detect_stationary(course.gyr, course.acc, course.t)
+    # the same thresholds on the noise-free, bias-free truth
+    truth = gyro.stationary_segments(
+        gyro.stationary_mask(course.extras["true_gyr"], course.extras["true_acc"], course.t), course.t)
+    assert len(found.segments) == len(truth) == 2
+    tol = 3 / course.fs  # three samples
+    np.testing.assert_allclose(np.array(found.segments), np.array(truth), atol=tol)
+    # and they are the course's named rest segments, give or take the slow ends of the next moves
+    named = np.array([course.segments["rest"], course.segments["rest_end"]])
+    np.testing.assert_allclose(np.array(found.segments), named, atol=0.5)
+
+
+def test_a_large_bias_needs_the_first_pass():
+    rec = simulate_course(seed=2, gyro=GyroSpec(bias=(0.0, 0.0, D(4.0))))
+    one_pass = gyro.stationary_segments(gyro.stationary_mask(rec.gyr, rec.acc, rec.t), rec.t)
+    assert one_pass == []  # 4 deg/s reads as motion against a 2 deg/s threshold
+    found = gyro.detect_stationary(rec.gyr, rec.acc, rec.t)
+    assert len(found.segments) == 2
+    assert abs(found.first_bias[2] - D(4.0)) < D(0.05)
+
+
+def test_nothing_still_is_reported_clearly():
+    t = np.arange(1000) / 100
+    w = np.tile([0.0, 0.0, 1.0], (1000, 1))  # turning at 57 deg/s throughout
+    with pytest.raises(IMULabError, match="no still stretch"):
+        gyro.detect_stationary(w, np.tile([0, 0, 9.81], (1000, 1)), t)
+
+
+@pytest.mark.parametrize("bias_instability", [0.0, None])
+def test_bias_estimate_is_within_the_noise_tolerance_of_the_true_bias(bias_instability):
+    spec0 = GyroSpec()
+    b0 = D(np.array([0.7, -1.9, 3.1]))
+    sig = spec0.bias_instability if bias_instability is None else bias_instability
+    rec = simulate_course(seed=5, gyro=GyroSpec(bias=tuple(b0), bias_instability=sig))
+    found = gyro.detect_stationary(rec.gyr, rec.acc, rec.t)
+    est = gyro.estimate_bias(rec.gyr, found.mask)
+    # white noise: the standard error is N / sqrt(T)
+    T = est.n / rec.fs
+    np.testing.assert_allclose(est.stderr, spec0.noise_density / np.sqrt(T), rtol=0.1)
+    tol = 4 * np.sqrt(est.stderr**2 + sig**2)  # plus the wander of the bias, if any
+    assert np.all(np.abs(est.bias - b0) < tol), (np.degrees(est.bias - b0), np.degrees(tol))
+    # removing it leaves a mean of zero at rest
+    assert np.all(np.abs(gyro.remove_bias(rec.gyr, est.bias)[found.mask].mean(axis=0)) < 1e-12)
+
+
+def test_fit_bias_recovers_the_offset_that_makes_the_angle_follow():
+    t = np.arange(3201) / 100.0
+    true_rate = 0.8 * np.sin(0.5 * t)
+    ref = gyro.integrate(true_rate, t) + 0.3
+    b = D(2.1)
+    assert gyro.fit_bias(t, true_rate + b, ref) == pytest.approx(b, abs=1e-12)
+    noisy = true_rate + b + np.random.default_rng(1).standard_normal(t.size) * D(0.015) * 10
+    assert abs(gyro.fit_bias(t, noisy, ref) - b) < D(0.015)
+    tuned = gyro.bias_tuning(t, noisy, ref, gyro.fit_bias(t, noisy, ref))
+    untuned = gyro.bias_tuning(t, noisy, ref, 0.0)
+    assert tuned["rms_error"] < 0.02 * untuned["rms_error"]
+
+
+# --- input checks and figures ----------------------------------------------------------------
+def test_bad_inputs_say_what_to_fix():
+    t = np.arange(10) * 0.1
+    with pytest.raises(IMULabError, match="transposed"):
+        gyro.integrate_quat(np.zeros((3, 10)), t)
+    with pytest.raises(IMULabError, match="strictly increasing"):
+        gyro.integrate(np.zeros(10), t[::-1])
+    with pytest.raises(IMULabError, match="method"):
+        gyro.integrate(np.zeros(10), t, method="simpson")
+    with pytest.raises(IMULabError, match="NaN"):
+        gyro.integrate_quat(np.full((10, 3), np.nan), t)
+    with pytest.raises(IMULabError, match="bias"):
+        gyro.rates(np.zeros((10, 3)), bias=[1.0, 2.0])
+
+
+def test_figures_and_sliders_build(course):
+    rest = course.segment("rest")
+    q = gyro.integrate_quat(rest.gyr, rest.t, rest.ref_quat[0])
+    yaw = quat_to_euler(course.ref_quat)[2]
+    for fig in (
+        gyro.show_integration(rest.t, rest.ref_quat, {"raw": q}, title=rest.label),
+        gyro.show_drift(0.05, 0.015, duration=10),
+        gyro.show_bias_tuning(course.t, course.gyr[:, 2], yaw, 2.0),
+    ):
+        assert isinstance(fig, plt.Figure)
+        plt.close(fig)
+    w = gyro.drift_explorer()
+    assert [c.description for c in w.children[:2]] == ["bias b (deg/s)", "noise density N (deg/s/sqrt(Hz))"]
+    assert all(not c.continuous_update for c in w.children[:2])
+    w = gyro.bias_tuning_explorer(course.t, course.gyr[:, 2], yaw)
+    assert w.children[0].description == "your bias (deg/s)" and w.children[0].max == 5.0
+    plt.close("all")
