@@ -7,7 +7,20 @@ One small module per estimator step; read any of them from a notebook with
 
 from pathlib import Path
 
-from . import conventions, datasets, gyro, heading, loaders, magnetometer, noise, rotations, selfcheck, simulate, tilt
+from . import (
+    conventions,
+    datasets,
+    filters,
+    gyro,
+    heading,
+    loaders,
+    magnetometer,
+    noise,
+    rotations,
+    selfcheck,
+    simulate,
+    tilt,
+)
 from .conventions import G, deg, rad, wrap_angle
 from .datasets import load_broad
 from .loaders import load_csv, load_mat, load_phyphox
@@ -49,6 +62,7 @@ __all__ = [
     "conventions",
     "course_form_error",
     "deg",
+    "filters",
     "gravity_in_body",
     "gyro",
     "heading",

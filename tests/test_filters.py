@@ -1,0 +1,347 @@
+import control as ct
+import numpy as np
+import pytest
+from scipy import signal
+
+from imu_lab import IMULabError, filters
+from imu_lab.recording import Recording
+
+FS = 200.0
+T = 1.0 / FS
+
+
+def _steady_fit(y, t, w):
+    """Amplitude and phase (rad) of the sinusoid at w in y, by least squares: y ~ A sin(w t + phase)."""
+    M = np.column_stack([np.sin(w * t), np.cos(w * t), np.ones_like(t)])
+    s, c, _ = np.linalg.lstsq(M, y, rcond=None)[0]
+    return np.hypot(s, c), np.arctan2(c, s)
+
+
+# --- bandwidth --------------------------------------------------------------------------
+@pytest.mark.parametrize("wn", [10.0, 50.0, 2 * np.pi * 100])
+def test_bandwidth_is_wn_sqrt_sqrt2_minus_1_for_critical_damping(wn):
+    H = filters.lowpass(wn)
+    assert filters.bandwidth(H) == pytest.approx(wn * np.sqrt(np.sqrt(2) - 1), rel=1e-10)
+    # at the bandwidth the magnitude is exactly 1/sqrt(2)
+    assert abs(filters.response(H, filters.bandwidth(H))) == pytest.approx(1 / np.sqrt(2), rel=1e-10)
+
+
+def test_bandwidth_differs_from_python_controls_3db_default():
+    # python-control's default drop is -3.000 dB: 403.56 instead of 404.38 rad/s (TOOLING.md)
+    H = filters.lowpass(2 * np.pi * 100)
+    ours = filters.bandwidth(H)
+    assert ct.bandwidth(H) == pytest.approx(403.56, abs=0.01)
+    assert ours == pytest.approx(404.38, abs=0.01)
+    # with the exact drop 20 log10(1/sqrt 2) python-control agrees with us
+    assert ct.bandwidth(H, dbdrop=20 * np.log10(1 / np.sqrt(2))) == pytest.approx(ours, rel=1e-6)
+
+
+@pytest.mark.parametrize("zeta", [0.3, 0.7, 1.0, 2.0])
+def test_bandwidth_general_zeta_matches_the_closed_form(zeta):
+    H = filters.lowpass(40.0, zeta)
+    assert filters.bandwidth(H) == pytest.approx(filters.bandwidth_theory(40.0, zeta), rel=1e-9)
+
+
+def test_discrete_bandwidth_is_the_tustin_warp_of_the_continuous_one():
+    for wn in (10.0, 50.0, 200.0):
+        bw_c = filters.bandwidth(filters.lowpass(wn))
+        Hd = filters.discretize(filters.lowpass(wn), FS, "tustin")
+        # Tustin maps w_c to w_d = (2/T) atan(w_c T / 2)
+        assert filters.bandwidth(Hd) == pytest.approx(2 / T * np.arctan(bw_c * T / 2), rel=1e-9)
+        assert abs(filters.response(Hd, filters.bandwidth(Hd))) == pytest.approx(1 / np.sqrt(2), rel=1e-9)
+
+
+def test_bandwidth_of_a_differentiator_is_refused():
+    with pytest.raises(IMULabError, match="DC gain"):
+        filters.bandwidth(filters.differentiator(50.0))
+
+
+# --- delay and phase --------------------------------------------------------------------
+@pytest.mark.parametrize("wn,zeta", [(10.0, 1.0), (50.0, 1.0), (80.0, 0.5), (30.0, 2.0)])
+def test_low_frequency_group_delay_is_2_zeta_over_wn(wn, zeta):
+    H = filters.lowpass(wn, zeta)
+    assert filters.group_delay(H, 0.0) == pytest.approx(2 * zeta / wn, rel=1e-12)
+    # Tustin keeps the delay at DC; ZOH adds half a sample
+    assert filters.group_delay(filters.discretize(H, FS, "tustin"), 0.0) == pytest.approx(2 * zeta / wn, rel=1e-9)
+    assert filters.group_delay(filters.discretize(H, FS, "zoh"), 0.0) == pytest.approx(2 * zeta / wn + T / 2, rel=2e-3)
+
+
+def test_group_delay_matches_theory_and_scipy():
+    w = np.array([1.0, 20.0, 50.0, 150.0, 400.0])
+    H = filters.lowpass(50.0, 0.8)
+    np.testing.assert_allclose(filters.group_delay(H, w), filters.group_delay_theory(50.0, 0.8, w), rtol=1e-10)
+    for sys in (filters.discretize(H, FS), filters.discretize(H, FS, "zoh"),
+                filters.discretize(filters.differentiator(50.0), FS)):
+        b, a = filters.coefficients(sys)
+        _, gd = signal.group_delay((b, a), w=w * T)  # in samples
+        np.testing.assert_allclose(filters.group_delay(sys, w), gd * T, rtol=1e-7)
+
+
+def test_phase_lag_of_the_lowpass():
+    H = filters.lowpass(50.0)
+    assert filters.phase_lag(H, 50.0) == pytest.approx(np.pi / 2)  # -90 deg at wn
+    u = 0.4
+    assert filters.phase_lag(H, u * 50.0) == pytest.approx(np.arctan2(2 * u, 1 - u**2))
+    # ZOH adds about half a sample of delay: its lag passes 180 deg, and must not wrap back
+    Hz = filters.discretize(H, FS, "zoh")
+    lags = filters.phase_lag(Hz, np.linspace(1, np.pi * FS, 200))
+    assert lags.max() > np.pi + 0.5
+    assert np.all(np.abs(np.diff(lags)) < 0.3)  # a wrap would jump by 2 pi
+    assert lags[-1] == pytest.approx(np.pi, abs=1e-6)  # H(z = -1) is real and negative
+
+
+# --- discretisation and running the filter ----------------------------------------------
+@pytest.mark.parametrize("method", ["tustin", "zoh"])
+def test_discrete_filter_has_dc_gain_one(method):
+    Hd = filters.discretize(filters.lowpass(80.0), FS, method)
+    b, a = filters.coefficients(Hd)
+    assert b.sum() / a.sum() == pytest.approx(1.0, rel=1e-12)
+    y = filters.apply(Hd, np.full(400, 2.5), initial="zero")
+    assert y[-1] == pytest.approx(2.5, rel=1e-9)
+
+
+@pytest.mark.parametrize("method", ["tustin", "zoh"])
+def test_lfilter_equals_control_forced_response(method):
+    rng = np.random.default_rng(3)
+    u = rng.standard_normal(300)
+    t = np.arange(u.size) * T
+    for sys in (filters.lowpass(60.0, 0.8), filters.differentiator(60.0)):
+        sysd = filters.discretize(sys, FS, method)
+        ref = ct.forced_response(sysd, t, u).outputs
+        np.testing.assert_allclose(filters.apply(sysd, u, initial="zero"), ref, rtol=1e-9, atol=1e-9)
+
+
+def test_all_axes_at_once_equal_one_at_a_time():
+    rng = np.random.default_rng(4)
+    x = rng.standard_normal((500, 3)) + [1.0, -2.0, 0.5]
+    Hd = filters.discretize(filters.lowpass(40.0), FS)
+    y = filters.apply(Hd, x)
+    for k in range(3):
+        np.testing.assert_allclose(y[:, k], filters.apply(Hd, x[:, k]), rtol=1e-12)
+    # steady start: a constant input gives the constant from the first sample
+    const = np.tile([1.0, -2.0, 0.5], (50, 1))
+    np.testing.assert_allclose(filters.apply(Hd, const), const)
+
+
+def test_tustin_prewarp_matches_the_continuous_magnitude_there():
+    H = filters.lowpass(200.0)
+    w0 = 300.0
+    plain = filters.discretize(H, FS, "tustin")
+    warped = filters.discretize(H, FS, "tustin", prewarp=w0)
+    target = abs(filters.response(H, w0))
+    assert abs(filters.response(warped, w0)) == pytest.approx(target, rel=1e-9)
+    assert abs(abs(filters.response(plain, w0)) / target - 1) > 0.1  # without prewarp it is well off
+
+
+def test_zero_phase_variant_has_no_delay_and_squared_magnitude():
+    t = np.arange(4000) * T
+    w = 20.0
+    x = np.sin(w * t)
+    Hd = filters.discretize(filters.lowpass(30.0), FS)
+    y = filters.apply_zero_phase_acausal(Hd, x)
+    amp, ph = _steady_fit(y[500:-500], t[500:-500], w)
+    assert ph == pytest.approx(0.0, abs=1e-3)
+    assert amp == pytest.approx(abs(filters.response(Hd, w)) ** 2, rel=1e-3)
+
+
+# --- delay on data ----------------------------------------------------------------------
+def test_cross_correlation_delay_near_the_group_delay():
+    rng = np.random.default_rng(5)
+    wn = 40.0
+    # a random signal well below wn (low-passed white noise, start-up dropped), then the filter under test
+    slow = filters.apply(filters.discretize(filters.lowpass(4.0), FS), rng.standard_normal(42_000), "zero")[2000:]
+    y = filters.lowpass_filter(slow, FS, wn)
+    d = filters.measured_delay(slow[1000:], y[1000:], FS, max_lag_s=0.5)
+    # within 5 %: the signal's content above DC is delayed a little less (the group delay falls with frequency)
+    assert d == pytest.approx(2 / wn, rel=0.05)
+    assert d > 1.5 / wn
+    # on white noise the peak is that of the impulse response, t = 1/wn, not the group delay
+    white = rng.standard_normal(40_000)
+    y = filters.apply(filters.discretize(filters.lowpass(wn), FS), white, "zero")
+    assert filters.measured_delay(white, y, FS) == pytest.approx(1 / wn, abs=T)
+
+
+def test_cross_correlation_delay_of_a_pure_shift():
+    rng = np.random.default_rng(6)
+    x = filters.apply(filters.discretize(filters.lowpass(20.0), FS), rng.standard_normal(5000), "zero")[500:]
+    assert filters.measured_delay(x[:-7], x[7:], FS) == pytest.approx(-7 * T, abs=0.05 * T)
+    assert filters.measured_delay(x[7:], x[:-7], FS) == pytest.approx(7 * T, abs=0.05 * T)
+
+
+# --- the derivative ---------------------------------------------------------------------
+def test_differentiator_on_a_sine_gives_the_derivative_at_low_frequency():
+    wn, w, A = 100.0, 2.0, 0.7
+    t = np.arange(6000) * T
+    y = filters.filtered_derivative(A * np.sin(w * t), FS, wn)
+    amp, ph = _steady_fit(y[1000:], t[1000:], w)
+    # d/dt A sin(w t) = A w sin(w t + pi/2); the filter adds its delay 2/wn at low frequency
+    assert amp == pytest.approx(A * w, rel=1e-3)
+    assert ph == pytest.approx(np.pi / 2 - w * 2 / wn, abs=2e-3)
+    assert amp == pytest.approx(A * abs(filters.response(filters.discretize(filters.differentiator(wn), FS), w)),
+                                rel=1e-4)
+
+
+def test_differentiator_removes_a_constant_bias():
+    y = filters.filtered_derivative(np.full((300, 3), 0.04), FS, 50.0)
+    np.testing.assert_allclose(y, 0.0, atol=1e-12)
+
+
+def test_noise_gain_of_differentiator_against_finite_difference():
+    rng = np.random.default_rng(7)
+    sigma = 0.01
+    n = rng.normal(0.0, sigma, 200_000)
+    fd = filters.finite_difference(n, FS)
+    assert np.std(fd) == pytest.approx(np.sqrt(2) * FS * sigma, rel=0.01)
+    assert filters.noise_gain(filters.backward_difference(FS)) == pytest.approx(np.sqrt(2) * FS, rel=1e-12)
+    for wn in (20.0, 80.0):
+        Dd = filters.discretize(filters.differentiator(wn), FS)
+        y = filters.apply(Dd, n)
+        assert np.std(y) == pytest.approx(filters.noise_gain(Dd) * sigma, rel=0.02)
+        b, a = filters.coefficients(Dd)
+        h = signal.lfilter(b, a, np.r_[1.0, np.zeros(20_000)])
+        assert filters.noise_gain(Dd) == pytest.approx(np.sqrt(np.sum(h**2)), rel=1e-9)
+        # the continuous estimate sqrt(wn^3 / (4 zeta fs)) holds while wn T is small
+        theory = filters.noise_gain_theory(wn, FS, derivative=True)
+        assert abs(filters.noise_gain(Dd) / theory - 1) < wn * T / 2 + 0.01
+        assert np.std(y) < 0.1 * np.std(fd)
+
+
+def test_lowpass_noise_gain_and_the_delay_noise_product():
+    for wn, zeta in ((20.0, 1.0), (40.0, 0.7), (10.0, 1.5)):
+        Hd = filters.discretize(filters.lowpass(wn, zeta), FS)
+        r = filters.noise_gain(Hd)
+        b, a = filters.coefficients(Hd)
+        h = signal.lfilter(b, a, np.r_[1.0, np.zeros(20_000)])
+        assert r == pytest.approx(np.sqrt(np.sum(h**2)), rel=1e-9)
+        assert r == pytest.approx(filters.noise_gain_theory(wn, FS, zeta), rel=0.02)
+        # residual noise r and delay tau obey r^2 tau = T/2 whatever wn and zeta
+        assert r**2 * filters.group_delay(Hd, 0.0) == pytest.approx(T / 2, rel=0.04)
+
+
+def test_finite_difference_forms():
+    t = np.arange(200) * T
+    x = np.column_stack([t**2, np.sin(t), 3 * t])
+    np.testing.assert_allclose(filters.finite_difference(x, FS, "central")[1:-1, 2], 3.0)
+    np.testing.assert_allclose(filters.finite_difference(x, FS)[5:, 0], (t[5:] + t[4:-1]))  # (t_n^2 - t_{n-1}^2)/T
+
+
+# --- spectra ----------------------------------------------------------------------------
+def test_spectrum_level_and_band_edge():
+    rng = np.random.default_rng(8)
+    sigma = 0.01
+    noise = rng.normal(0, sigma, 40_000)
+    f, p = filters.spectrum(noise, FS, 512)
+    assert np.mean(p[1:]) == pytest.approx(2 * sigma**2 / FS, rel=0.03)
+    # a motion (white noise through H with wn = 2 Hz) plus the same noise: where does it meet the floor?
+    wn = 2 * np.pi * 2.0
+    Hd = filters.discretize(filters.lowpass(wn), FS)
+    motion = filters.apply(Hd, rng.standard_normal(40_000), "zero") * 0.5 + noise
+    f, pm = filters.spectrum(motion, FS, 512)
+    edge = filters.band_edge(f, pm, p, factor=2.0)
+    # theory: 2 (0.5^2) / fs |H|^2 = noise floor 2 sigma^2 / fs, |H|^2 ~ (wn / w)^4 far above wn
+    f_theory = wn / (2 * np.pi) * (0.5**2 / sigma**2) ** 0.25
+    assert edge == pytest.approx(f_theory, rel=0.1)
+
+
+# --- the lesson helpers on a small synthetic recording ----------------------------------
+def _synthetic_recording(seed=0):
+    rng = np.random.default_rng(seed)
+    t = np.arange(int(30 * FS)) * T
+    true = np.zeros((t.size, 3))
+    moving = t >= 10
+    true[moving, 0] = 1.5 * np.sin(2 * np.pi * 0.25 * (t[moving] - 10)) ** 3
+    true[moving, 1] = 0.8 * np.sin(2 * np.pi * 0.5 * (t[moving] - 10)) ** 3
+    gyr = true + rng.normal(0, 0.004, true.shape) + [0.01, -0.02, 0.03]
+    acc = np.tile([0.0, 0.0, 9.81], (t.size, 1))
+    return Recording(t=t, acc=acc, gyr=gyr, name="synthetic", simulated=True,
+                     segments={"still": (0.0, 10.0), "move": (10.0, 30.0)}, extras={"true_gyr": true})
+
+
+def test_cutoff_study_numbers():
+    data = filters.prepare(_synthetic_recording(), motion="move", rest="still")
+    res = filters.cutoff_study(data, 40.0)
+    assert res["bandwidth"] == pytest.approx(40 * np.sqrt(np.sqrt(2) - 1))
+    assert res["delay_discrete"] == pytest.approx(0.05)
+    assert res["delay_measured"] == pytest.approx(0.05, rel=0.05)
+    assert res["noise_raw"] == pytest.approx(0.004, rel=0.05)
+    assert res["noise_ratio"] == pytest.approx(res["noise_gain"], rel=0.1)
+    assert res["rms_error"] < 0.2
+
+
+def test_derivative_study_numbers():
+    data = filters.prepare(_synthetic_recording(), motion="move", rest="still")
+    res = filters.derivative_study(data, 60.0)
+    assert res["noise_raw"] == pytest.approx(np.sqrt(2) * FS * 0.004, rel=0.05)
+    assert res["noise_filtered"] / res["noise_raw"] == pytest.approx(res["noise_gain_ratio"], rel=0.1)
+    assert res["rms_filtered"] < 0.2 * res["rms_raw"]
+    errs = filters.derivative_errors(data, [20.0, 60.0, 150.0])
+    assert np.all(np.diff(errs["noise"]) > 0)  # more bandwidth, more noise
+
+
+def test_prepare_refuses_missing_segments():
+    with pytest.raises(IMULabError, match="no segment 'figure8'"):
+        filters.prepare(_synthetic_recording())
+
+
+# --- bad parameters ---------------------------------------------------------------------
+@pytest.mark.parametrize("wn,zeta", [(0.0, 1.0), (-5.0, 1.0), (np.nan, 1.0), (50.0, 0.0), (50.0, -1.0), ("x", 1.0)])
+def test_bad_filter_parameters_raise(wn, zeta):
+    with pytest.raises(IMULabError, match="wn|zeta"):
+        filters.lowpass(wn, zeta)
+    with pytest.raises(IMULabError, match="wn|zeta"):
+        filters.differentiator(wn, zeta)
+
+
+def test_cutoff_at_or_above_nyquist_raises():
+    nyq = np.pi * FS
+    for wn in (nyq, 700.0):
+        with pytest.raises(IMULabError, match="Nyquist"):
+            filters.discretize(filters.lowpass(wn), FS)
+    with pytest.raises(IMULabError, match="Nyquist"):
+        filters.discretize(filters.lowpass(100.0), FS, prewarp=nyq)
+    filters.discretize(filters.lowpass(0.99 * nyq), FS)  # just below is allowed
+
+
+def test_other_misuse_raises():
+    H = filters.lowpass(50.0)
+    Hd = filters.discretize(H, FS)
+    with pytest.raises(IMULabError, match="method"):
+        filters.discretize(H, FS, "euler")
+    with pytest.raises(IMULabError, match="fs"):
+        filters.discretize(H, 0.0)
+    with pytest.raises(IMULabError, match="already discrete"):
+        filters.discretize(Hd, FS)
+    with pytest.raises(IMULabError, match="continuous-time"):
+        filters.apply(H, np.zeros(10))
+    with pytest.raises(IMULabError, match="transposed"):
+        filters.apply(Hd, np.zeros((3, 100)))
+    with pytest.raises(IMULabError, match="NaN"):
+        filters.apply(Hd, np.array([0.0, np.nan, 1.0]))
+    with pytest.raises(IMULabError, match="prewarp"):
+        filters.discretize(H, FS, "zoh", prewarp=10.0)
+    with pytest.raises(IMULabError, match="Nyquist"):
+        filters.response(Hd, 1000.0)
+    with pytest.raises(IMULabError, match="constant"):
+        filters.measured_delay(np.ones(100), np.arange(100.0), FS)
+    with pytest.raises(IMULabError, match="improper"):
+        filters.discretize(ct.tf("s"), FS)
+    with pytest.raises(IMULabError, match="integrator"):
+        filters.apply(filters.discretize(ct.tf([1.0], [1.0, 0.0]), FS), np.ones(5))
+
+
+def test_lesson_figures_build(recwarn):
+    import matplotlib.pyplot as plt
+
+    data = filters.prepare(_synthetic_recording(), motion="move", rest="still")
+    figs = [filters.show_cutoff(data, 40.0), filters.show_cutoff(data, 40.0, with_phase=False),
+            filters.show_derivative(data, 60.0), filters.show_rest_derivative(data, 60.0),
+            filters.plot_tradeoff(filters.tradeoff(data, [20.0, 50.0]), FS),
+            filters.plot_derivative_errors(filters.derivative_errors(data, [20.0, 50.0]))]
+    assert [len(f.axes) for f in figs] == [3, 2, 2, 1, 1, 1]
+    cplt = filters.bode_compare(200.0, FS, prewarp=100.0)
+    assert cplt.axes.shape == (2, 1) and len(cplt.lines[0, 0]) == 4  # four systems on the magnitude plot
+    assert filters.derivative_bode(80.0, FS).axes.shape == (2, 1)
+    for f in figs + [cplt.figure]:
+        plt.close(f)
+    plt.close("all")
+    assert not [w for w in recwarn if issubclass(w.category, (UserWarning, FutureWarning, DeprecationWarning))]
