@@ -64,6 +64,7 @@ Units: rad/s, rad, s, m/s^2. Arrays of samples are (N,) or (N, 3), one row per s
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 from typing import NamedTuple
 
 import matplotlib.pyplot as plt
@@ -336,6 +337,19 @@ def crossover_time(bias, noise_density) -> float:
     return float((noise_density / bias) ** 2)
 
 
+@lru_cache(maxsize=8)
+def _unit_walks(n_runs: int, n: int, fs: float, seed: int) -> np.ndarray:
+    """Rectangle-rule integrals of white noise of unit density (1 /sqrt(Hz)), (n_runs, n), read-only.
+
+    Cached so that a slider moving the bias or the noise density only rescales them.
+    """
+    rng = np.random.default_rng(seed)
+    walks = np.zeros((n_runs, n))
+    np.cumsum(rng.standard_normal((n_runs, n - 1)) / np.sqrt(fs), axis=1, out=walks[:, 1:])
+    walks.flags.writeable = False
+    return walks
+
+
 def drift_demo(
     bias: float, noise_density: float, duration: float = 60.0, fs: float = 100.0, n_runs: int = 200, seed: int = 0
 ) -> dict:
@@ -351,10 +365,8 @@ def drift_demo(
         raise IMULabError("drift_demo needs duration > 0 s, fs > 0 Hz and at least 2 runs")
     n = int(round(duration * fs)) + 1
     t = np.arange(n) / fs
-    rng = np.random.default_rng(seed)
-    y = bias + rng.standard_normal((n_runs, n - 1)) * (noise_density * np.sqrt(fs))
-    runs = np.zeros((n_runs, n))
-    np.cumsum(y / fs, axis=1, out=runs[:, 1:])
+    # integral of y = b + n is b t + N W(t), W the walk of unit density (drawn once per seed)
+    runs = bias * t + noise_density * _unit_walks(n_runs, n, float(fs), seed)
     return {
         "t": t,
         "runs": runs,
@@ -557,7 +569,7 @@ def show_drift(bias_dps: float = 0.005, noise_dps_rthz: float = 0.015, duration:
                     label="b t +/- N sqrt(t)" if s == 1 else None)
     axs[0].set(xlabel="time (s)", ylabel="angle error (deg)", title="8 runs of an integrated gyro at rest")
     axs[0].legend(fontsize=8, loc="upper left")
-    k = slice(1, None)
+    k = np.unique(np.geomspace(1, t.size - 1, 400).astype(int))  # log-spaced points suffice on log axes
     ax = axs[1]
     ax.loglog(t[k], np.degrees(d["rms"][k]), "k", lw=1.8, label="rms over 200 runs (measured)")
     ax.loglog(t[k], np.degrees(d["total"][k]), "tab:purple", lw=1.0, ls=":", label="prediction sqrt((bt)^2 + N^2 t)")
@@ -572,7 +584,9 @@ def show_drift(bias_dps: float = 0.005, noise_dps_rthz: float = 0.015, duration:
     ax.set(xlabel="time (s)", ylabel="rms angle error (deg)",
            title=f"b = {bias_dps:g} deg/s, N = {noise_dps_rthz:g} deg/s/sqrt(Hz)")
     ax.legend(fontsize=8, loc="upper left")
-    fig.tight_layout()
+    ax.minorticks_off()  # hundreds of minor tick artists on log axes cost more than the curves
+    # fixed margins: tight_layout would measure every log-axis tick label, doubling the redraw time
+    fig.subplots_adjust(left=0.07, right=0.985, bottom=0.14, top=0.91, wspace=0.22)
     return fig
 
 

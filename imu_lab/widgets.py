@@ -8,8 +8,11 @@ few tens of milliseconds to draw.
 
 from __future__ import annotations
 
+import io
+
 import ipywidgets as widgets
 import matplotlib.pyplot as plt
+from IPython.display import Image, display
 
 
 def slider(value: float, lo: float, hi: float, step: float, description: str, unit: str = "") -> widgets.FloatSlider:
@@ -24,13 +27,17 @@ def slider(value: float, lo: float, hi: float, step: float, description: str, un
 def explorer(draw, **sliders) -> widgets.interactive:
     """An interactive figure: ``draw(**values)`` is called with the slider values.
 
-    The figure ``draw`` returns is shown once per move (and closed, so figures do
-    not pile up in memory).
+    The figure ``draw`` returns is shown once per move as a PNG and closed, so
+    figures do not pile up in memory. It is rendered once, at the figure's own
+    size (the notebook's usual "tight" cropping renders every figure twice, which
+    would make each move about a third slower).
     """
 
     def update(**values):
         fig = draw(**values)
-        plt.show()
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", dpi=fig.dpi)
         plt.close(fig)
+        display(Image(data=buf.getvalue(), format="png"))
 
     return widgets.interactive(update, **sliders)
