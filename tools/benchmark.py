@@ -23,6 +23,36 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 
+# The course's targets, by the start of a case's name: (kind, bound). "ratio" is the time
+# over the file's baseline, "rate" samples per second, "time" seconds per run.
+TARGETS = {
+    "tilt: imu_lab.tilt_exact": ("ratio", 2.0),
+    "filters: lowpass_filter": ("rate", 10e6),
+    "filters: filtered_derivative": ("rate", 10e6),
+    "fusion: imu_lab linear": ("rate", 10e6),
+    "fusion: imu_lab tilt_linear": ("rate", 10e6),
+    "gyro: integrate": ("time", 0.1),
+    "noise: allan_deviation": ("time", 0.1),
+    "filters: slider": ("time", 0.1),
+}
+NOTEBOOK_S, SLIDER_S, BROWSER_S = 10.0, 0.1, 0.3
+
+
+def verdict(name, t, rate, ratio):
+    for prefix, (kind, bound) in TARGETS.items():
+        if name.startswith(prefix):
+            value = {"ratio": ratio, "rate": rate, "time": t}[kind]
+            ok = value >= bound if kind == "rate" else value <= bound
+            label = {"ratio": f"<= {bound:g}x", "rate": f">= {bound / 1e6:g} M/s",
+                     "time": f"<= {bound * 1e3:g} ms"}[kind]
+            return f"{label}: {'met' if ok else 'MISSED'}"
+    return ""
+
+
+def mark(seconds, bound):
+    return f"{seconds * 1e3:.0f}" + ("" if seconds <= bound else " (MISSED)")
+
+
 def load_cases():
     for path in sorted((ROOT / "benchmarks").glob("bench_*.py")):
         spec = importlib.util.spec_from_file_location(path.stem, path)
@@ -46,6 +76,7 @@ def time_case(run, repeat):
 # prints the median seconds per slider as JSON.
 SLIDER_PROBE = """
 import json as _json, statistics as _st, time as _time
+_probe_t0 = _time.perf_counter()
 import ipywidgets as _w
 from ipywidgets.widgets.widget import _instances as _inst
 _res = []
@@ -59,7 +90,7 @@ for _i, _box in enumerate([w for w in list(_inst.values()) if isinstance(w, _w.i
             _s.value = _v0 + _s.step if _k % 2 == 0 else _v0
             _times.append(_time.perf_counter() - _t)
         _res.append({{"widget": _i, "slider": _s.description, "median_s": _st.median(_times)}})
-print("SLIDERS" + _json.dumps(_res))
+print("SLIDERS" + _json.dumps({{"sliders": _res, "probe_s": _time.perf_counter() - _probe_t0}}))
 """
 
 
@@ -73,14 +104,12 @@ def time_notebooks(moves=20):
         resources = {"metadata": {"path": str(path.parent)}}
         client = NotebookClient(nb, timeout=300, kernel_name="python3", resources=resources)
         t0 = time.perf_counter()
-        with client.setup_kernel():
-            for i, cell in enumerate(nb.cells[:-1]):
-                client.execute_cell(cell, i)
-            run_s = time.perf_counter() - t0
-            client.execute_cell(nb.cells[-1], len(nb.cells) - 1)
+        client.execute()
+        total = time.perf_counter() - t0
         text = "".join(o.get("text", "") for o in nb.cells[-1].outputs if o.get("output_type") == "stream")
-        sliders = json.loads(text.split("SLIDERS", 1)[1]) if "SLIDERS" in text else []
-        yield path.name, run_s, sliders
+        probe = json.loads(text.split("SLIDERS", 1)[1])
+        # the notebook's own run time, kernel start included, without the probe cell
+        yield path.name, total - probe["probe_s"], probe["sliders"]
 
 
 def browser_latency(presses=10):
@@ -107,8 +136,8 @@ def main():
     ap.add_argument("--json", type=Path, default=ROOT / "bench-results" / "benchmark.json")
     args = ap.parse_args()
     result = {"python": sys.version.split()[0], "machine": platform.machine(), "steps": [], "notebooks": []}
-    print("| step | samples | median time (ms) | samples/s | vs. baseline |")
-    print("|---|---:|---:|---:|---:|")
+    print("| step | samples | median time (ms) | samples/s | vs. baseline | target |")
+    print("|---|---:|---:|---:|---:|---|")
     for _group, cases in load_cases():
         base = None
         for name, run, n in cases:
@@ -117,24 +146,32 @@ def main():
             rate = n / t
             row = {"name": name, "samples": n, "median_s": t, "samples_per_s": rate, "ratio": t / base}
             result["steps"].append(row)
-            print(f"| {name} | {n:,} | {t * 1e3:.1f} | {rate / 1e6:.1f} M | {t / base:.2f}x |", flush=True)
+            row["target"] = verdict(name, t, rate, t / base)
+            print(f"| {name} | {n:,} | {t * 1e3:.1f} | {rate / 1e6:.2f} M | {t / base:.2f}x | {row['target']} |",
+                  flush=True)
     if not args.no_notebooks:
-        print("\n| notebook | run time (s) | sliders | slider compute+redraw, median of 20 moves (ms) |")
+        print(f"\n| notebook | run time (s), target {NOTEBOOK_S:g} | sliders | "
+              f"slider compute+redraw, median of 20 moves (ms), target {SLIDER_S * 1e3:g} |")
         print("|---|---:|---:|---|")
         total = 0.0
         for name, t, sliders in time_notebooks():
             total += t
             result["notebooks"].append({"name": name, "seconds": t, "sliders": sliders})
-            lat = ", ".join(f"{s['median_s'] * 1e3:.0f}" for s in sliders) or "-"
-            print(f"| {name} | {t:.1f} | {len(sliders)} | {lat} |", flush=True)
+            lat = ", ".join(mark(s["median_s"], SLIDER_S) for s in sliders) or "-"
+            over = "" if t <= NOTEBOOK_S else " (MISSED)"
+            print(f"| {name} | {t:.1f}{over} | {len(sliders)} | {lat} |", flush=True)
         print(f"| **all notebooks** | **{total:.1f}** | | |")
     if not args.no_browser:
         lat = browser_latency()
         result["browser"] = lat
         if lat:
-            print("\n| notebook | slider | key press to new image, median of 10 (ms) |\n|---|---:|---:|")
+            print(f"\n| notebook | key press to new image in the browser, median of 10 per slider (ms), "
+                  f"target {BROWSER_S * 1e3:g} |\n|---|---|")
+            by_nb = {}
             for s in lat:
-                print(f"| {s['notebook']} | {s['index']} | {s['median_s'] * 1e3:.0f} |")
+                by_nb.setdefault(s["notebook"], []).append(mark(s["median_s"], BROWSER_S))
+            for nb, marks in by_nb.items():
+                print(f"| {nb} | {', '.join(marks)} |")
     args.json.parent.mkdir(parents=True, exist_ok=True)
     args.json.write_text(json.dumps(result, indent=2))
     print(f"\nwritten: {args.json}")
