@@ -1,0 +1,300 @@
+import math
+
+import control as ct
+import numpy as np
+import pytest
+from scipy import signal
+from scipy.integrate import cumulative_trapezoid
+
+import imu_lab
+from imu_lab import IMULabError
+from imu_lab import fusion as fu
+from imu_lab import heading as hd
+from imu_lab import magnetometer as mg
+from imu_lab.conventions import G, wrap_angle
+from imu_lab.rotations import euler_to_matrix
+from imu_lab.simulate import BERLIN
+
+FS = 200.0
+D = np.radians
+
+
+@pytest.fixture(scope="module")
+def rec():
+    return imu_lab.course_recording()
+
+
+@pytest.fixture(scope="module")
+def cal(rec):
+    _, _, m = mg.distinct_samples(rec.segment("figure8"))
+    return mg.calibrate_ellipsoid(m, field_uT=BERLIN.total_uT)
+
+
+@pytest.fixture(scope="module")
+def lesson(rec, cal):
+    return fu.on_recording(rec, cal, tau=fu.TAU, tau_heading=fu.TAU_HEADING, bias="rest")
+
+
+# --- the pair sums to one ----------------------------------------------------------------------
+@pytest.mark.parametrize("tau", [0.05, 1.0, 5.0, 40.0])
+def test_lowpass_plus_highpass_is_one_at_every_frequency(tau):
+    lp, hp = fu.pair(tau)
+    w = np.geomspace(1e-4, 1e4, 500) / tau
+    total = ct.frequency_response(lp + hp, w)
+    np.testing.assert_allclose(np.asarray(total.magnitude).ravel(), 1.0, atol=1e-12)
+    np.testing.assert_allclose(np.asarray(total.phase).ravel(), 0.0, atol=1e-12)
+    assert ct.minreal(lp + hp, verbose=False).num[0][0] == pytest.approx([1.0])
+    for method in ("tustin", "zoh"):  # discretising is linear in the system: still exactly one
+        lpd, hpd = fu.pair(tau, FS, method)
+        wd = np.geomspace(1e-3, 0.99 * math.pi * FS, 300)
+        s = ct.frequency_response(lpd + hpd, wd)
+        np.testing.assert_allclose(np.asarray(s.magnitude).ravel(), 1.0, atol=1e-9)
+        # and the pieces really are a low-pass and a high-pass: 1 and 0 at DC
+        assert ct.dcgain(lpd) == pytest.approx(1.0) and abs(ct.dcgain(hpd)) < 1e-12
+
+
+def test_a_step_through_both_filters_sums_to_the_step():
+    c = fu.coefficients(2.0, FS)
+    step = np.ones(2000)
+    lp = signal.lfilter(*c["lp"], step)
+    hp = signal.lfilter(*c["hp"], step)
+    np.testing.assert_allclose(lp + hp, step, atol=1e-12)
+    assert lp[0] < 0.01 and lp[-1] > 0.99 and hp[0] > 0.99 and hp[-1] < 0.01  # each alone is far from it
+    # the same through python-control's own simulation
+    lpd, hpd = fu.pair(2.0, FS)
+    t = np.arange(step.size) / FS
+    y = ct.forced_response(lpd, t, step).outputs + ct.forced_response(hpd, t, step).outputs
+    np.testing.assert_allclose(y, step, atol=1e-12)
+
+
+@pytest.mark.parametrize("tau", [0.2, 3.0])
+def test_crossover_is_at_one_over_tau(tau):
+    wc = fu.crossover(tau)
+    assert wc == pytest.approx(1.0 / tau)
+    r = fu.pair_response(tau, [wc])
+    assert r["lp"][0] == pytest.approx(1 / math.sqrt(2), rel=1e-12)
+    assert r["hp"][0] == pytest.approx(1 / math.sqrt(2), rel=1e-12)
+    assert r["lp_phase"][0] == pytest.approx(-45.0) and r["hp_phase"][0] == pytest.approx(45.0)
+    # below the crossover the low-pass dominates, above it the high-pass
+    r = fu.pair_response(tau, [0.3 * wc, 3 * wc])
+    assert r["lp"][0] > r["hp"][0] and r["hp"][1] > r["lp"][1]
+    # the same filter, given by its crossover frequency in Hz
+    f_c = fu.crossover_hz(tau)
+    assert f_c == pytest.approx(1 / (2 * math.pi * tau))
+    assert fu.time_constant(crossover_hz=f_c) == pytest.approx(tau)
+
+
+def test_lfilter_matches_forced_response_on_a_short_signal():
+    rng = np.random.default_rng(4)
+    n, tau = 400, 0.7
+    t = np.arange(n) / FS
+    angle = 0.2 * np.sin(3 * t) + 0.01 * rng.standard_normal(n)
+    rate = 0.6 * np.cos(3 * t) + 0.02 * rng.standard_normal(n)
+    x = fu.linear(angle, rate, FS, tau, initial="zero")
+    lpd, hpd = fu.pair(tau, FS)
+    turned = np.concatenate([[0.0], np.cumsum((rate[1:] + rate[:-1]) / 2) / FS])
+    ref = ct.forced_response(lpd, t, angle).outputs + ct.forced_response(hpd, t, turned).outputs
+    np.testing.assert_allclose(x, ref, atol=1e-12)
+    # with Tustin the high-pass of the trapezoid integral is tau times the low-pass of the rate
+    rate0 = rate - rate[0]
+    x0 = fu.linear(angle, rate0, FS, tau, initial="zero")
+    np.testing.assert_allclose(x0, ct.forced_response(lpd, t, angle + tau * rate0).outputs, atol=1e-12)
+    # columns are filtered independently and give the same as one at a time
+    both = fu.linear(np.column_stack([angle, -angle]), np.column_stack([rate, -rate]), FS, tau, initial="zero")
+    np.testing.assert_allclose(both[:, 0], x, atol=1e-15)
+    np.testing.assert_allclose(both[:, 1], -x, atol=1e-15)
+
+
+def test_linear_filter_passes_a_consistent_angle_unchanged():
+    # angle and rate that agree: LP + HP = 1 returns the angle itself, whatever tau
+    t = np.arange(4000) / FS
+    angle = 0.4 * np.sin(0.7 * t) + 0.1 * np.sin(5 * t)
+    rate = 0.28 * np.cos(0.7 * t) + 0.5 * np.cos(5 * t)
+    for tau in (0.1, 2.0, 30.0):
+        x = fu.linear(angle, rate, FS, tau)
+        assert np.max(np.abs(x - angle)) < 2e-5
+
+
+# --- errors: theory and a synthetic signal ------------------------------------------------------
+def test_constant_bias_settles_at_b_tau_and_noise_as_predicted():
+    n, tau, b = 20000, 2.0, D(0.5)
+    rng = np.random.default_rng(0)
+    sigma = D(1.0)
+    noise = sigma * rng.standard_normal(n)
+    x = fu.linear(noise, np.full(n, b), FS, tau)  # truth 0: the angle is noise, the rate is the bias
+    steady = x[n // 2:]
+    assert np.mean(steady) == pytest.approx(fu.bias_error(b, tau), rel=0.02)
+    assert np.std(steady) == pytest.approx(fu.noise_left(sigma, FS, tau), rel=0.1)
+    assert fu.noise_left(sigma, FS, tau) == pytest.approx(sigma * math.sqrt(1 / (2 * tau * FS)), rel=1e-3)
+
+
+def _synthetic(seed=1, n=24000, bias_dps=0.8):
+    """Roll and pitch swinging by up to 20 deg; accelerometer tilt with noise and an acceleration leak,
+    gyro with a constant bias and white noise."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(n) / FS
+    phi = D(20) * np.sin(0.4 * t) * np.sin(0.05 * t)
+    theta = D(15) * np.sin(0.3 * t + 1.0)
+    dphi, dtheta = np.gradient(phi, t), np.gradient(theta, t)
+    leak = D(8) * np.sin(2 * np.pi * t / 1.0) * (np.sin(2 * np.pi * t / 30.0) > 0.7)  # bursts of acceleration
+    angle = np.column_stack([phi + leak, theta - leak]) + D(1.0) * rng.standard_normal((n, 2))
+    rate = np.column_stack([dphi, dtheta]) + D(bias_dps) + D(0.2) * rng.standard_normal((n, 2))
+    return t, np.column_stack([phi, theta]), angle, rate
+
+
+def test_complementary_beats_accelerometer_alone_and_gyro_alone():
+    t, true, angle, rate = _synthetic()
+    rms = lambda x: np.sqrt(np.mean((x - true) ** 2))  # noqa: E731
+    acc_only = rms(angle)
+    gyro_only = rms(true[0] + cumulative_trapezoid(rate, dx=1 / FS, axis=0, initial=0.0))
+    comp = rms(fu.linear(angle, rate, FS, 1.0))
+    assert comp < 0.5 * acc_only and comp < 0.5 * gyro_only
+    assert np.degrees(comp) < 1.5 and np.degrees(acc_only) > 2.0 and np.degrees(gyro_only) > 10.0
+    # at small angles the recursive filter is the same filter
+    g = np.column_stack([rate, np.zeros(len(t))])
+    a = np.column_stack([-np.sin(angle[:, 1]), np.sin(angle[:, 0]) * np.cos(angle[:, 1]),
+                         np.cos(angle[:, 0]) * np.cos(angle[:, 1])]) * G
+    est = fu.recursive(a, g, FS, 1.0)
+    assert rms(np.column_stack([est.phi, est.theta])) < 1.2 * comp
+
+
+def test_learning_the_bias_removes_its_error():
+    n, tau = 60000, 1.0
+    t = np.arange(n) / FS
+    a = np.tile([0.0, 0.0, G], (n, 1))
+    b = D([0.4, -0.6, 0.0])
+    still = fu.recursive(a, np.tile(b, (n, 1)), FS, tau)
+    assert np.degrees(still.phi[-1]) == pytest.approx(np.degrees(b[0] * tau), rel=0.01)  # b tau
+    learned = fu.recursive(a, np.tile(b, (n, 1)), FS, tau, tau_bias=10.0)
+    assert abs(np.degrees(learned.phi[-1])) < 1e-3 and abs(np.degrees(learned.theta[-1])) < 1e-3
+    np.testing.assert_allclose(learned.bias[-1][:2], b[:2], atol=1e-6)
+    # the yaw-rate bias is invisible to gravity on a level body: it is barely touched
+    assert abs(learned.bias[-1][2]) < D(0.01)
+    assert t.size == learned.phi.size
+
+
+# --- the recursive filter on the course recording -----------------------------------------------
+def test_course_recording_meets_the_lesson_numbers(rec, lesson):
+    table = fu.rms_table([lesson], rec)[lesson.name]
+    roll, pitch, heading = table["all"]
+    assert roll < 1.0 and pitch < 1.0, table
+    assert heading < 2.0, table
+    # and in each group of segments, accelerating included
+    for g in ("quiet", "accelerating"):
+        assert max(table[g][:2]) < 1.0 and table[g][2] < 2.0, (g, table[g])
+
+
+def test_course_recording_complementary_beats_each_sensor_alone(rec, cal, lesson):
+    t = fu.rms_table([fu.accelerometer_only(rec, cal), fu.gyro_only(rec, cal, bias=None), lesson], rec)
+    acc, gyr, comp = (t[k] for k in t)
+    # while accelerating, the accelerometer's tilt is off by degrees; the filter stays under one
+    assert acc["accelerating"][1] > 5.0 and comp["accelerating"][1] < 1.0
+    # the raw gyro drifts by tens of degrees in heading
+    assert gyr["all"][2] > 50.0 and comp["all"][2] < 2.0
+    assert np.all(comp["all"] < acc["all"]) and np.all(comp["all"] < gyr["all"])
+
+
+def test_rest_bias_is_the_opening_rest_mean(rec):
+    b = fu.rest_bias(rec.gyr, rec.acc, rec.t)
+    rest = rec.segment("rest")
+    np.testing.assert_allclose(b, rest.gyr.mean(axis=0), atol=D(0.002))
+    np.testing.assert_allclose(np.degrees(b), [-0.09, 0.30, 2.11], atol=0.02)  # data/README.md, seed 1
+
+
+# --- heading wrap-around -------------------------------------------------------------------------
+def _turning_body(psi0_deg=150.0, rate_dps=30.0, seconds=6.0, roll_deg=10.0):
+    n = int(seconds * FS)
+    t = np.arange(n) / FS
+    psi = D(psi0_deg) + D(rate_dps) * t
+    phi = np.full(n, D(roll_deg))
+    R = euler_to_matrix(phi, np.zeros(n), psi)
+    acc = np.einsum("nji,j->ni", R, [0, 0, G])
+    mag = np.einsum("nji,j->ni", R, hd.field_world(D(BERLIN.dip_deg), BERLIN.total_uT))
+    # body rates of a turn about the vertical at constant roll: R^T [0, 0, psi_dot]
+    gyr = np.einsum("nji,j->ni", R, [0, 0, D(rate_dps)])
+    return t, acc, gyr, mag, wrap_angle(psi)
+
+
+def test_heading_across_180_deg_does_not_jump():
+    t, acc, gyr, mag, psi_true = _turning_body()
+    est = fu.recursive(acc, gyr, FS, 1.0, mag=mag, tau_heading=1.0, init_s=1 / FS)  # start from the first sample
+    assert np.any(np.abs(np.diff(psi_true)) > np.pi)  # the truth does cross the cut
+    err = np.degrees(wrap_angle(est.psi - psi_true))
+    assert np.max(np.abs(err)) < 0.05
+    step = np.degrees(wrap_angle(np.diff(est.psi)))
+    assert np.max(np.abs(step)) < 0.2  # 30 deg/s at 200 Hz: 0.15 deg per sample, never 360
+    assert np.all(est.psi <= np.pi) and np.all(est.psi > -np.pi)
+    # the linear filter with wrap=True: also no jump
+    lin = fu.linear(psi_true, gyr[:, 2], FS, 1.0, wrap=True)
+    assert np.max(np.abs(np.degrees(wrap_angle(lin - psi_true)))) < 0.5
+
+
+def test_heading_errors_are_compared_after_wrapping(rec, lesson):
+    e = fu.errors(lesson, rec)
+    assert np.all(np.abs(e[:, [0, 2]]) <= np.pi)
+    shifted = lesson._replace(psi=wrap_angle(lesson.psi + 2 * np.pi - 1e-9))
+    np.testing.assert_allclose(fu.errors(shifted, rec)[:, 2], e[:, 2], atol=1e-8)
+
+
+# --- bad parameters ----------------------------------------------------------------------------
+@pytest.mark.parametrize("tau", [0.0, -1.0, float("nan"), float("inf"), "fast"])
+def test_bad_tau_is_refused(tau):
+    with pytest.raises(IMULabError, match="tau"):
+        fu.lowpass(tau)
+    with pytest.raises(IMULabError, match="tau"):
+        fu.linear(np.zeros(10), np.zeros(10), FS, tau)
+    with pytest.raises(IMULabError, match="tau"):
+        fu.recursive(np.tile([0, 0, G], (10, 1)), np.zeros((10, 3)), FS, tau)
+
+
+def test_bad_inputs_are_refused():
+    with pytest.raises(IMULabError, match="same shape"):
+        fu.linear(np.zeros(10), np.zeros(11), FS, 1.0)
+    with pytest.raises(IMULabError, match="same shape"):
+        fu.recursive(np.tile([0, 0, G], (10, 1)), np.zeros((12, 3)), FS, 1.0)
+    with pytest.raises(IMULabError, match="shape of gyr"):
+        fu.recursive(np.tile([0, 0, G], (10, 1)), np.zeros((10, 3)), FS, 1.0, mag=np.ones((9, 3)))
+    with pytest.raises(IMULabError, match="not both"):
+        fu.time_constant(1.0, 0.1)
+    with pytest.raises(IMULabError, match="fs"):
+        fu.linear(np.zeros(10), np.zeros(10), 0.0, 1.0)
+    with pytest.raises(IMULabError, match="tau_bias"):
+        fu.recursive(np.tile([0, 0, G], (10, 1)), np.zeros((10, 3)), FS, 1.0, tau_bias=2.0)
+    with pytest.raises(IMULabError, match="method"):
+        fu.pair(1.0, FS, "euler")
+    with pytest.raises(IMULabError, match="NaN"):
+        fu.linear(np.array([0.0, np.nan, 0.0]), np.zeros(3), FS, 1.0)
+
+
+def test_gimbal_lock_is_refused():
+    n = 400
+    theta = np.linspace(0, D(90), n)
+    acc = np.column_stack([-np.sin(theta), np.zeros(n), np.cos(theta)]) * G
+    gyr = np.column_stack([np.zeros(n), np.full(n, D(90) * FS / (n - 1)) * 1.05, np.zeros(n)])
+    with pytest.raises(IMULabError, match="gimbal lock"):
+        fu.recursive(acc, gyr, FS, 100.0)
+
+
+# --- the comparison filter --------------------------------------------------------------------
+def test_vqf_convention_on_a_known_attitude():
+    from vqf import offlineVQF
+
+    R = euler_to_matrix(*D([20.0, -10.0, 30.0]))
+    n = 2000
+    acc = np.tile(R.T @ [0, 0, G], (n, 1))
+    mag = np.tile(R.T @ hd.field_world(D(BERLIN.dip_deg), BERLIN.total_uT), (n, 1))
+    out = offlineVQF(np.zeros((n, 3)), acc, mag, 1 / FS)
+    phi, theta, psi = imu_lab.rotations.quat_to_euler(out["quat9D"][-1])
+    assert np.degrees([phi, theta]) == pytest.approx([20.0, -10.0], abs=0.01)
+    assert np.degrees(wrap_angle(psi + fu.VQF_TO_NWU_YAW)) == pytest.approx(30.0, abs=0.01)  # ENU -> NWU
+
+
+def test_vqf_gives_sane_numbers_on_the_course(rec, cal, lesson):
+    v = fu.vqf_estimate(rec, cal, biasClip=5.0)
+    t = fu.rms_table([v, lesson], rec, heading="relative")
+    roll, pitch, heading = t[v.name]["all"]
+    assert roll < 1.0 and pitch < 1.0 and heading < 2.0, t[v.name]
+    # its bias estimate finds the gyro's (data/README.md: [-0.090, 0.299, 2.109] dps)
+    np.testing.assert_allclose(np.degrees(v.bias[-1]), [-0.09, 0.30, 2.11], atol=0.1)
+    # the lesson's filter is in the same league
+    assert np.all(t[lesson.name]["all"] < 2 * t[v.name]["all"] + 0.3)
