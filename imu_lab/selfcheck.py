@@ -59,6 +59,8 @@ def verdict(name: str, answer, expected, tol: float, unit: str = "", hint: str =
     """
     if _is_todo(answer):
         return _say(name, TODO, "replace the ... in the exercise cell with your answer, then run this check again")
+    if isinstance(answer, (str, bytes)):
+        return _say(name, FAIL, f"your answer is text ({answer!r}); give a number, without quotes")
     try:
         a = np.asarray(answer, dtype=float)
         e = np.asarray(expected, dtype=float)
@@ -87,25 +89,47 @@ def function_verdict(
 ) -> str:
     """Call the student's ``func`` and the ``reference`` on each input; compare the results.
 
-    A ``func`` that is ``...``/``None`` or whose body is still ``...`` (returns
-    Ellipsis) gives "not done yet". An exception is reported by type and message.
+    A ``func`` that is ``...``/``None`` or still returns ``...`` (the stub's
+    ``return ...``) gives "not done yet"; one that returns ``None`` is reminded of
+    ``return``. A wrong result is described: which output differs, by how much and
+    in which direction, and whether it is off by the factor 180/pi (degrees for
+    radians). An exception is reported by type and message.
     """
     if _is_todo(func):
         return _say(name, TODO, "write the function in the exercise cell, then run this check again")
     inputs = list(inputs)
     for k, x in enumerate(inputs):
+        args = x if isinstance(x, tuple) else (x,)
         try:
-            got = func(*x) if isinstance(x, tuple) else func(x)
+            got = func(*args)
         except Exception as exc:  # the student's code: report, don't crash the notebook
             return _say(name, FAIL, f"your function raised {type(exc).__name__}: {exc}")
-        if _is_todo(got):
+        if got is Ellipsis:
             return _say(name, TODO, "your function still returns ...; write its body, then run this check again")
-        want = reference(*x) if isinstance(x, tuple) else reference(x)
+        if got is None:
+            return _say(name, FAIL, "your function returns None: did you forget the return statement?")
+        want = reference(*args)
         try:
-            ok = np.allclose(np.asarray(got, dtype=float), np.asarray(want, dtype=float), atol=tol, rtol=0)
+            g, w = np.broadcast_arrays(np.asarray(got, dtype=float), np.asarray(want, dtype=float))
         except (TypeError, ValueError):
             return _say(name, FAIL, f"test {k + 1}: expected a result shaped like {np.shape(want)}; got {got!r}")
-        if not ok:
-            return _say(name, FAIL, f"test {k + 1} of {len(inputs)} gives a different result"
-                        + (f"; hint: {hint}" if hint else ""))
+        diff = g - w
+        if np.all(np.abs(diff) <= tol):
+            continue
+        return _say(name, FAIL, f"test {k + 1} of {len(inputs)}: {_describe(g, w, diff)}"
+                    + (f"; hint: {hint}" if hint else ""))
     return _say(name, PASS, f"all {len(inputs)} tests agree to within {tol:g}")
+
+
+def _describe(got: np.ndarray, want: np.ndarray, diff: np.ndarray) -> str:
+    """Say how a wrong result is off, without giving the right one away."""
+    i = int(np.argmax(np.abs(diff)))
+    part = "the result" if got.ndim == 0 else f"output {i + 1} of {got.size}"
+    gi, wi = float(got.flat[i]), float(want.flat[i])
+    if wi != 0 and abs(gi / wi - np.degrees(1.0)) < 1e-3 * np.degrees(1.0):
+        return f"{part} is 57.3 times too large: degrees instead of radians?"
+    if gi != 0 and abs(gi + wi) < 1e-9 * max(1.0, abs(wi)):
+        return f"{part} has the wrong sign"
+    if got.size > 1 and np.allclose(np.sort(got.ravel()), np.sort(want.ravel())):
+        return "the right numbers in the wrong order"
+    return f"{part} is {'too large' if diff.flat[i] > 0 else 'too small'} by {abs(float(diff.flat[i])):.3g}"

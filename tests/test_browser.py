@@ -6,6 +6,7 @@ each lesson goes to build/screenshots/. Without Chromium the tests are skipped
 with an install hint, except in CI (CI=true), where that is a failure.
 """
 
+import json
 import os
 from pathlib import Path
 
@@ -44,6 +45,10 @@ def test_lesson_in_browser(lab, path):
     ctx, base, token = lab
     res = browser.run_notebook(ctx, base, token, path.name, screenshot=SHOTS / f"{path.stem}.png")
     assert res["errors"] == [], f"{path.name} shows error output in the browser: {res['errors'][:3]}"
+    n_code = sum(c["cell_type"] == "code" for c in json.loads(path.read_text(encoding="utf-8"))["cells"])
+    assert res["code_cells"] == n_code, f"{path.name}: the browser shows {res['code_cells']} of {n_code} code cells"
+    if "explorer(" in path.read_text(encoding="utf-8"):
+        assert res["sliders"], f"{path.name} builds sliders, but none appeared in the browser"
     stuck = [s["index"] for s in res["sliders"] if not s["changed"]]
     assert not stuck, f"{path.name}: moving slider(s) {stuck} did not change the figure"
     assert res["run_s"] < 60, f"{path.name} took {res['run_s']:.0f} s to run in the browser"

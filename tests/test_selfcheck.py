@@ -37,3 +37,40 @@ def test_public_checks_print_and_return_nothing(capsys):
     assert public_check_function("g", abs, abs, [-1.0], tol=0.0) is None
     lines = capsys.readouterr().out.splitlines()
     assert lines == ["[y] correct: within 0.1", "[g] correct: all 1 tests agree to within 0"]
+
+
+def test_function_feedback_names_the_mistake(capsys):
+    def ref(a):
+        return np.arctan2(a[1], a[2]), np.arctan2(-a[0], np.hypot(a[1], a[2]))
+
+    reading = [[-1.0, 2.0, 9.0]]
+
+    def no_return(a):
+        ref(a)
+
+    def degrees(a):
+        return np.degrees(ref(a))
+
+    def swapped(a):
+        return ref(a)[::-1]
+
+    def flipped(a):
+        p, t = ref(a)
+        return p, -t
+
+    for f in (no_return, degrees, swapped, flipped):
+        assert check_function("f", f, ref, reading, tol=1e-9) == "not yet"
+    assert check_function("f", lambda a: ..., ref, reading, tol=1e-9) == "not done yet"
+    out = capsys.readouterr().out.splitlines()
+    assert "forget the return" in out[0]
+    assert "57.3 times too large" in out[1]
+    assert "wrong order" in out[2]
+    assert "output 2 of 2 has the wrong sign" in out[3]
+    assert "not done yet" in out[4]
+    # the right answer is never printed
+    assert "0.21" not in " ".join(out) and "-0.11" not in " ".join(out)
+
+
+def test_text_answer_is_refused(capsys):
+    assert check("a", "9.81", 9.81, tol=0.1) == "not yet"
+    assert "text" in capsys.readouterr().out

@@ -44,6 +44,14 @@ INSTALL_HINT = (
 )
 
 
+ALL_RAN_JS = """() => {
+  const panel = document.querySelector('.jp-NotebookPanel:not(.lm-mod-hidden)');
+  if (!panel) return false;
+  const prompts = Array.from(panel.querySelectorAll('.jp-CodeCell .jp-InputPrompt'));
+  return prompts.length > 0 && prompts.every(p => /\\[\\d+\\]/.test(p.textContent));
+}"""
+
+
 def find_chromium() -> str | None:
     for cand in (os.environ.get("IMU_LAB_CHROMIUM"), "chromium", "chromium-browser", "/usr/bin/chromium"):
         if cand and (path := shutil.which(cand)):
@@ -143,8 +151,9 @@ def run_notebook(ctx, base: str, token: str, name: str, screenshot: Path | None 
         page.wait_for_function(IDLE_JS, timeout=90_000, polling=200)
         page.click("li.lm-MenuBar-item:has-text('Run')")
         page.click(".lm-Menu-item:has-text('Run All Cells')")
-        time.sleep(0.5)  # let the first cells be queued
-        page.wait_for_function(IDLE_JS, timeout=120_000, polling=200)
+        # done when every code cell of the visible notebook shows an execution number, [12]:
+        page.wait_for_function(ALL_RAN_JS, timeout=120_000, polling=200)
+        page.wait_for_function(IDLE_JS, timeout=60_000, polling=200)
         run_s = time.perf_counter() - t0
         panel = page.locator(".jp-NotebookPanel:not(.lm-mod-hidden)")
         errors = panel.locator(
@@ -179,6 +188,7 @@ def run_notebook(ctx, base: str, token: str, name: str, screenshot: Path | None 
         if screenshot is not None:
             screenshot.parent.mkdir(parents=True, exist_ok=True)
             page.screenshot(path=str(screenshot))
-        return {"name": name, "run_s": run_s, "errors": errors, "sliders": sliders}
+        n_cells = panel.locator(".jp-CodeCell").count()
+        return {"name": name, "run_s": run_s, "errors": errors, "sliders": sliders, "code_cells": n_cells}
     finally:
         page.close(run_before_unload=False)
