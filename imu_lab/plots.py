@@ -15,6 +15,8 @@ from .rotations import euler_to_matrix, quat_to_euler
 from .tilt import course_form_error, tilt_course, tilt_exact
 
 AXIS_COLORS = ("tab:red", "tab:green", "tab:blue")
+#: One colour per estimate, the same in every figure.
+ESTIMATE_COLORS = {"course": "tab:orange", "exact": "tab:blue", "true": "0.6"}
 
 
 def _title(rec):
@@ -87,24 +89,29 @@ def show_tilt(phi_deg: float = 20.0, theta_deg: float = 15.0, lin_acc_x: float =
     draw_frame(ax, R, labels=("x_B", "y_B", "z_B"))
     a_world = R @ d["acc"] / G
     ax.quiver(0, 0, 0, *a_world, color="k", linewidth=2, arrow_length_ratio=0.1)
-    ax.text(*(1.05 * a_world), "a (reading)", color="k")
+    ax.text(*(1.05 * a_world + [0.25, -0.25, 0.0]), "a (reading)", color="k")
     _cube(ax, 1.2)
     ax.set_title("body and accelerometer reading")
     ax2 = fig.add_subplot(1, 2, 2)
     names = ["roll phi", "pitch theta"]
     x = np.arange(2)
-    ax2.bar(x - 0.25, [phi_deg, theta_deg], 0.25, label="true", color="0.6")
-    ax2.bar(x, d["course"], 0.25, label="course atan form", color="tab:orange")
-    ax2.bar(x + 0.25, d["exact"], 0.25, label="exact atan2 form", color="tab:blue")
+    c = ESTIMATE_COLORS
+    ax2.bar(x - 0.25, [phi_deg, theta_deg], 0.25, label="true", color=c["true"])
+    ax2.bar(x, d["course"], 0.25, label="course (atan)", color=c["course"])
+    ax2.bar(x + 0.25, d["exact"], 0.25, label="exact (atan2)", color=c["exact"])
     ax2.set_xticks(x, names)
     ax2.set_ylabel("angle (deg)")
     ax2.axhline(0, color="k", lw=0.5)
-    ax2.legend(loc="best", fontsize=8)
+    ax2.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8, frameon=False)
+
+    def err(est, true):
+        e = est - true
+        return "{:+.2f}".format(0.0 if abs(e) < 0.005 else e)  # no "-0.00"
+
     ax2.set_title(
         "a_B = [{:.2f}, {:.2f}, {:.2f}] m/s^2\n".format(*d["acc"])
-        + "course error {:+.2f} / {:+.2f} deg, exact error {:+.2f} / {:+.2f} deg".format(
-            d["course"][0] - phi_deg, d["course"][1] - theta_deg, d["exact"][0] - phi_deg, d["exact"][1] - theta_deg
-        ),
+        + f"errors (roll / pitch): course {err(d['course'][0], phi_deg)} / {err(d['course'][1], theta_deg)} deg, "
+        + f"exact {err(d['exact'][0], phi_deg)} / {err(d['exact'][1], theta_deg)} deg",
         fontsize=9,
     )
     fig.tight_layout()
@@ -138,6 +145,11 @@ def tilt_vs_truth(rec, estimates: dict, t0: float | None = None, t1: float | Non
     """
     if rec.ref_quat is None:
         raise ValueError(f"recording {rec.name!r} has no ground truth (ref_quat) to compare with")
+    if not isinstance(estimates, dict):
+        raise TypeError('estimates must be a dict such as {"exact": tilt_exact(rec.acc)}')
+    for label, est in estimates.items():
+        if len(est) != 2 or any(np.shape(e) != rec.t.shape for e in est):
+            raise ValueError(f"estimate {label!r} must be (phi, theta), each with one value per sample ({len(rec)})")
     phi_ref, theta_ref, _ = quat_to_euler(rec.ref_quat)
     t = rec.t
     sel = np.ones_like(t, bool)
@@ -150,8 +162,9 @@ def tilt_vs_truth(rec, estimates: dict, t0: float | None = None, t1: float | Non
         ax, axe = axs[0, j], axs[1, j]
         ax.plot(t[sel], np.degrees(ref[sel]), "k", lw=1.5, label="ground truth")
         for label, est in estimates.items():
-            ax.plot(t[sel], np.degrees(est[j][sel]), lw=0.8, label=label)
-            axe.plot(t[sel], np.degrees(est[j][sel] - ref[sel]), lw=0.8, label=label)
+            color = ESTIMATE_COLORS.get(label)
+            ax.plot(t[sel], np.degrees(est[j][sel]), lw=0.8, label=label, color=color)
+            axe.plot(t[sel], np.degrees(est[j][sel] - ref[sel]), lw=0.8, label=label, color=color)
         ax.set_ylabel(f"{name} (deg)")
         axe.set_ylabel("error (deg)")
         axe.set_xlabel("time (s)")
