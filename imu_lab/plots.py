@@ -106,7 +106,7 @@ def show_tilt(phi_deg: float = 20.0, theta_deg: float = 15.0, lin_acc_x: float =
 
     def err(est, true):
         e = est - true
-        return "{:+.2f}".format(0.0 if abs(e) < 0.005 else e)  # no "-0.00"
+        return f"{0.0 if abs(e) < 0.005 else e:+.2f}"  # no "-0.00"
 
     ax2.set_title(
         "a_B = [{:.2f}, {:.2f}, {:.2f}] m/s^2\n".format(*d["acc"])
