@@ -1,6 +1,13 @@
-"""The stored notebooks follow one output policy, and the code is lint-clean."""
+"""The stored notebooks follow one output policy, and the code is lint-clean.
+
+In CI (CI=true) these checks read the notebooks as they are in the working tree. On a
+student's machine a notebook that JupyterLab has saved (with outputs, or with the
+student's own answers) is checked as it was committed instead, so working through a
+lesson does not turn the suite red; set CI=true to check your working copies.
+"""
 
 import json
+import os
 import shutil
 import subprocess
 import sys
@@ -11,6 +18,26 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))
 MARK = "NBVAL_CHECK_OUTPUT"
+STRICT = bool(os.environ.get("CI"))
+
+
+def committed(path: Path) -> str | None:
+    """The notebook's text at git HEAD, or None (not a git checkout, or not committed)."""
+    rel = path.relative_to(ROOT).as_posix()
+    try:
+        res = subprocess.run(["git", "show", f"HEAD:{rel}"], cwd=ROOT, capture_output=True, timeout=30)
+    except (OSError, subprocess.TimeoutExpired):
+        return None
+    return res.stdout.decode("utf-8") if res.returncode == 0 else None
+
+
+def stored_text(path: Path) -> str:
+    """What the policy applies to: the working copy in CI, else the committed copy if the two differ."""
+    text = path.read_text(encoding="utf-8")
+    if STRICT:
+        return text
+    head = committed(path)
+    return head if head is not None and head != text else text
 
 
 def test_there_are_notebooks():
@@ -20,8 +47,9 @@ def test_there_are_notebooks():
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
 def test_only_checked_cells_store_outputs(path):
-    nb = json.loads(path.read_text(encoding="utf-8"))
+    nb = json.loads(stored_text(path))
     assert nb["metadata"]["kernelspec"]["name"] == "python3"
+    assert "widgets" not in nb["metadata"], "saved widget state; run tools/refresh_outputs.py on it"
     checked = 0
     for i, cell in enumerate(nb["cells"]):
         if cell["cell_type"] != "code":
@@ -47,6 +75,13 @@ def test_only_checked_cells_store_outputs(path):
 def test_ruff_is_clean():
     ruff = shutil.which("ruff", path=str(Path(sys.executable).parent)) or shutil.which("ruff")
     assert ruff, "ruff is not installed in the course environment"
-    res = subprocess.run([ruff, "check", "imu_lab", "tests", "notebooks", "tools", "course.py", "conftest.py"],
-                         cwd=ROOT, capture_output=True, text=True)
+    changed = [p for p in NOTEBOOKS if stored_text(p) != p.read_text(encoding="utf-8")]
+    targets = ["imu_lab", "tests", "tools", "benchmarks", "course.py", "conftest.py"]
+    targets += [str(p.relative_to(ROOT)) for p in NOTEBOOKS if p not in changed]
+    res = subprocess.run([ruff, "check", *targets], cwd=ROOT, capture_output=True, text=True)
     assert res.returncode == 0, res.stdout + res.stderr
+    for p in changed:  # a student's edited notebook: lint what was committed
+        rel = str(p.relative_to(ROOT))
+        res = subprocess.run([ruff, "check", "--stdin-filename", rel, "-"], cwd=ROOT, input=stored_text(p),
+                             capture_output=True, text=True)
+        assert res.returncode == 0, res.stdout + res.stderr

@@ -18,6 +18,7 @@ MARK = "NBVAL_CHECK_OUTPUT"
 
 
 def apply_policy(nb):
+    nb.metadata.pop("widgets", None)  # saved widget state: large, and stale on the next run
     for cell in nb.cells:
         cell.metadata.pop("execution", None)
         if cell.cell_type != "code":
