@@ -16,7 +16,10 @@ Needs only Python 3.10 or newer and access to the Python package index.
 from __future__ import annotations
 
 import hashlib
+import json
 import os
+import secrets
+import socket
 import subprocess
 import sys
 import venv
@@ -69,18 +72,55 @@ def setup() -> Path:
     return py
 
 
+def free_port(start: int = 8888) -> int:
+    for port in range(start, start + 100):
+        with socket.socket() as sock:
+            try:
+                sock.bind(("127.0.0.1", port))
+                return port
+            except OSError:
+                continue
+    return 0
+
+
+def quiet_news() -> None:
+    """Turn off JupyterLab's "news" pop-up for the course environment (it covers the figures)."""
+    settings = VENV / "share" / "jupyter" / "lab" / "settings"
+    settings.mkdir(parents=True, exist_ok=True)
+    overrides = {"@jupyterlab/apputils-extension:notification": {"fetchNews": "false", "checkForUpdates": False}}
+    (settings / "overrides.json").write_text(json.dumps(overrides, indent=2) + "\n")
+
+
 def lab(py: Path, extra: list[str]) -> int:
-    # Local machine only (127.0.0.1), with JupyterLab's usual login token, which it prints.
+    # On this computer only (127.0.0.1), with a login token: JupyterLab never runs without one here.
+    # The token goes through the environment, not the command line, which other users can read.
+    env = dict(os.environ)
+    token = env.setdefault("JUPYTER_TOKEN", secrets.token_hex(24))
     cmd = [py, "-m", "jupyter", "lab", "--ip=127.0.0.1", f"--ServerApp.root_dir={ROOT}"]
+    if not any(a.startswith("--port") for a in extra):
+        port = free_port()
+        cmd.append(f"--port={port}")
+    else:
+        port = next(a.split("=", 1)[1] if "=" in a else extra[extra.index(a) + 1] for a in extra
+                    if a.startswith("--port"))
     if hasattr(os, "geteuid") and os.geteuid() == 0:
         cmd.append("--allow-root")  # JupyterLab refuses to run as root without it
     cmd += [*extra, START]
+    quiet_news()
     print("Starting JupyterLab; it opens the start notebook in your browser. If no browser window appears,\n"
-          "open the http://127.0.0.1 link it prints below (it carries the login token), then double-click\n"
-          f"{START} in the file browser on the left. Stop JupyterLab with Ctrl+C here.", flush=True)
+          "open this link (it carries your login token):\n\n"
+          f"    http://127.0.0.1:{port}/lab/tree/{START}?token={token}\n\n"
+          "Stop JupyterLab with Ctrl+C here.", flush=True)
+    proc = subprocess.Popen([str(c) for c in cmd], cwd=ROOT, env=env)
     try:
-        return subprocess.call([str(c) for c in cmd], cwd=ROOT)
-    except KeyboardInterrupt:
+        return proc.wait()
+    except KeyboardInterrupt:  # shut JupyterLab down cleanly (kernels stopped, files closed)
+        proc.terminate()
+        try:
+            proc.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+        print("JupyterLab stopped.")
         return 0
 
 
