@@ -49,6 +49,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .validate import IMULabError, numbers
+
 #: Standard gravity, m/s^2 (the conventional value, ISO 80000-3).
 G = 9.80665
 
@@ -86,8 +88,14 @@ def rad(x):
 def wrap_angle(angle):
     """Wrap angles (rad) to the half-open interval (-pi, pi].
 
-    ``wrap_angle(np.pi) == np.pi`` and ``wrap_angle(-np.pi) == np.pi``.
+    ``wrap_angle(np.pi) == np.pi`` and ``wrap_angle(-np.pi) == np.pi``. NaN stays NaN
+    (a missing angle); an infinite angle is refused.
     """
-    a = np.asarray(angle, dtype=float)
+    a = numbers(angle, "angle")
+    if np.any(np.isinf(a)):
+        raise IMULabError(f"angle has {int(np.isinf(a).sum())} infinite value(s), which have no direction; "
+                          "check where they come from (a division by zero?)")
     wrapped = np.pi - np.mod(np.pi - a, 2 * np.pi)
+    # np.mod can round up to exactly 2 pi (for a just above pi): that is -pi, which belongs to +pi
+    wrapped = np.where(wrapped <= -np.pi, wrapped + 2 * np.pi, wrapped)
     return wrapped if wrapped.ndim else float(wrapped)

@@ -57,7 +57,7 @@ from .conventions import wrap_angle
 from .magnetometer import Calibration, apply_calibration, distinct_samples, hard_iron_minmax, soft_iron_course
 from .rotations import Rx, Ry, quat_to_euler
 from .tilt import tilt_exact
-from .validate import IMULabError, finite, vectors
+from .validate import IMULabError, finite, numbers, per_reading, positive, vectors
 
 
 def _tilt_matrix(phi, theta) -> np.ndarray:
@@ -72,6 +72,7 @@ def tilt_correct(m, phi, theta) -> np.ndarray:
     """
     a, single = vectors(m, "mag")
     finite(a, "mag")
+    phi, theta = per_reading(None if single else a.shape[0], phi=phi, theta=theta)
     # one reading keeps its shape (3,), so that it broadcasts against (N,) angles too
     return np.einsum("...ij,...j->...i", _tilt_matrix(phi, theta), a[0] if single else a)
 
@@ -101,14 +102,18 @@ def heading_uncompensated(m_cal) -> np.ndarray | float:
 
 def heading_error(psi_est, psi_true) -> np.ndarray | float:
     """Estimate minus truth, wrapped to (-pi, pi] (rad): 359 deg against 1 deg is -2 deg, not 358."""
-    return wrap_angle(np.asarray(psi_est, float) - np.asarray(psi_true, float))
+    est, true = numbers(psi_est, "psi_est"), numbers(psi_true, "psi_true")
+    if est.ndim and true.ndim and est.shape != true.shape:
+        raise IMULabError(f"psi_est and psi_true must have one shape; got {est.shape} and {true.shape}")
+    return wrap_angle(est - true)
 
 
 def rms(err) -> float:
     """Root mean square of an angle error (same unit as ``err``)."""
-    e = np.asarray(err, float)
+    e = numbers(err, "err")
     if e.size == 0:
         raise IMULabError("no errors to average")
+    finite(e, "err")
     return float(np.sqrt(np.mean(e**2)))
 
 
@@ -129,11 +134,14 @@ def circular_mean(angles) -> float:
 
 def initial_heading(t, psi, seconds: float = 2.0) -> float:
     """``psi_0``: the circular mean of ``psi`` (rad) over the first ``seconds`` of ``t`` (s)."""
-    t = np.asarray(t, float)
-    psi = np.asarray(psi, float)
+    t = numbers(t, "t")
+    psi = numbers(psi, "psi")
     if t.shape != psi.shape or t.ndim != 1:
         raise IMULabError(f"t and psi must be 1-D arrays of one length; got {t.shape} and {psi.shape}")
-    sel = t <= t[0] + seconds
+    if t.size == 0:
+        raise IMULabError("no samples to take the initial heading from (t and psi are empty)")
+    finite(t, "t")
+    sel = t <= t[0] + positive(seconds, "seconds", "s")
     return circular_mean(psi[sel])
 
 
@@ -204,6 +212,13 @@ def recording_heading(rec, cal: Calibration, tilt: str = "true", order: str = "s
     if rec.ref_quat is None:
         raise IMULabError(f"recording {rec.name!r} has no ground truth (ref_quat) to compare the heading with")
     idx, t, m = distinct_samples(rec)
+    lost = ~np.all(np.isfinite(rec.ref_quat[idx]), axis=1)
+    if lost.any():
+        raise IMULabError(
+            f"recording {rec.name!r}: {int(lost.sum())} of its {idx.size} magnetometer samples have no ground "
+            f"truth (NaN in ref_quat from t = {t[lost][0]:.2f} s: the reference was lost there); compare on a "
+            "part with a full reference, rec.between(t0, t1)"
+        )
     phi_t, theta_t, psi_t = quat_to_euler(rec.ref_quat[idx])
     if tilt == "true":
         phi, theta = phi_t, theta_t

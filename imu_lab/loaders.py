@@ -20,6 +20,17 @@ means gauss (1 gauss = 100 uT), and a time column stepping by 10 means milliseco
 says so in the provenance; with a declared unit that does not fit, it stops and names the
 unit that would. ``check_units=False`` turns the checks off.
 
+Blank cells, bad rows, big files
+--------------------------------
+A blank (or NaN) reading in a CSV or .mat file, such as a slower sensor leaves in a shared
+log, is filled from that sensor's own readings: linearly in time for the accelerometer and
+gyroscope, held for the magnetometer (whose rate becomes ``mag_rate``); a gap longer than
+``max_gap`` stops the load, and the provenance counts what was filled. Infinite values,
+time that steps back or repeats, and text where a number should be are refused with the
+row or line. Files may be UTF-8 (with or without a byte-order mark), UTF-16 with its mark
+(a spreadsheet's "Unicode text") or Latin-1. A clean file is read in chunks by numpy's C
+reader, so memory follows the number of values, not the size of the text.
+
 phyphox
 -------
 phyphox (RWTH Aachen University) is a free app that records a phone's sensors. For the
@@ -62,20 +73,24 @@ least 1 s, starting in the first 10 s) and call it ``"rest"``.
 
 from __future__ import annotations
 
+import codecs
 import csv
+import io
+import itertools
 import math
 import re
+import warnings
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, TextIO
 
 import numpy as np
 import scipy.io
 
 from .conventions import G
 from .recording import Recording
-from .validate import IMULabError
+from .validate import IMULabError, positive
 
 if TYPE_CHECKING:
     from ipywidgets import interactive
@@ -222,10 +237,26 @@ _NAME_UNIT = re.compile(r"^(.*?)\s*\(([^()]*)\)\s*$")
 
 
 def _decode(raw: bytes) -> str:
+    """Bytes as text: UTF-16 when it starts with its byte-order mark, else UTF-8 (a BOM is skipped), else Latin-1."""
+    if raw.startswith((codecs.BOM_UTF16_LE, codecs.BOM_UTF16_BE)):
+        return raw.decode("utf-16", errors="replace")
     try:
         return raw.decode("utf-8-sig")
     except UnicodeDecodeError:
-        return raw.decode("latin-1")
+        return raw.removeprefix(codecs.BOM_UTF8).decode("latin-1")
+
+
+def _encoding(path: Path) -> str:
+    """The encoding of a file, judged from its first 64 KiB as in :func:`_decode`."""
+    with path.open("rb") as f:
+        start = f.read(1 << 16)
+    if start.startswith((codecs.BOM_UTF16_LE, codecs.BOM_UTF16_BE)):
+        return "utf-16"
+    try:
+        codecs.getincrementaldecoder("utf-8")().decode(start, final=False)
+    except UnicodeDecodeError:
+        return "latin-1"
+    return "utf-8-sig"
 
 
 def _split(line: str, sep: str) -> list[str]:
@@ -244,8 +275,8 @@ def _guess_separator(lines: list[str], source: str) -> str:
             return sep
     raise IMULabError(
         f"{source}: cannot tell the column separator: the first lines do not split into the same number "
-        "(2 or more) of columns on a tab, a semicolon or a comma (with a decimal comma, separate columns "
-        "with a tab or a semicolon)"
+        "(2 or more) of columns on a tab, a semicolon or a comma. Numbers with a decimal comma need a tab or a "
+        "semicolon between the columns: save the file again that way (in a spreadsheet: CSV with ';')"
     )
 
 
@@ -257,27 +288,110 @@ def _is_number(field: str) -> bool:
     return True
 
 
-def read_table(text: str, source: str = "the file") -> tuple[list[str] | None, np.ndarray]:
+def _is_data(line: str) -> bool:
+    """A line holds data unless it is blank or a ``#`` comment."""
+    return bool(line.strip()) and not line.lstrip().startswith("#")
+
+
+def read_table(text: str | TextIO | Path, source: str = "the file") -> tuple[list[str] | None, np.ndarray]:
     """Split delimited text into a header (or None) and a float array (rows, columns).
 
     The separator (tab, semicolon or comma) is found from the first lines; with a tab or
     semicolon, decimal commas are read too. Blank lines and lines starting with ``#`` are
     skipped; empty fields and ``NaN`` are NaN. The header is the first line if it is not
-    all numbers.
+    all numbers. ``text`` is the text, an open text stream, or the path of a file. A
+    clean file is read by numpy's C reader (``numpy.loadtxt``) a chunk at a time, so a
+    large file costs about the memory of its numbers (8 bytes each), not of its text;
+    anything else (empty fields, decimal commas, a line that is not numbers) is read line
+    by line, which names the first bad line.
     """
-    lines = [(i + 1, ln) for i, ln in enumerate(text.splitlines()) if ln.strip() and not ln.lstrip().startswith("#")]
-    if not lines:
+    if isinstance(text, Path):
+        encoding = _encoding(text)
+        with text.open(encoding=encoding, errors="replace", newline=None) as stream:
+            return _read_table(stream, source, text, encoding)
+    return _read_table(io.StringIO(text, newline=None) if isinstance(text, str) else text, source)
+
+
+def _read_table(stream: TextIO, source: str, path: Path | None = None, encoding: str | None = None):
+    """:func:`read_table` on a stream (of the file at ``path``, in ``encoding``, if given)."""
+    seekable = stream.seekable()
+    # The first lines are read with readline(), so that the stream can still tell() where the body starts.
+    head, lineno, starts = [], 0, []
+    while len(head) < 51:
+        pos = stream.tell() if seekable else None
+        line = stream.readline()
+        if not line:
+            break
+        lineno += 1
+        line = line.rstrip("\r\n")
+        if _is_data(line):
+            head.append((lineno, line))
+            starts.append(pos)
+    if not head:
         raise IMULabError(f"{source} is empty (no lines of data)")
-    sep = _guess_separator([ln for _, ln in lines], source)
-    first = _split(lines[0][1], sep)
+    sep = _guess_separator([ln for _, ln in head[:20]], source)
+    first = _split(head[0][1], sep)
     header = None if all(_is_number(f) for f in first) else first
-    body = lines[1:] if header is not None else lines
-    if not body:
+    k0 = 1 if header is not None else 0
+    if len(head) == k0:
         raise IMULabError(f"{source} has a header but no rows of data")
     width = len(first)
-    decimal_comma = sep != "," and any("," in ln for _, ln in body[:50])
-    out = np.empty((len(body), width))
-    for k, (lineno, line) in enumerate(body):
+    decimal_comma = sep != "," and any("," in ln for _, ln in head[k0:])
+    if seekable and not decimal_comma:
+        # numpy's C reader: fast, and it accepts no field that float() refuses. Given a file name it
+        # reads the file a chunk at a time (given a stream, a line at a time).
+        stream.seek(starts[k0])
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                out = np.loadtxt(stream if path is None else str(path), delimiter=sep, quotechar='"',
+                                 comments=None, ndmin=2, dtype=float,
+                                 skiprows=0 if path is None else head[k0][0] - 1, encoding=encoding)
+            first_row = [float(f) for f in _split(head[k0][1], sep)]  # a check that the body starts there
+            if out.shape[0] and out.shape[1] == width and np.array_equal(out[0], first_row, equal_nan=True):
+                return header, out
+        except (ValueError, TypeError):
+            pass
+    if seekable:
+        stream.seek(starts[k0])
+        lines = ((i, ln.rstrip("\r\n")) for i, ln in enumerate(stream, start=head[k0][0]))
+    else:
+        lines = itertools.chain(head[k0:], ((i, ln.rstrip("\r\n")) for i, ln in enumerate(stream, start=lineno + 1)))
+    body = ((i, ln) for i, ln in lines if _is_data(ln))
+    blocks = []
+    while block := list(itertools.islice(body, _BLOCK_LINES)):
+        blocks.append(_parse_block(block, sep, width, decimal_comma, source))
+    return header, blocks[0] if len(blocks) == 1 else np.concatenate(blocks)
+
+
+#: Lines parsed at a time on the line-by-line path: memory holds one block of text, never a whole file.
+_BLOCK_LINES = 1 << 16
+
+
+def _blank_field(sep: str) -> re.Pattern:
+    """An empty field (spaces allowed) between separators ``sep``."""
+    spaces = "[ ]*" if sep == "\t" else "[ \t]*"
+    return re.compile(f"(?:^|(?<={re.escape(sep)})){spaces}(?={re.escape(sep)}|$)")
+
+
+_BLANK_FIELD = {sep: _blank_field(sep) for sep in _SEPARATORS}
+
+
+def _parse_block(block: list[tuple[int, str]], sep: str, width: int, decimal_comma: bool, source: str) -> np.ndarray:
+    """The numbers of a block of lines, (lines, width); empty fields are NaN."""
+    blank = _BLANK_FIELD[sep]
+    text = [blank.sub("nan", ln.replace(",", ".") if decimal_comma else ln) for _, ln in block]
+    try:  # numpy's C reader on the block
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            out = np.loadtxt(text, delimiter=sep, quotechar='"', comments=None, ndmin=2, dtype=float)
+        if out.shape == (len(block), width):
+            return out
+    except (ValueError, TypeError):
+        pass
+    # field by field, to name the first field that is not a number
+    out = np.empty((len(block), width))
+    for k, (lineno, line) in enumerate(block):
         fields = _split(line, sep)
         if len(fields) != width:
             raise IMULabError(
@@ -292,7 +406,7 @@ def read_table(text: str, source: str = "the file") -> tuple[list[str] | None, n
                 out[k, j] = float(f.replace(",", ".") if decimal_comma else f)
             except ValueError:
                 raise IMULabError(f"{source}, line {lineno}, column {j + 1}: {f[:40]!r} is not a number") from None
-    return header, out
+    return out
 
 
 # --------------------------------------------------------------------------------------
@@ -526,6 +640,10 @@ def _read_phyphox(path: Path) -> tuple[dict[str, SensorSeries], dict[str, str]]:
         if kind in found:
             raise IMULabError(f"{path.name} has two {_NAMES.get(kind, kind)} files ({found[kind].source}, {fname})")
         cols = table[:, [tcol, *axes]]
+        if np.isinf(cols).any():
+            row = int(np.argmax(np.any(np.isinf(cols), axis=1))) + 1
+            raise IMULabError(f"{fname}: {int(np.isinf(cols).sum())} infinite value(s) (first in row {row} of the "
+                              "data); a sensor never reads infinity: export the experiment again")
         cols = cols[np.all(np.isfinite(cols), axis=1)]
         t, first = np.unique(cols[:, 0], return_index=True)
         if t.size < 2:
@@ -642,6 +760,7 @@ def load_phyphox(
         simulated=bool(simulated),
         mag_rate=rates.get("mag"),
         segments=_segments(t, gyr, segments),
+        check_units=check_units,
     )
 
 
@@ -756,51 +875,133 @@ def _is_held(x: np.ndarray) -> bool:
     return len(x) > 2 and float(np.mean(np.any(np.diff(x, axis=0) != 0, axis=1))) < 0.9
 
 
-def _assemble(path: Path, t, chans: dict, units, *, fs, name, segments, check_units, simulated, notes) -> Recording:
-    """Units, time line and checks shared by :func:`load_csv` and :func:`load_mat`."""
+_CHANNEL_NAMES = {**_NAMES, "ref_quat": "reference quaternion"}
+
+
+def _refuse_infinite(path: Path, t, chans: dict) -> None:
+    for k, v in [*(() if t is None else [("t", t)]), *chans.items()]:
+        bad = np.isinf(v) if v.ndim == 1 else np.any(np.isinf(v), axis=1)
+        if bad.any():
+            raise IMULabError(
+                f"{path.name}: the {_CHANNEL_NAMES[k]} column(s) hold {int(bad.sum())} infinite value(s) (first in "
+                f"row {int(np.argmax(bad)) + 1} of the data); a sensor never reads infinity: the file is damaged or "
+                "a number overflowed. Correct those rows, or empty the fields (blank readings are filled in)"
+            )
+
+
+def _fill(kind: str, t: np.ndarray, x: np.ndarray, max_gap: float | None, source: str):
+    """Fill blank (NaN) readings of one sensor: linearly in time, or held for the magnetometer.
+
+    Returns the filled values, the rows within the sensor's span of readings, and how many were filled.
+    """
+    ok = np.all(np.isfinite(x), axis=1)
+    if ok.all():
+        return x, ok, 0
+    name = _NAMES[kind]
+    if ok.sum() < 2:
+        raise IMULabError(f"{source}: the {name} columns hold numbers on {int(ok.sum())} row(s) only; "
+                          f"check the column mapping, or leave {kind!r} out of it")
+    tr = t[ok]
+    if max_gap is not None and np.diff(tr).max() > max_gap:
+        k = int(np.argmax(np.diff(tr)))
+        raise IMULabError(
+            f"{source}: the {name} has no readings for {tr[k + 1] - tr[k]:.2f} s after t = {tr[k]:.2f} s; filling "
+            "that in would invent data. Load a file without the gap, or pass max_gap=None to fill it anyway"
+        )
+    if kind == "mag":
+        idx = np.searchsorted(tr, t, side="right") - 1
+        inside = idx >= 0
+        filled = x[ok][np.maximum(idx, 0)]
+    else:
+        inside = (t >= tr[0]) & (t <= tr[-1])
+        filled = resample(tr, x[ok], t, "linear")
+    return filled, inside, int(np.sum(~ok & inside))
+
+
+def _assemble(path: Path, t, chans: dict, units, *, fs, name, segments, check_units, simulated, notes,
+              max_gap=0.5) -> Recording:
+    """Units, time line and checks shared by :func:`load_csv` and :func:`load_mat`.
+
+    Blank (NaN) cells: rows without a time are dropped; a blank accelerometer or gyroscope
+    reading is interpolated linearly in time from that sensor's own readings, a blank
+    magnetometer reading holds the one before it (a slower sensor logged in the same file
+    leaves such blanks); rows outside a sensor's first and last reading are dropped; the
+    provenance counts all of it. Infinite values are refused.
+    """
     units = _units_for(units)
+    max_gap = None if max_gap is None else positive(max_gap, "max_gap", "s, or None for no limit")
     if "acc" not in chans or "gyr" not in chans:
         raise IMULabError("the mapping must name the accelerometer ('acc') and the gyroscope ('gyr') columns")
-    n = len(chans["acc"])
-    keep = np.ones(n, dtype=bool)
+    if len(chans["acc"]) < 2:
+        raise IMULabError(f"{path.name} has {len(chans['acc'])} row of data; a recording needs two or more")
+    _refuse_infinite(path, t, chans)
     for k, v in chans.items():
-        if k != "ref_quat":
-            keep &= np.all(np.isfinite(v), axis=1)
+        if k != "ref_quat" and not np.any(np.all(np.isfinite(v), axis=1)):
+            raise IMULabError(f"{path.name}: the {_NAMES[k]} columns hold no numbers on any row; check the "
+                              f"column mapping, or leave {k!r} out of it")
+    rows = np.arange(len(chans["acc"]))  # row numbers in the file's data, for messages
     if t is not None:
-        keep &= np.isfinite(t)
-    dropped = int(n - keep.sum())
-    if keep.sum() < 2:
-        raise IMULabError(f"{path.name}: fewer than two rows with numbers in every mapped column")
-    chans = {k: v[keep] for k, v in chans.items()}
-    if dropped:
-        notes.append(f"{dropped} rows with missing values dropped")
+        has_t = np.isfinite(t)
+        if has_t.sum() < 2:
+            raise IMULabError(f"{path.name}: the time column holds numbers on {int(has_t.sum())} row(s); "
+                              "it needs two or more (or leave 't' out of the mapping and give fs)")
+        if not has_t.all():
+            notes.append(f"{int((~has_t).sum())} rows without a time dropped")
+            t, rows, chans = t[has_t], rows[has_t], {k: v[has_t] for k, v in chans.items()}
     used = {}
     for k in ("acc", "gyr", "mag"):
         if k in chans:
             chans[k], used[k] = convert_units(chans[k], k, units[k], check=check_units)
     if t is not None:
-        t, used["t"] = convert_units(t[keep], "t", units["t"], check=check_units)
+        t_file = t
+        t, used["t"] = convert_units(t, "t", units["t"], check=check_units)
+        back = np.flatnonzero(np.diff(t) <= 0)
+        if back.size:
+            i = int(back[0])
+            raise IMULabError(
+                f"{path.name}: the time column must increase from row to row, but row {rows[i + 1] + 1} of the "
+                f"data (t = {t_file[i + 1]:g}) follows row {rows[i] + 1} (t = {t_file[i]:g}); time steps back or "
+                f"repeats at {back.size} place(s). Sort the rows by time and remove repeated ones (or, for evenly "
+                "spaced rows, leave 't' out of the mapping and give fs)"
+            )
         t = t - t[0]
-        if fs is not None:
-            t_new = _timeline(0.0, float(t[-1]), _rate(fs))
-            if np.any(np.diff(t) <= 0):
-                raise IMULabError(f"{path.name}: the time column must increase from row to row to be resampled")
-            held = "mag" in chans and _is_held(chans["mag"])
-            for k in chans:
-                chans[k] = resample(t, chans[k], t_new, "hold" if (k == "mag" and held) else "linear")
-            if "ref_quat" in chans:
-                with np.errstate(all="ignore"):
-                    chans["ref_quat"] /= np.linalg.norm(chans["ref_quat"], axis=1, keepdims=True)
-            notes.append(f"resampled to {float(fs):g} Hz")
-            t = t_new
     else:
         if fs is None:
             raise IMULabError("give the time column ('t' in the mapping) or the sample rate fs (Hz)")
         t = np.arange(len(chans["acc"])) / _rate(fs)
+    keep = np.ones(t.size, dtype=bool)
+    reading_rate = None  # a magnetometer logged on fewer rows: its own rate, from the rows it has
+    if "mag" in chans:
+        has_mag = np.all(np.isfinite(chans["mag"]), axis=1)
+        if not has_mag.all() and has_mag.sum() >= 2:
+            reading_rate = median_rate(t[has_mag])
+    for k in ("acc", "gyr", "mag"):
+        if k in chans:
+            chans[k], inside, filled = _fill(k, t, chans[k], max_gap, path.name)
+            keep &= inside
+            if filled:
+                how = "held from the reading before" if k == "mag" else "interpolated linearly in time"
+                notes.append(f"{filled} blank {_NAMES[k]} readings {how}")
+    if keep.sum() < 2:
+        raise IMULabError(f"{path.name}: the sensors' readings overlap on fewer than two rows")
+    if not keep.all():
+        notes.append(f"{int((~keep).sum())} rows before the first or after the last reading of a sensor dropped")
+        t, chans = t[keep], {k: v[keep] for k, v in chans.items()}
+        t = t - t[0]
+    if fs is not None and "t" in used:
+        t_new = _timeline(0.0, float(t[-1]), _rate(fs))
+        held = "mag" in chans and _is_held(chans["mag"])
+        for k in chans:
+            chans[k] = resample(t, chans[k], t_new, "hold" if (k == "mag" and held) else "linear")
+        if "ref_quat" in chans:
+            with np.errstate(all="ignore"):
+                chans["ref_quat"] /= np.linalg.norm(chans["ref_quat"], axis=1, keepdims=True)
+        notes.append(f"resampled to {float(fs):g} Hz")
+        t = t_new
     mag = chans.get("mag")
     mag_rate = None
     if mag is not None and _is_held(mag):
-        mag_rate = held_rate(mag, t)
+        mag_rate = reading_rate or held_rate(mag, t)
     order = ("t", "acc", "gyr", "mag")
     unit_text = ", ".join(f"{_NAMES[k]} in {_show(used[k], k)}" for k in order if k in used)
     return Recording(
@@ -814,6 +1015,7 @@ def _assemble(path: Path, t, chans: dict, units, *, fs, name, segments, check_un
         simulated=simulated,
         mag_rate=mag_rate,
         segments=_segments(t, chans["gyr"], segments),
+        check_units=check_units,
     )
 
 
@@ -841,6 +1043,7 @@ def load_csv(
     segments: dict | None = None,
     check_units: bool = True,
     simulated: bool = False,
+    max_gap: float | None = 0.5,
 ) -> Recording:
     """Load a delimited text file with a column mapping and declared units.
 
@@ -851,13 +1054,19 @@ def load_csv(
     ``{"t": "ms", "acc": "g", "gyr": "deg/s", "mag": "gauss"}``, or ``"auto"``. Without a time
     column give ``fs``; with both, the data is resampled to ``fs``. The data must be in
     the course's axis convention (+g on the up axis at rest).
+
+    Blank fields (a sensor logged at a lower rate leaves them): an accelerometer or
+    gyroscope reading is interpolated linearly in time, a magnetometer reading held; a
+    sensor with no reading for more than ``max_gap`` s (None: no limit) stops the load.
+    Infinite values are refused. A large file is read in chunks (:func:`read_table`): the
+    peak memory is about three times that of its numbers (8 bytes each), under twice the
+    file's size, and never the whole text at once.
     """
     path = Path(path)
     try:
-        raw = path.read_bytes()
+        header, table = read_table(path, path.name)
     except OSError as e:
         raise IMULabError(f"cannot read {path}: {e.strerror or e}") from e
-    header, table = read_table(_decode(raw), path.name)
     if not isinstance(columns, dict):
         raise IMULabError("columns must be a dict such as {'t': 'time', 'acc': ['ax', 'ay', 'az'], 'gyr': [...]}")
     unknown = set(columns) - {"t", *_WIDTHS}
@@ -872,9 +1081,10 @@ def load_csv(
                 axes = "w, x, y, z" if w == 4 else "x, y, z"
                 raise IMULabError(f"columns[{k!r}] must list {w} columns ({axes}); got {specs!r}")
             chans[k] = table[:, [_column(header, s, width, path.name) for s in specs]]
-    t = table[:, _column(header, columns["t"], width, path.name)] if "t" in columns else None
+    t = table[:, _column(header, columns["t"], width, path.name)].copy() if "t" in columns else None
+    del table  # the mapped columns are copies: let a large table go
     return _assemble(path, t, chans, units, fs=fs, name=name, segments=segments, check_units=check_units,
-                     simulated=simulated, notes=[])
+                     simulated=simulated, notes=[], max_gap=max_gap)
 
 
 def _mat_var(d: dict, spec, n: int | None, width: int, source: str) -> np.ndarray:
@@ -914,14 +1124,15 @@ def load_mat(
     segments: dict | None = None,
     check_units: bool = True,
     simulated: bool = False,
+    max_gap: float | None = 0.5,
 ) -> Recording:
     """Load a MATLAB .mat file (v5, as ``scipy.io.loadmat`` reads) with a variable mapping.
 
     ``variables`` maps ``"acc"``, ``"gyr"`` (and optionally ``"mag"``, ``"ref_quat"``, ``"t"``) to
     a variable of shape (N, 3) (or (3, N)) or to a list of 3 variables of N values each, e.g.
     ``{"acc": "imu_acc", "gyr": "imu_gyr", "mag": "imu_mag"}``. ``fs`` may be a number (Hz) or
-    the name of a variable holding it. ``units`` as in :func:`load_csv`. A reference
-    quaternion must already be body -> NWU (convert at the edge).
+    the name of a variable holding it. ``units``, ``max_gap`` and blank (NaN) readings as in
+    :func:`load_csv`. A reference quaternion must already be body -> NWU (convert at the edge).
     """
     path = Path(path)
     if not path.exists():
@@ -951,7 +1162,7 @@ def load_mat(
             raise IMULabError(f"{path.name}: {fs!r} should hold one number (the rate in Hz)")
         fs = float(fs_val[0])
     return _assemble(path, t, chans, units, fs=fs, name=name, segments=segments, check_units=check_units,
-                     simulated=simulated, notes=[])
+                     simulated=simulated, notes=[], max_gap=max_gap)
 
 
 

@@ -81,7 +81,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .rotations import Rx, Ry
-from .validate import IMULabError, finite, vectors
+from .validate import IMULabError, finite, numbers, per_reading, positive, vectors
 
 #: Coverage limits per method: below ``warn`` a warning, below ``raise`` an error.
 #: ``pole_gap_deg``: min/max also warns when any of the six axis directions is farther
@@ -158,12 +158,17 @@ class Coverage:
 # --------------------------------------------------------------------------------------
 # Input
 # --------------------------------------------------------------------------------------
-def _mag(m, name="mag", min_rows=1) -> np.ndarray:
+def _mag(m, name="mag", min_rows=1, what="this") -> np.ndarray:
     a, _ = vectors(m, name)
     finite(a, name)
     if a.shape[0] < min_rows:
-        raise IMULabError(f"{name} needs at least {min_rows} readings for this; got {a.shape[0]}")
+        raise IMULabError(f"{what} needs at least {min_rows} readings ({name}, N x 3); got {a.shape[0]}. "
+                          "Record a sweep that turns the sensor every way")
     return a
+
+
+def _field(field_uT) -> float | None:
+    return None if field_uT is None else positive(field_uT, "field_uT", "the field magnitude in uT")
 
 
 def distinct_indices(t, mag_rate: float | None) -> np.ndarray:
@@ -184,8 +189,7 @@ def distinct_indices(t, mag_rate: float | None) -> np.ndarray:
         raise IMULabError(f"t must be a 1-D array of times (s); got shape {t.shape}")
     if mag_rate is None:
         return np.arange(t.size)
-    if mag_rate <= 0:
-        raise IMULabError(f"mag_rate must be positive (Hz); got {mag_rate}")
+    mag_rate = positive(mag_rate, "mag_rate", "Hz")
     period = np.floor(t * mag_rate + 1e-6)
     keep = np.ones(t.size, dtype=bool)
     keep[1:] = period[1:] != period[:-1]
@@ -214,6 +218,7 @@ def apply_calibration(m, cal: Calibration) -> np.ndarray:
     this module).
     """
     a, single = vectors(m, "mag")
+    finite(a, "mag")
     out = (a - np.asarray(cal.h, float)) @ np.asarray(cal.S, float).T
     return out[0] if single else out
 
@@ -229,7 +234,10 @@ def distort(m_true, h=(0.0, 0.0, 0.0), D=None) -> np.ndarray:
     D = np.eye(3) if D is None else np.asarray(D, float)
     if D.shape != (3, 3):
         raise IMULabError(f"the soft-iron matrix D must be 3x3; got shape {D.shape}")
-    out = a @ D.T + np.asarray(h, float)
+    h = numbers(h, "h")
+    if h.shape != (3,):
+        raise IMULabError(f"the hard iron h must have 3 values (uT, one per axis); got shape {h.shape}")
+    out = a @ D.T + h
     return out[0] if single else out
 
 
@@ -252,7 +260,8 @@ def soft_iron_course(m, h, field_uT: float | None = None) -> np.ndarray:
     or ``r = field_uT`` when given (then the calibrated readings have about the field's
     magnitude; with the course's r they have about sqrt(3) times it).
     """
-    a = _mag(m, min_rows=2) - np.asarray(h, float)
+    a = _mag(m, min_rows=2, what="the soft-iron scale") - np.asarray(h, float)
+    field_uT = _field(field_uT)
     peak = np.abs(a).max(axis=0)
     if np.any(peak == 0):
         axis = "xyz"[int(np.argmin(peak))]
@@ -271,7 +280,8 @@ def calibrate_minmax(m, soft: bool = True, field_uT: float | None = None, check:
     ``check``: what to do when :func:`coverage` is too poor for min/max ("warn",
     "raise" or "off"; see :data:`COVERAGE_LIMITS`).
     """
-    a = _mag(m, min_rows=6)
+    a = _mag(m, min_rows=6, what="calibrate_minmax")
+    field_uT = _field(field_uT)
     cov = check_coverage(a, "minmax", action=check)
     h = hard_iron_minmax(a)
     S = soft_iron_course(a, h, field_uT) if soft else np.eye(3)
@@ -304,7 +314,7 @@ def fit_ellipsoid(m) -> tuple[np.ndarray, np.ndarray]:
     The points are centred and scaled first, for conditioning. Needs at least 10
     points that are not on one plane or conic.
     """
-    a = _mag(m, "points", min_rows=10)
+    a = _mag(m, "points", min_rows=10, what="an ellipsoid fit")
     mu = a.mean(axis=0)
     s = float(np.sqrt(np.mean(np.sum((a - mu) ** 2, axis=1))))
     if s == 0:
@@ -350,7 +360,7 @@ def soft_iron_from_ellipsoid(M, field_uT: float | None = None) -> np.ndarray:
     ``(det M)^(-1/6)`` (the product of the semi-axes, to the power 1/3).
     """
     M = np.asarray(M, float)
-    F = float(np.linalg.det(M) ** (-1 / 6)) if field_uT is None else float(field_uT)
+    F = float(np.linalg.det(M) ** (-1 / 6)) if field_uT is None else _field(field_uT)
     return F * _sqrtm_spd(M)
 
 
@@ -367,7 +377,9 @@ def calibrate_ellipsoid(
     absolute deviation) from the median, and fit again (up to 5 rounds).
     ``check``: what to do when :func:`coverage` is too poor for a fit.
     """
-    a = _mag(m, min_rows=10)
+    a = _mag(m, min_rows=10, what="calibrate_ellipsoid")
+    field_uT = _field(field_uT)
+    n_sigma = positive(n_sigma, "n_sigma", "robust standard deviations")
     cov = check_coverage(a, "ellipsoid", action=check)
     keep = np.ones(a.shape[0], dtype=bool)
     for _ in range(5 if reject_outliers else 1):
@@ -441,11 +453,17 @@ def coverage(m, center=None, bin_deg: float = 20.0) -> Coverage:
     bin_deg`` azimuth bins (near-equal area); the fraction of bins hit is returned with
     the regions missed (see :class:`Coverage`).
     """
-    a = _mag(m, min_rows=4)
+    a = _mag(m, min_rows=4, what="coverage")
+    bin_deg = positive(bin_deg, "bin_deg", "deg")
+    if bin_deg > 90:
+        raise IMULabError(f"bin_deg must be at most 90 deg (bins narrower than a quarter turn); got {bin_deg:g}")
     c = sphere_fit(a)[0] if center is None else np.asarray(center, float)
     v = a - c
     n = np.linalg.norm(v, axis=1)
     u = v[n > 0] / n[n > 0, None]
+    if u.shape[0] == 0:
+        raise IMULabError("every reading is the same point (all zero?), so they show no direction: "
+                          "is the magnetometer switched on and the right channel loaded?")
     centres = _bin_centres(bin_deg)
     hit = np.zeros(centres.shape[0], dtype=bool)
     hit[np.unique(_bin_of(u, bin_deg))] = True
@@ -533,7 +551,8 @@ def dip_angle(m_cal, phi, theta) -> np.ndarray:
     every attitude. ``phi``, ``theta`` (rad) of shape () or (N,).
     """
     a, single = vectors(m_cal, "m_cal")
-    R = Ry(np.asarray(theta, float)) @ Rx(np.asarray(phi, float))
+    phi, theta = per_reading(None if single else a.shape[0], phi=phi, theta=theta)
+    R = Ry(theta) @ Rx(phi)
     mh = np.einsum("...ij,...j->...i", R, a[0] if single else a)
     dip = np.arctan2(-mh[..., 2], np.hypot(mh[..., 0], mh[..., 1]))
     return float(dip) if np.ndim(dip) == 0 else dip

@@ -25,17 +25,24 @@ true specific force).
 The project's own file format is a NumPy ``.npz`` archive with one array per
 channel and a JSON header; :meth:`Recording.save` and :func:`load_recording`
 write and read it.
+
+A recording checks what it is given and refuses, with a message that says what to
+do: a transposed channel, time that does not increase, NaN or inf outside the
+reference, and an accelerometer or gyroscope whose numbers fit g or deg/s instead of
+the course's units (the loaders' unit test; pass ``check_units=False`` when the
+numbers really are right, a very fast spin say).
 """
 
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, field
+import math
+from dataclasses import InitVar, dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from .validate import IMULabError
+from .validate import IMULabError, positive
 
 FORMAT = "imu-lab recording"
 FORMAT_VERSION = 1
@@ -56,9 +63,14 @@ class Recording:
     mag_rate: float | None = None
     segments: dict[str, tuple[float, float]] = field(default_factory=dict)
     extras: dict[str, np.ndarray] = field(default_factory=dict)
+    #: Refuse acc and gyr that look like g or deg/s (see :func:`_check_units`); not stored.
+    check_units: InitVar[bool] = True
 
-    def __post_init__(self):
-        self.t = np.asarray(self.t, dtype=float)
+    def __post_init__(self, check_units: bool = True):
+        try:
+            self.t = np.asarray(self.t, dtype=float)
+        except (TypeError, ValueError):
+            raise IMULabError(f"recording {self.name!r}: time must be numbers (s)") from None
         if self.t.ndim != 1 or self.t.size < 2:
             raise IMULabError(
                 f"recording {self.name!r}: time must be a 1-D array of at least 2 samples; "
@@ -66,23 +78,34 @@ class Recording:
             )
         n = self.t.size
         if not np.all(np.isfinite(self.t)):
-            raise IMULabError(f"recording {self.name!r}: time has NaN or inf values")
+            raise IMULabError(f"recording {self.name!r}: time has NaN or inf values; drop those samples first")
         dt = np.diff(self.t)
         if np.any(dt <= 0):
             i = int(np.argmax(dt <= 0))
+            what = "repeats" if dt[i] == 0 else "steps back"
             raise IMULabError(
                 f"recording {self.name!r}: time must be strictly increasing, but "
-                f"t[{i + 1}] = {self.t[i + 1]!r} follows t[{i}] = {self.t[i]!r}; "
-                "sort the samples and drop duplicate timestamps"
+                f"t[{i + 1}] = {float(self.t[i + 1])!r} follows t[{i}] = {float(self.t[i])!r} "
+                f"(time {what} at {int(np.sum(dt <= 0))} place(s)); "
+                "sort the samples by time and drop duplicate timestamps"
             )
         for ch in _CHANNELS:
             a = getattr(self, ch)
             if a is None:
                 continue
-            a = np.asarray(a, dtype=float)
+            try:
+                a = np.asarray(a, dtype=float)
+            except (TypeError, ValueError):
+                raise IMULabError(f"recording {self.name!r}: {ch} must be numbers") from None
             w = _WIDTH[ch]
             if a.shape != (n, w):
                 hint = " (it looks transposed: pass .T)" if a.shape == (w, n) else ""
+                if a.ndim == 2 and a.shape[1] == w and a.shape[0] != n:
+                    hint = (
+                        ": every channel needs one row per time stamp. A sensor at another rate must be put "
+                        "on this time line first: imu_lab.loaders.resample(t_sensor, values, t) (linear), or "
+                        "with 'hold' for a slower magnetometer (and mag_rate=its rate in Hz)"
+                    )
                 raise IMULabError(
                     f"recording {self.name!r}: {ch} must have shape ({n}, {w}) to match "
                     f"{n} time stamps; got {a.shape}{hint}"
@@ -90,16 +113,31 @@ class Recording:
             if ch != "ref_quat" and not np.all(np.isfinite(a)):
                 raise IMULabError(
                     f"recording {self.name!r}: {ch} has NaN or inf values; only the "
-                    "reference (ref_quat) may have gaps"
+                    "reference (ref_quat) may have gaps: drop or interpolate those samples first"
                 )
             setattr(self, ch, a)
+        if check_units:
+            _check_units(self.name, "acc", self.acc)
+            _check_units(self.name, "gyr", self.gyr)
+        if self.mag_rate is not None:
+            self.mag_rate = positive(self.mag_rate, f"recording {self.name!r}: mag_rate", "Hz")
         self.extras = {k: np.asarray(v) for k, v in self.extras.items()}
         for k, v in self.extras.items():
             if v.shape[:1] != (n,):
                 raise IMULabError(
                     f"recording {self.name!r}: extra {k!r} must have {n} rows; got {v.shape}"
                 )
-        self.segments = {k: (float(a), float(b)) for k, (a, b) in self.segments.items()}
+        segments = {}
+        for k, span in self.segments.items():
+            try:
+                a, b = (float(v) for v in span)
+            except (TypeError, ValueError):
+                a, b = math.nan, math.nan
+            if not a < b:
+                raise IMULabError(f"recording {self.name!r}: segment {k!r} = {span!r} must be (start, end) in s, "
+                                  "ending after it starts")
+            segments[k] = (a, b)
+        self.segments = segments
 
     # --- derived quantities -------------------------------------------------
     def __len__(self) -> int:
@@ -149,6 +187,7 @@ class Recording:
             mag_rate=self.mag_rate,
             segments=segs,
             extras={k: v[idx] for k, v in self.extras.items()},
+            check_units=False,  # a part of a checked recording (a fast spin may be its only content)
         )
 
     def between(self, t0: float, t1: float) -> Recording:
@@ -228,4 +267,34 @@ def load_recording(path) -> Recording:
         mag_rate=header.get("mag_rate"),
         segments={k: tuple(v) for k, v in header.get("segments", {}).items()},
         extras={k: arrays[f"extra_{k}"] for k in header.get("extras", [])},
+        check_units=False,  # checked when it was made (or deliberately not)
+    )
+
+
+#: What the accelerometer and gyroscope of a body on Earth read, in the course's units.
+_UNIT_HINTS = {
+    "acc": ("m/s^2", "median |a|", "a body on Earth reads about 9.81 m/s^2 on average",
+            {"g": "multiply by imu_lab.G (9.80665)", "mg": "multiply by imu_lab.G / 1000"}),
+    "gyr": ("rad/s", "99th-percentile |w|", "hand motion stays below about 35 rad/s (2000 deg/s)",
+            {"deg/s": "convert with np.radians(gyr)"}),
+}
+
+
+def _check_units(name: str, channel: str, x: np.ndarray) -> None:
+    """Refuse a channel whose numbers fit another unit (g, deg/s) and not the course's.
+
+    The same test as the loaders' (:func:`imu_lab.loaders.infer_unit`): data that fits
+    neither (all zeros, say) passes, since nothing can be said about it.
+    """
+    from .loaders import infer_unit  # loaders imports this module
+
+    fits = infer_unit(channel, x)
+    unit, stat_name, earth, fixes = _UNIT_HINTS[channel]
+    if fits is None or fits == unit:
+        return
+    r = np.linalg.norm(x, axis=1)
+    stat = float(np.median(r) if channel == "acc" else np.percentile(r, 99))
+    raise IMULabError(
+        f"recording {name!r}: {channel} does not look like {unit}: its {stat_name} is {stat:.3g}, and {earth}; "
+        f"the numbers fit {fits}: {fixes[fits]} first, or pass check_units=False if they really are in {unit}"
     )

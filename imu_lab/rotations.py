@@ -8,7 +8,10 @@ with roll ``phi``, pitch ``theta``, yaw ``psi`` in rad, and quaternions
 ``q = [w, x, y, z]`` (Hamilton, scalar first) with ``v_I = q v_B q*``.
 
 Every function takes one attitude or N of them: angles of shape () or (N,),
-matrices (3, 3) or (N, 3, 3), quaternions (4,) or (N, 4).
+matrices (3, 3) or (N, 3, 3), quaternions (4,) or (N, 4). A row of NaN (a reference
+that was lost for a moment) gives a row of NaN; anything else that is not an attitude
+(a matrix that is not a rotation, a zero quaternion, arrays of different lengths) is
+refused with :class:`~imu_lab.validate.IMULabError`.
 """
 
 from __future__ import annotations
@@ -16,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from .validate import IMULabError, nonzero_norm, vectors
+from .validate import IMULabError, broadcast, nonzero_norm, numbers, vectors
 
 
 def Rx(phi):
@@ -51,8 +54,29 @@ def Rz(psi):
 
 def euler_to_matrix(phi, theta, psi=0.0):
     """Body -> world matrix ``R = Rz(psi) Ry(theta) Rx(phi)`` (angles in rad)."""
-    phi, theta, psi = np.broadcast_arrays(*(np.asarray(a, float) for a in (phi, theta, psi)))
+    phi, theta, psi = broadcast(phi=phi, theta=theta, psi=psi)
     return Rz(psi) @ Ry(theta) @ Rx(phi)
+
+
+def _matrices(R) -> np.ndarray:
+    """``R`` as rotation matrices (..., 3, 3); refuses other shapes and matrices that are not rotations."""
+    R = numbers(R, "R")
+    if R.ndim < 2 or R.shape[-2:] != (3, 3):
+        raise IMULabError(f"rotation matrices must have shape (3, 3) or (N, 3, 3); got {R.shape}")
+    ok = np.all(np.isfinite(R), axis=(-2, -1))  # NaN matrices pass through as NaN
+    Rf = np.where(ok[..., None, None], R, np.eye(3))
+    off = np.abs(np.einsum("...ki,...kj->...ij", Rf, Rf) - np.eye(3)).max(axis=(-2, -1))
+    det = np.linalg.det(Rf)
+    bad = (off > 1e-6) | (det < 0)
+    if np.any(bad):
+        k = tuple(int(i) for i in np.argwhere(np.atleast_1d(bad))[0])
+        which = "R" if R.ndim == 2 else f"R[{', '.join(map(str, k))}]"
+        raise IMULabError(
+            f"{which} is not a rotation matrix: R^T R differs from I by {np.atleast_1d(off)[k]:.2g} and "
+            f"det R = {np.atleast_1d(det)[k]:.3g} (a rotation has R^T R = I and det R = +1); build it with "
+            "euler_to_matrix or quat_to_matrix, or orthonormalise a measured one first"
+        )
+    return R
 
 
 def matrix_to_euler(R):
@@ -65,9 +89,10 @@ def matrix_to_euler(R):
     Pitch lies in [-pi/2, pi/2]; at gimbal lock (|theta| = pi/2) roll and yaw are
     not separable and roll is returned as 0.
     """
-    R = np.asarray(R, dtype=float)
-    if R.shape[-2:] != (3, 3):
-        raise IMULabError(f"rotation matrices must have shape (3, 3) or (N, 3, 3); got {R.shape}")
+    return _euler(_matrices(R))
+
+
+def _euler(R: np.ndarray):
     s = np.clip(-R[..., 2, 0], -1.0, 1.0)
     theta = np.arcsin(s)
     lock = np.abs(s) > 1 - 1e-12
@@ -93,16 +118,35 @@ def quat_normalize(q):
     return _out(q, single)
 
 
+def _last_axis(x, name: str, width: int = 4) -> np.ndarray:
+    """``x`` as an array of shape (..., width): (width,) or (N, width), any leading shape."""
+    a = numbers(x, name)
+    if a.ndim == 0 or a.shape[-1] != width:
+        hint = f". It looks transposed: pass {name}.T" if a.ndim == 2 and a.shape[0] == width else ""
+        raise IMULabError(f"{name} must have shape (N, {width}) or ({width},); got {a.shape}{hint}")
+    return a
+
+
+def _same_count(a: tuple, b: tuple, names: str) -> None:
+    """Refuse leading shapes ``a`` and ``b`` (of two inputs) that do not broadcast."""
+    try:
+        np.broadcast_shapes(a[:-1], b[:-1])
+    except ValueError:
+        raise IMULabError(
+            f"{names} must hold one sample each, one and N, or the same number N; got shapes {a} and {b}"
+        ) from None
+
+
 def quat_conj(q):
     """Conjugate ``[w, -x, -y, -z]``: the inverse rotation of a unit quaternion."""
-    q = np.asarray(q, dtype=float)
-    return q * np.array([1.0, -1.0, -1.0, -1.0])
+    return _last_axis(q, "q") * np.array([1.0, -1.0, -1.0, -1.0])
 
 
 def quat_multiply(p, q):
     """Hamilton product ``p * q`` (apply q first, then p), for (4,) or (N, 4) inputs."""
-    p = np.asarray(p, dtype=float)
-    q = np.asarray(q, dtype=float)
+    p = _last_axis(p, "p")
+    q = _last_axis(q, "q")
+    _same_count(p.shape, q.shape, "p and q")
     pw, px, py, pz = np.moveaxis(p, -1, 0)
     qw, qx, qy, qz = np.moveaxis(q, -1, 0)
     return np.stack(
@@ -133,16 +177,15 @@ def quat_to_matrix(q):
 
 def matrix_to_quat(R):
     """Unit quaternion ``[w, x, y, z]`` (w >= 0) of rotation matrix(es), via scipy."""
-    R = np.asarray(R, dtype=float)
-    if R.shape[-2:] != (3, 3):
-        raise IMULabError(f"rotation matrices must have shape (3, 3) or (N, 3, 3); got {R.shape}")
-    q = Rotation.from_matrix(R).as_quat(scalar_first=True)
-    return quat_normalize(q)
+    R = _matrices(R)
+    ok = np.all(np.isfinite(R), axis=(-2, -1))
+    q = Rotation.from_matrix(np.where(ok[..., None, None], R, np.eye(3))).as_quat(scalar_first=True)
+    return quat_normalize(np.where(ok[..., None], q, np.nan))
 
 
 def euler_to_quat(phi, theta, psi=0.0):
     """Quaternion ``q = qz(psi) * qy(theta) * qx(phi)`` of roll, pitch, yaw (rad)."""
-    phi, theta, psi = np.broadcast_arrays(*(np.asarray(a, float) for a in (phi, theta, psi)))
+    phi, theta, psi = broadcast(phi=phi, theta=theta, psi=psi)
     cf, sf = np.cos(phi / 2), np.sin(phi / 2)
     ct, st = np.cos(theta / 2), np.sin(theta / 2)
     cp, sp = np.cos(psi / 2), np.sin(psi / 2)
@@ -159,7 +202,7 @@ def euler_to_quat(phi, theta, psi=0.0):
 
 def quat_to_euler(q):
     """Roll, pitch, yaw (rad) of unit quaternion(s), Z-Y-X order (see :func:`matrix_to_euler`)."""
-    return matrix_to_euler(quat_to_matrix(q))
+    return _euler(quat_to_matrix(q))
 
 
 def quat_rotate(q, v):
@@ -168,7 +211,8 @@ def quat_rotate(q, v):
     ``q`` is (4,) or (N, 4), ``v`` is (3,) or (N, 3); they broadcast.
     """
     R = quat_to_matrix(q)
-    v = np.asarray(v, dtype=float)
+    v = _last_axis(v, "v", 3)
+    _same_count(np.shape(q), v.shape, "q and v")
     return np.einsum("...ij,...j->...i", R, v)
 
 

@@ -81,7 +81,7 @@ from scipy.signal import lfilter
 from .conventions import G
 from .recording import Recording
 from .rotations import euler_to_quat, quat_conj, quat_multiply, quat_to_matrix
-from .validate import IMULabError
+from .validate import IMULabError, positive
 
 _DPS = math.pi / 180.0  # one degree per second in rad/s
 
@@ -653,8 +653,7 @@ def simulate_script(
     (noise-free specific force, m/s^2, body), ``lin_acc`` (m/s^2, world) and ``true_mag``
     (undistorted noise-free field, uT, body).
     """
-    if fs <= 0:
-        raise IMULabError(f"fs must be positive (Hz); got {fs}")
+    fs = positive(fs, "fs", "Hz")
     t, truth, spans = ground_truth(segments, fs, field.world, oversample)
     ref_quat = truth.pop("ref_quat")
     acc, gyr, mag = _measure(truth, imu, fs, seed)
@@ -710,9 +709,11 @@ def simulate_stationary(
     under a second). ``attitude_deg`` is (roll, pitch, yaw) in degrees. One segment,
     ``"rest"``; the same extras as :func:`simulate_script`.
     """
-    if duration_s <= 0 or fs <= 0:
-        raise IMULabError(f"duration_s and fs must be positive; got {duration_s} s and {fs} Hz")
+    duration_s, fs = positive(duration_s, "duration_s", "s"), positive(fs, "fs", "Hz")
     n = int(math.floor(duration_s * fs + 1e-9)) + 1
+    if n < 2 or n > 5e7:
+        raise IMULabError(f"{duration_s:g} s at {fs:g} Hz gives {n} samples; choose a duration and rate that give "
+                          "between 2 and 50 million (a 30 min recording at 200 Hz is 360 001)")
     phi, theta, psi = (math.radians(a) for a in attitude_deg)
     q = euler_to_quat(phi, theta, psi)
     R = quat_to_matrix(q)

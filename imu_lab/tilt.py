@@ -43,7 +43,7 @@ import numpy as np
 
 from .conventions import G
 from .rotations import Rx, Ry, euler_to_matrix
-from .validate import IMULabError, finite, no_zero_rows, vectors
+from .validate import IMULabError, broadcast, finite, no_zero_rows, vectors
 
 
 def _acc(acc):
@@ -103,7 +103,7 @@ def gravity_in_body(phi, theta, psi=0.0, g: float = G, order: str = "zyx"):
     if order == "zyx":
         R = euler_to_matrix(phi, theta, psi)
     elif order == "xy":
-        phi, theta = np.broadcast_arrays(np.asarray(phi, float), np.asarray(theta, float))
+        phi, theta = broadcast(phi=phi, theta=theta)
         R = Rx(phi) @ Ry(theta)
     else:
         raise IMULabError(f"order must be 'zyx' or 'xy'; got {order!r}")

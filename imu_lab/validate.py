@@ -15,7 +15,7 @@ def vectors(x, name: str, width: int = 3) -> tuple[np.ndarray, bool]:
     Accepts one sample of shape (width,) or N samples of shape (N, width).
     A (width, N) array is refused with a hint to transpose it.
     """
-    a = np.asarray(x, dtype=float)
+    a = numbers(x, name)
     if a.ndim == 1 and a.shape[0] == width:
         return a[np.newaxis, :], True
     if a.ndim == 2 and a.shape[1] == width:
@@ -30,9 +30,66 @@ def vectors(x, name: str, width: int = 3) -> tuple[np.ndarray, bool]:
     )
 
 
+def numbers(x, name: str) -> np.ndarray:
+    """``x`` as a float array, or a clear error if it holds something else (text, None, ragged lists)."""
+    try:
+        return np.asarray(x, dtype=float)
+    except (TypeError, ValueError):
+        raise IMULabError(f"{name} must be numbers (a float array); got {_short(x)}") from None
+
+
+def _short(x) -> str:
+    text = repr(x)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def positive(x, name: str, unit: str = "") -> float:
+    """``x`` as a positive, finite float, or a clear error naming it and its unit."""
+    try:
+        a = np.asarray(x, dtype=float)
+        value = float(a.reshape(-1)[0]) if a.size == 1 else float("nan")
+    except (TypeError, ValueError):
+        value = float("nan")
+    if not (np.isfinite(value) and value > 0):
+        raise IMULabError(f"{name} must be a positive number{f' ({unit})' if unit else ''}; got {_short(x)}")
+    return value
+
+
+def broadcast(**arrays) -> tuple[np.ndarray, ...]:
+    """The arrays broadcast to one shape (numpy's rules), or an error naming each one's shape."""
+    a = [numbers(v, k) for k, v in arrays.items()]
+    try:
+        return np.broadcast_arrays(*a)
+    except ValueError:
+        shapes = ", ".join(f"{k} {v.shape}" for k, v in zip(arrays, a, strict=True))
+        raise IMULabError(
+            f"{', '.join(arrays)} must be scalars or arrays of one length (one value per sample); got {shapes}"
+        ) from None
+
+
+def per_reading(n: int | None, **angles) -> list[np.ndarray]:
+    """Angles (rad) as scalars or (N,) arrays with one value per reading (``n`` readings; None: one).
+
+    Refuses other shapes, arrays of different lengths, and NaN or inf.
+    """
+    out = []
+    for name, x in angles.items():
+        a = numbers(x, name)
+        if a.ndim > 1 or (a.ndim == 1 and n is not None and a.size not in (1, n)):
+            want = "a scalar or one value per reading" + (f" ({n})" if n is not None else "")
+            raise IMULabError(f"{name} must be {want}, in rad; got shape {a.shape}")
+        out.append(finite(a, name))
+    sizes = {a.size for a in out if a.ndim == 1}
+    if len(sizes) > 1:
+        raise IMULabError(f"{', '.join(angles)} must have one length; got shapes {[a.shape for a in out]}")
+    return out
+
+
 def finite(a: np.ndarray, name: str) -> np.ndarray:
     """Refuse NaN or inf, naming how many and where the first one is."""
     bad = ~np.isfinite(a)
+    if bad.any() and np.ndim(a) == 0:
+        raise IMULabError(f"{name} is {float(a)}; give a finite number")
     if bad.any():
         first = np.argwhere(bad)[0]
         raise IMULabError(
