@@ -562,7 +562,8 @@ def show_drift(bias_dps: float = 0.005, noise_dps_rthz: float = 0.015, duration:
     d = drift_demo(bias_dps * _DPS, noise_dps_rthz * _DPS, duration=duration, seed=seed)
     t = d["t"]
     fig, axs = plt.subplots(1, 2, figsize=(11, 3.8))
-    axs[0].plot(t, np.degrees(d["runs"][:8].T), lw=0.6, color="0.6")
+    step = max(1, t.size // 1500)  # a screen shows no more detail than this
+    axs[0].plot(t[::step], np.degrees(d["runs"][:8, ::step].T), lw=0.6, color="0.6")
     axs[0].plot(t, np.degrees(d["bias_line"]), "tab:red", lw=1.5, label="b t")
     for s in (1, -1):
         axs[0].plot(t, np.degrees(d["bias_line"] + s * d["walk"]), "tab:blue", lw=1.2, ls="--",
