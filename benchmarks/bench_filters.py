@@ -35,9 +35,10 @@ def _rates() -> np.ndarray:
 
 
 def _inline_png(fig) -> None:
-    from IPython.core.pylabtools import print_figure  # what the inline backend calls for a figure
+    """Render the figure as the lessons' sliders do (imu_lab.widgets.explorer): one PNG at its own size."""
+    import io
 
-    print_figure(fig, "png")
+    fig.savefig(io.BytesIO(), format="png", dpi=fig.dpi)
     plt.close(fig)
 
 
