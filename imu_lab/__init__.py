@@ -28,7 +28,7 @@ from .loaders import load_csv, load_mat, load_phyphox
 from .recording import Recording, load_recording
 from .selfcheck import check, check_function
 from .tilt import course_form_error, gravity_in_body, tilt_course, tilt_exact
-from .validate import IMULabError
+from .validate import IMULabError, UnitWarning
 
 __version__ = "0.1.0"
 
@@ -57,6 +57,7 @@ __all__ = [
     "G",
     "IMULabError",
     "Recording",
+    "UnitWarning",
     "check",
     "check_function",
     "course_recording",

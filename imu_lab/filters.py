@@ -71,7 +71,7 @@ import numpy as np
 from scipy import linalg, optimize, signal
 
 from .recording import Recording
-from .validate import IMULabError, finite
+from .validate import IMULabError, finite, numbers, positive
 
 if TYPE_CHECKING:
     import ipywidgets as widgets
@@ -87,13 +87,7 @@ _METHODS = {"tustin": "tustin", "bilinear": "tustin", "zoh": "zoh"}
 # Checks
 # --------------------------------------------------------------------------------------
 def _positive(value, name: str, unit: str, fix: str) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise IMULabError(f"{name} must be a number ({unit}); got {value!r}") from None
-    if not np.isfinite(v) or v <= 0:
-        raise IMULabError(f"{name} must be a positive number ({unit}); got {value!r}. {fix}")
-    return v
+    return positive(value, name, unit, fix)
 
 
 def _wn_zeta(wn, zeta) -> tuple[float, float]:
@@ -128,7 +122,7 @@ def _discrete(sys, name: str = "sys") -> float:
 
 
 def _signal(x, name: str = "x") -> np.ndarray:
-    a = np.asarray(x, dtype=float)
+    a = numbers(x, name)
     if a.ndim == 2 and a.shape[0] == 3 and a.shape[1] != 3:
         raise IMULabError(f"{name} must have shape (N,) or (N, 3), one row per sample; got {a.shape}. "
                           f"It looks transposed: pass {name}.T")
@@ -203,8 +197,9 @@ def discretize(sys, fs: float, method: str = "tustin", prewarp: float | None = N
     if wn >= nyq:
         raise IMULabError(
             f"the filter's natural frequency {wn:.1f} rad/s is at or above the Nyquist frequency "
-            f"pi*fs = {nyq:.1f} rad/s at fs = {fs:g} Hz: a discrete filter cannot have its cutoff there. "
-            f"Lower wn below {nyq:.0f} rad/s (well below, for a faithful response) or sample faster"
+            f"pi*fs = {nyq:.1f} rad/s (fs/2 = {fs / 2:g} Hz) at fs = {fs:g} Hz: a discrete filter cannot have "
+            f"its cutoff there. Lower wn below {nyq:.0f} rad/s (well below, for a faithful response) or sample "
+            f"faster than wn/pi = {wn / np.pi:.0f} Hz"
         )
     kwargs = {}
     if prewarp is not None:
@@ -212,7 +207,8 @@ def discretize(sys, fs: float, method: str = "tustin", prewarp: float | None = N
             raise IMULabError("prewarp applies to the Tustin method only; drop it or use method='tustin'")
         w0 = _positive(prewarp, "prewarp", "rad/s", "It is the frequency where the response is kept exact.")
         if w0 >= nyq:
-            raise IMULabError(f"prewarp = {w0:g} rad/s is at or above Nyquist ({nyq:.1f} rad/s); choose a lower one")
+            raise IMULabError(f"prewarp = {w0:g} rad/s is at or above the Nyquist frequency pi*fs = {nyq:.1f} rad/s, "
+                              "where Tustin's warping has no match; choose a lower one, such as the filter's wn")
         kwargs["prewarp_frequency"] = w0
     return ct.sample_system(sys, 1.0 / fs, method=_METHODS[key], **kwargs)
 
@@ -306,7 +302,7 @@ def finite_difference(x, fs: float, kind: str = "backward") -> np.ndarray:
 # Frequency-domain numbers
 # --------------------------------------------------------------------------------------
 def _omega(omega, sys) -> np.ndarray:
-    w = np.asarray(omega, dtype=float)
+    w = numbers(omega, "omega")
     if not np.all(np.isfinite(w)) or np.any(w < 0):
         raise IMULabError("omega must be finite frequencies >= 0 in rad/s")
     if _is_discrete(sys) and np.any(w > _nyquist(sys.dt) * (1 + 1e-12)):
@@ -500,9 +496,11 @@ def measured_delay(x, y, fs: float, max_lag_s: float = 1.0) -> float:
     within ``+/- max_lag_s`` and refined between samples with a parabola. On a slow
     signal this is the filter's low-frequency group delay; on white noise it is the
     time of the impulse response's peak (``1/wn`` for ``zeta = 1``), not the group delay.
+    Raises :class:`IMULabError` when ``max_lag_s`` is as long as the signal, or when the
+    peak lies at the edge of the search (the true delay may be longer).
     """
-    x = np.asarray(x, dtype=float)
-    y = np.asarray(y, dtype=float)
+    x = numbers(x, "x")
+    y = numbers(y, "y")
     if x.ndim != 1 or y.shape != x.shape:
         raise IMULabError(f"x and y must be 1-D and of the same length; got {x.shape} and {y.shape} (pick one axis)")
     finite(x, "x")
@@ -512,12 +510,27 @@ def measured_delay(x, y, fs: float, max_lag_s: float = 1.0) -> float:
     y = y - y.mean()
     if not np.any(x) or not np.any(y):
         raise IMULabError("x or y is constant; a delay cannot be read from a signal that does not change")
+    max_lag_s = _positive(max_lag_s, "max_lag_s", "s", "It is the longest delay searched for, e.g. 0.5")
+    m = int(round(max_lag_s * fs))
+    if m < 1:
+        raise IMULabError(f"max_lag_s = {max_lag_s:g} s is shorter than one sample (1/fs = {1 / fs:g} s); "
+                          "pass the longest delay you expect, e.g. 0.5")
+    if m >= x.size:
+        raise IMULabError(
+            f"max_lag_s = {max_lag_s:g} s is as long as the signal or longer ({x.size} samples = {x.size / fs:g} s "
+            f"at {fs:g} Hz): lags that long leave no overlap to correlate. Pass a max_lag_s below "
+            f"{x.size / (2 * fs):g} s (half the signal) or a longer stretch"
+        )
     c = signal.correlate(y, x, mode="full", method="fft")
     lags = signal.correlation_lags(y.size, x.size, mode="full")
-    m = int(round(max_lag_s * fs))
     keep = np.abs(lags) <= m
     c, lags = c[keep], lags[keep]
     k = int(np.argmax(c))
+    if k == 0 or k == c.size - 1:
+        raise IMULabError(
+            f"the cross-correlation peaks at the edge of the search (lag {lags[k] / fs:+g} s, max_lag_s = "
+            f"{max_lag_s:g} s): the delay may be longer still. Pass a larger max_lag_s, or check that y is x delayed"
+        )
     shift = 0.0
     if 0 < k < c.size - 1:
         c0, c1, c2 = c[k - 1], c[k], c[k + 1]
@@ -535,7 +548,11 @@ def spectrum(x, fs: float, nperseg: int = 512) -> tuple[np.ndarray, np.ndarray]:
     """
     x = _signal(x)
     fs = _positive(fs, "fs", "Hz", "Pass the recording's sample rate, rec.fs.")
-    n = int(min(nperseg, x.shape[0]))
+    if isinstance(nperseg, bool) or not isinstance(nperseg, int | np.integer) or nperseg < 8:
+        raise IMULabError(f"nperseg must be a whole number of samples per Welch segment, 8 or more; got {nperseg!r}")
+    if x.shape[0] < 8:
+        raise IMULabError(f"a spectrum needs at least 8 samples; got {x.shape[0]}. Pass a longer stretch")
+    n = int(min(nperseg, x.shape[0]))  # a shorter signal makes one segment of itself
     return signal.welch(x, fs=fs, nperseg=n, axis=0)
 
 
@@ -545,23 +562,27 @@ def band_edge(f, p_signal, p_noise, factor: float = 2.0) -> float:
     The floor is the mean of ``p_noise`` over frequency, DC left out (a white noise has a
     flat PSD, and its mean is unbiased however short the rest segment). The edge is the first
     frequency above DC at which ``p_signal`` falls below ``factor`` times the floor: with
-    ``factor = 2`` the motion's own power there equals the noise's.
+    ``factor = 2`` the motion's own power there equals the noise's. Raises
+    :class:`IMULabError` when there is no such edge (the signal stays above the floor up to
+    the highest frequency, or is below it from the lowest), rather than guess one.
     """
-    f = np.asarray(f, dtype=float)
-    ps = np.asarray(p_signal, dtype=float)
-    pn = np.asarray(p_noise, dtype=float)
-    if ps.ndim != 1 or ps.shape != f.shape or pn.shape != f.shape:
-        raise IMULabError(f"f, p_signal and p_noise must be 1-D and alike (one axis); got {f.shape}, {ps.shape}, "
-                          f"{pn.shape}")
+    f = finite(numbers(f, "f"), "f")
+    ps = finite(numbers(p_signal, "p_signal"), "p_signal")
+    pn = finite(numbers(p_noise, "p_noise"), "p_noise")
+    if ps.ndim != 1 or ps.shape != f.shape or pn.shape != f.shape or f.size < 3:
+        raise IMULabError(f"f, p_signal and p_noise must be 1-D and alike (one axis, 3 or more frequencies); got "
+                          f"{f.shape}, {ps.shape}, {pn.shape}")
+    factor = _positive(factor, "factor", "times the noise floor", "2 puts the edge where signal and noise are equal")
     floor = float(np.mean(pn[1:]))
     if not floor > 0:
         raise IMULabError("the noise spectrum is zero; pass the PSD of a recording at rest")
     below = np.flatnonzero(ps[1:] < factor * floor) + 1  # skip DC, where a bias dominates
     if below.size == 0:
-        raise IMULabError(f"the signal stays above {factor:g} times the noise floor up to {f[-1]:g}; "
-                          "sample faster, or check that the noise segment is at rest")
+        raise IMULabError(f"no band edge: the signal stays above {factor:g} times the noise floor up to the highest "
+                          f"frequency, {f[-1]:.3g}; sample faster, or check that the noise segment is at rest")
     if below[0] == 1:
-        raise IMULabError("the signal is already at the noise floor at the lowest frequency; is it moving?")
+        raise IMULabError(f"no band edge: the signal is already below {factor:g} times the noise floor at the lowest "
+                          f"frequency, {f[1]:.3g}; is the motion segment moving? Or pass a longer segment")
     return float(f[below[0]])
 
 
@@ -620,6 +641,9 @@ class LessonData:
 
 
 def _span(rec: Recording, name: str, role: str) -> tuple[float, float]:
+    if not isinstance(rec, Recording):
+        raise IMULabError(f"rec must be a Recording (imu_lab.course_recording() or a loader's result); got "
+                          f"{type(rec).__name__}")
     if name not in rec.segments:
         raise IMULabError(f"recording {rec.name!r} has no segment {name!r} to use as the {role} segment; it has: "
                           + (", ".join(rec.segments) or "none") + f". Pass {role}=... with one of them")

@@ -95,7 +95,7 @@ from .magnetometer import Calibration, apply_calibration, distinct_indices
 from .recording import Recording
 from .rotations import euler_to_quat, quat_to_euler
 from .tilt import tilt_exact
-from .validate import IMULabError, finite, vectors
+from .validate import IMULabError, finite, nonnegative, numbers, positive, rad_per_s, vectors
 
 if TYPE_CHECKING:
     import ipywidgets as widgets
@@ -122,16 +122,24 @@ def time_constant(tau: float | None = None, crossover_hz: float | None = None) -
     """
     if (tau is None) == (crossover_hz is None):
         raise IMULabError("give the crossover either as tau (s) or as crossover_hz (Hz), not both and not neither")
-    name, value = ("tau", tau) if tau is not None else ("crossover_hz", crossover_hz)
+    if tau is not None:
+        return _tau(tau)
+    return 1.0 / (_TWO_PI * _tau(crossover_hz, "crossover_hz", "Hz"))
+
+
+def _tau(value, name: str = "tau", unit: str = "s") -> float:
+    """A time constant (or a crossover frequency) as a positive, finite float, or a clear error naming it."""
     try:
-        v = float(value)
+        v = float(np.asarray(value, dtype=float).reshape(-1)[0]) if np.size(value) == 1 else None
     except (TypeError, ValueError):
-        raise IMULabError(f"{name} must be a number; got {value!r}") from None
+        v = None
+    if v is None:
+        raise IMULabError(f"{name} must be a number ({unit}); got {value!r}. Pass the number alone, e.g. "
+                          f"{name}=5.0")
     if not math.isfinite(v) or v <= 0:
-        unit = "s" if name == "tau" else "Hz"
         raise IMULabError(f"{name} must be a positive number ({unit}); got {value!r}. "
                           "A crossover time constant of a few seconds suits a MEMS IMU")
-    return v if name == "tau" else 1.0 / (_TWO_PI * v)
+    return v
 
 
 def crossover(tau: float) -> float:
@@ -145,13 +153,24 @@ def crossover_hz(tau: float) -> float:
 
 
 def _fs(fs) -> float:
-    try:
-        v = float(fs)
-    except (TypeError, ValueError):
-        raise IMULabError(f"fs must be the sample rate in Hz; got {fs!r}") from None
-    if not math.isfinite(v) or v <= 0:
-        raise IMULabError(f"fs must be a positive sample rate (Hz); got {fs!r}")
-    return v
+    return positive(fs, "fs", "Hz, the sample rate", "Pass the recording's rate, rec.fs")
+
+
+def _below_nyquist(tau: float, fs: float, name: str = "tau") -> None:
+    """Refuse a crossover ``1 / tau`` at or above Nyquist, ``pi fs`` rad/s: no sampled filter has one there."""
+    if 1.0 / tau >= math.pi * fs:
+        raise IMULabError(
+            f"the crossover 1/{name} = {1 / tau:.4g} rad/s ({name} = {tau:g} s) is at or above the Nyquist frequency "
+            f"pi*fs = {math.pi * fs:.4g} rad/s at fs = {fs:g} Hz: the filter would not blend the sensors at all. "
+            f"Use {name} > 1/(pi fs) = {1 / (math.pi * fs):.3g} s; a MEMS IMU wants seconds"
+        )
+
+
+def _recording(rec, what: str = "rec") -> Recording:
+    if not isinstance(rec, Recording):
+        raise IMULabError(f"{what} must be a Recording (imu_lab.course_recording() or a loader's result); got "
+                          f"{type(rec).__name__}. For plain arrays use recursive(acc, gyr, fs, tau)")
+    return rec
 
 
 # --------------------------------------------------------------------------------------
@@ -180,7 +199,9 @@ def pair(tau: float, fs: float | None = None, method: str = "tustin") -> tuple[c
         return lp, hp
     if method not in _METHODS:
         raise IMULabError(f"method must be 'tustin' or 'zoh'; got {method!r}")
-    dt = 1.0 / _fs(fs)
+    fs = _fs(fs)
+    _below_nyquist(time_constant(tau), fs)
+    dt = 1.0 / fs
     return ct.sample_system(lp, dt, method=method), ct.sample_system(hp, dt, method=method)
 
 
@@ -200,16 +221,19 @@ def coefficients(tau: float, fs: float, method: str = "tustin") -> dict[str, tup
 
 
 def _same_shape(angle, rate) -> tuple[np.ndarray, np.ndarray]:
-    y = np.asarray(angle, dtype=float)
-    w = np.asarray(rate, dtype=float)
+    y = numbers(angle, "angle")
+    w = numbers(rate, "rate")
     if y.ndim not in (1, 2):
         raise IMULabError(f"angle must have shape (N,) or (N, k), one row per sample; got {y.shape}")
+    if y.ndim == 2 and 3 < y.shape[1] and y.shape[0] < y.shape[1]:
+        raise IMULabError(f"angle must have one row per sample, shape (N, k); got {y.shape}. It looks transposed: "
+                          "pass angle.T and rate.T")
     if y.shape != w.shape:
         raise IMULabError(f"angle and rate must have the same shape, one row per sample; got {y.shape} and "
                           f"{w.shape}. Pass one rate column per angle column, on the same time stamps")
     if y.shape[0] < 2:
         raise IMULabError(f"the filter needs at least 2 samples; got {y.shape[0]}")
-    return finite(y, "angle"), finite(w, "rate")
+    return finite(y, "angle"), rad_per_s(finite(w, "rate"), "rate")
 
 
 def linear(angle, rate, fs: float, tau: float, method: str = "tustin", initial: str = "first",
@@ -253,6 +277,7 @@ def tilt_linear(acc, gyr, fs: float, tau: float, bias=None, method: str = "tusti
     """
     w, _ = vectors(gyr, "gyr")
     a, _ = vectors(acc, "acc")
+    rad_per_s(finite(w, "gyr"), "gyr")
     if a.shape != w.shape:
         raise IMULabError(f"acc and gyr must have the same shape (N, 3); got {a.shape} and {w.shape}")
     phi_a, theta_a = tilt_exact(a)
@@ -271,7 +296,7 @@ def tilt_linear(acc, gyr, fs: float, tau: float, bias=None, method: str = "tusti
 # --------------------------------------------------------------------------------------
 def bias_error(bias: float, tau: float) -> float:
     """Steady angle error (rad) of a constant gyro bias ``b`` (rad/s): ``b tau``."""
-    return float(bias) * time_constant(tau)
+    return float(finite(numbers(bias, "bias"), "bias")) * time_constant(tau)
 
 
 def noise_left(sigma: float, fs: float, tau: float) -> float:
@@ -281,17 +306,19 @@ def noise_left(sigma: float, fs: float, tau: float) -> float:
     ``sigma sqrt(1 / (2 tau fs))``.
     """
     a = math.exp(-1.0 / (time_constant(tau) * _fs(fs)))
-    return float(sigma) * math.sqrt((1.0 - a) / (1.0 + a))
+    return nonnegative(sigma, "sigma", "rad, a standard deviation") * math.sqrt((1.0 - a) / (1.0 + a))
 
 
 def random_walk_cap(noise_density: float, tau: float) -> float:
     """Standard deviation (rad) left of the gyro's angle random walk: ``N sqrt(tau / 2)``."""
-    return float(noise_density) * math.sqrt(time_constant(tau) / 2.0)
+    n = nonnegative(noise_density, "noise_density", "rad/s/sqrt(Hz)", "Pass the datasheet's N in rad, not deg")
+    return n * math.sqrt(time_constant(tau) / 2.0)
 
 
 def acceleration_leak(speed: float, tau: float, g: float = 9.80665) -> float:
     """Peak tilt error (rad) of a move that gains and loses ``speed`` (m/s) in less than ``tau``: ``v / (g tau)``."""
-    return float(speed) / (g * time_constant(tau))
+    v = nonnegative(speed, "speed", "m/s, the speed gained and lost")
+    return v / (positive(g, "g", "m/s^2") * time_constant(tau))
 
 
 # --------------------------------------------------------------------------------------
@@ -326,6 +353,9 @@ def rest_bias(gyr, acc, t) -> np.ndarray:
     not start with a stretch at rest (record a few seconds still before moving).
     """
     st = detect_stationary(gyr, acc, t)
+    if not st.segments:
+        raise IMULabError("no still stretch is left once the bias is known (the first pass found one, the finer "
+                          "threshold none); pass the bias yourself (bias=...) or record a few seconds at rest first")
     t0, t1 = st.segments[0]
     if t0 > t[0] + 1.0:
         raise IMULabError(f"the first still stretch starts at {t0 - t[0]:.1f} s, not at the start of the recording; "
@@ -362,9 +392,10 @@ def recursive(acc, gyr, fs: float, tau: float, mag=None, mag_new=None, tau_headi
     """
     fs = _fs(fs)
     tau = time_constant(tau)
+    _below_nyquist(tau, fs)
     w, _ = vectors(gyr, "gyr")
     a, _ = vectors(acc, "acc")
-    finite(w, "gyr")
+    rad_per_s(finite(w, "gyr"), "gyr")
     if a.shape != w.shape or w.shape[0] < 2:
         raise IMULabError(f"acc and gyr must have the same shape (N, 3) with N >= 2; got {a.shape} and {w.shape}")
     n = w.shape[0]
@@ -375,18 +406,20 @@ def recursive(acc, gyr, fs: float, tau: float, mag=None, mag_new=None, tau_headi
         finite(m, "mag")
         if m.shape != w.shape:
             raise IMULabError(f"mag must have the shape of gyr, {w.shape}; got {m.shape}")
-        new = np.ones(n, bool) if mag_new is None else np.asarray(mag_new, bool)
+        new = np.ones(n, bool) if mag_new is None else np.asarray(mag_new)
+        if new.dtype != bool:
+            raise IMULabError(f"mag_new must be True/False per sample (dtype bool); got dtype {new.dtype}")
         if new.shape != (n,):
             raise IMULabError(f"mag_new must have one entry per sample, shape ({n},); got {new.shape}")
-    tau_h = tau if tau_heading is None else time_constant(tau_heading)
+    tau_h = tau if tau_heading is None else _tau(tau_heading, "tau_heading")
+    if has_mag:
+        _below_nyquist(tau_h, fs, "tau_heading")
     if tau_bias is not None:
-        tau_bias = time_constant(tau_bias)
+        tau_bias = _tau(tau_bias, "tau_bias")
         if tau_bias < 4.0 * max(tau, tau_h if has_mag else 0.0):
             raise IMULabError(f"tau_bias = {tau_bias:g} s is too short for tau = {tau:g} s: the loop would "
                               "oscillate; use tau_bias >= 4 tau (and 4 tau_heading), e.g. 10 tau")
-    init_s = float(init_s)
-    if not init_s > 0:
-        raise IMULabError(f"init_s must be positive (s); got {init_s!r}")
+    init_s = positive(init_s, "init_s", "s", "It is how long the filter averages to find its start, e.g. 0.5")
     dt = 1.0 / fs
     phi_a, theta_a = tilt_exact(a)
     n_init = max(1, min(n, int(round(init_s * fs))))
@@ -460,12 +493,14 @@ def recursive(acc, gyr, fs: float, tau: float, mag=None, mag_new=None, tau_headi
 # On a recording
 # --------------------------------------------------------------------------------------
 def _window(rec: Recording, t0: float | None, t1: float | None) -> Recording:
+    _recording(rec)
     if t0 is None and t1 is None:
         return rec
     return rec.between(rec.t[0] if t0 is None else t0, rec.t[-1] if t1 is None else t1)
 
 
 def _resolve_bias(rec: Recording, bias):
+    _recording(rec)
     if bias is None:
         return None
     if isinstance(bias, str):
@@ -476,8 +511,12 @@ def _resolve_bias(rec: Recording, bias):
 
 
 def _calibrated(rec: Recording, cal: Calibration | None):
+    _recording(rec)
     if cal is None:
         return None, None
+    if not isinstance(cal, Calibration):
+        raise IMULabError(f"cal must be a magnetometer Calibration (magnetometer.calibrate_ellipsoid); got "
+                          f"{type(cal).__name__}")
     if rec.mag is None:
         raise IMULabError(f"recording {rec.name!r} has no magnetometer; pass cal=None for roll and pitch only")
     if cal.frame != "sensor":
@@ -530,7 +569,7 @@ def linear_on_recording(rec: Recording, cal: Calibration | None = None, tau: flo
 def accelerometer_only(rec: Recording, cal: Calibration | None = None) -> Estimate:
     """The absolute sensors alone: ``tilt_exact`` of each accelerometer sample, and the magnetometer
     heading tilt-compensated with it (the last reading held between samples, as a live system has it)."""
-    phi, theta = tilt_exact(rec.acc)
+    phi, theta = tilt_exact(_recording(rec).acc)
     psi = None
     if cal is not None:
         m, _ = _calibrated(rec, cal)
@@ -547,6 +586,7 @@ def gyro_only(rec: Recording, cal: Calibration | None = None, bias="rest", init_
     b = _resolve_bias(rec, bias)
     phi_a, theta_a = tilt_exact(rec.acc)
     m, _ = _calibrated(rec, cal)
+    init_s = positive(init_s, "init_s", "s", "It is how long the start is averaged over, e.g. 0.5")
     n_init = max(1, int(round(init_s * rec.fs)))
     q0 = euler_to_quat(*_initial(phi_a, theta_a, m, n_init))
     w = rec.gyr if b is None else rec.gyr - b
@@ -558,7 +598,7 @@ def gyro_only(rec: Recording, cal: Calibration | None = None, bias="rest", init_
 
 def truth(rec: Recording) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The recording's true roll, pitch, yaw (rad, (N,) each) from ``ref_quat``."""
-    if rec.ref_quat is None:
+    if _recording(rec).ref_quat is None:
         raise IMULabError(f"recording {rec.name!r} has no ground truth (ref_quat) to compare with")
     return quat_to_euler(rec.ref_quat)
 
@@ -570,7 +610,9 @@ def errors(est: Estimate, rec: Recording, heading: str = "absolute", seconds: fl
     its own circular mean over the first ``seconds`` (for a filter with another heading
     reference, or one without a magnetometer). The heading column is NaN when ``est.psi`` is None.
     """
-    if est.t.shape != rec.t.shape or not np.allclose(est.t, rec.t):
+    if not isinstance(est, Estimate):
+        raise IMULabError(f"est must be an Estimate (from on_recording, recursive, ...); got {type(est).__name__}")
+    if est.t.shape != _recording(rec).t.shape or not np.allclose(est.t, rec.t):
         raise IMULabError("the estimate and the recording must share the same time stamps; "
                           "compare an estimate with the recording (or stretch) it was made from")
     phi_t, theta_t, psi_t = truth(rec)
@@ -592,7 +634,9 @@ def errors(est: Estimate, rec: Recording, heading: str = "absolute", seconds: fl
 
 def segment_mask(rec: Recording, names) -> np.ndarray:
     """Samples (N,) bool inside any of the named segments (both ends included)."""
-    m = np.zeros(len(rec), bool)
+    m = np.zeros(len(_recording(rec)), bool)
+    if isinstance(names, str):
+        raise IMULabError(f"names must be a list of segment names; got the string {names!r}: pass ({names!r},)")
     for name in names:
         if name not in rec.segments:
             raise IMULabError(f"recording {rec.name!r} has no segment {name!r}; it has: " + ", ".join(rec.segments))
@@ -603,9 +647,16 @@ def segment_mask(rec: Recording, names) -> np.ndarray:
 
 def rms_errors(err: np.ndarray, mask=None) -> np.ndarray:
     """RMS of each column of ``err`` (rad) over the samples in ``mask`` (all if None), (3,)."""
-    e = np.asarray(err, float) if mask is None else np.asarray(err, float)[mask]
+    e = numbers(err, "err")
+    if mask is not None:
+        mask = np.asarray(mask)
+        if mask.dtype != bool or mask.shape != e.shape[:1]:
+            raise IMULabError(f"mask must be True/False, one per row of err ({e.shape[0]}); got {mask.dtype} "
+                              f"of shape {mask.shape}")
+        e = e[mask]
     if e.shape[0] == 0:
-        raise IMULabError("no samples selected to average")
+        raise IMULabError("no samples to average" + ("" if mask is None else "; the mask is all False (is the "
+                                                     "segment on this recording's timeline?)"))
     return np.sqrt(np.mean(e**2, axis=0))
 
 
@@ -667,6 +718,7 @@ def vqf_estimate(rec: Recording, cal: Calibration | None = None, offline: bool =
     """
     from vqf import VQF, offlineVQF
 
+    _recording(rec)
     gyr, acc = np.ascontiguousarray(rec.gyr), np.ascontiguousarray(rec.acc)
     m, _ = _calibrated(rec, cal)
     m = None if m is None else np.ascontiguousarray(m)
@@ -717,7 +769,10 @@ def bode(tau: float = TAU, fs: float | None = None, omega=None) -> ct.ControlPlo
 def pair_response(tau: float, omega) -> dict:
     """``|LP|``, ``|HP|``, ``|LP + HP|`` and their phases (deg) at ``omega`` (rad/s), from python-control."""
     lp, hp = pair(tau)
-    out = {"omega": np.asarray(omega, float)}
+    w = finite(numbers(omega, "omega"), "omega")
+    if np.any(w < 0):
+        raise IMULabError("omega must be frequencies >= 0 in rad/s")
+    out = {"omega": w}
     for key, sys in (("lp", lp), ("hp", hp), ("sum", lp + hp)):
         r = ct.frequency_response(sys, out["omega"])
         out[key] = np.asarray(r.magnitude).ravel()
@@ -728,6 +783,7 @@ def pair_response(tau: float, omega) -> dict:
 def plot_estimates(rec: Recording, estimates, t0: float | None = None, t1: float | None = None,
                    heading: bool = True) -> Figure:
     """Roll, pitch (and heading) of several Estimates against the truth (deg), over ``t0 .. t1`` (s)."""
+    _recording(rec)
     phi_t, theta_t, psi_t = truth(rec)
     sel = np.ones(len(rec), bool)
     if t0 is not None:
@@ -779,6 +835,7 @@ class SliderData(NamedTuple):
 
 def prepare(rec: Recording, quiet: str = "tilts", moving: str = "accelerating") -> SliderData:
     """Take the stretch from segment ``quiet`` through ``moving`` of ``rec`` for the slider."""
+    _recording(rec)
     t0 = rec.segments[quiet][0] if quiet in rec.segments else None
     t1 = rec.segments[moving][1] if moving in rec.segments else None
     if t0 is None or t1 is None:
@@ -866,13 +923,20 @@ def tradeoff(rec: Recording, taus, bias="rest", groups: dict | None = None) -> d
     segment of ``groups`` (default :data:`GROUPS`). Returns ``tau`` (n,) and, per group,
     an (n, 2) array of (roll, pitch) RMS errors.
     """
+    _recording(rec)
     groups = dict(GROUPS if groups is None else groups)
-    end = max(rec.segments[s][1] for names in groups.values() for s in names if s in rec.segments)
+    ends = [rec.segments[s][1] for names in groups.values() for s in names if s in rec.segments]
+    if not ends:
+        raise IMULabError(f"recording {rec.name!r} has none of the segments of groups {groups}; it has: "
+                          + (", ".join(rec.segments) or "none") + ". Pass groups={label: (segment names)}")
+    end = max(ends)
+    taus = numbers(taus, "taus")
+    if taus.ndim != 1 or taus.size == 0:
+        raise IMULabError(f"taus must be a 1-D list of time constants (s); got shape {taus.shape}")
     b = _resolve_bias(rec, bias)
     part = rec.between(rec.t[0], end)
     phi_t, theta_t, _ = truth(part)
     masks = {g: segment_mask(part, names) for g, names in groups.items()}
-    taus = np.asarray(taus, float)
     out = {"tau": taus, **{g: np.empty((taus.size, 2)) for g in groups}}
     for i, tau in enumerate(taus):
         est = recursive(part.acc, part.gyr, part.fs, tau, bias=b)

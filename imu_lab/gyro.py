@@ -59,11 +59,14 @@ white noise. Stationary samples are found by thresholds on the (smoothed) rate
 magnitude and on ``| |a| - g |``, kept only in runs of a minimum duration.
 
 Units: rad/s, rad, s, m/s^2. Arrays of samples are (N,) or (N, 3), one row per sample.
+Rates whose numbers fit deg/s rather than rad/s (the recording's test, 99th-percentile
+``|w|`` above 40) raise a :class:`~imu_lab.validate.UnitWarning`.
 """
 
 from __future__ import annotations
 
 import math
+import warnings
 from functools import lru_cache
 from typing import NamedTuple
 
@@ -74,10 +77,17 @@ from scipy.ndimage import uniform_filter1d
 
 from .conventions import G
 from .rotations import quat_angle, quat_to_euler
-from .validate import IMULabError, finite, vectors
+from .validate import IMULabError, finite, nonnegative, numbers, per_reading, positive, rad_per_s, vectors
 
 _DPS = np.pi / 180.0
 _METHODS = ("rectangle", "trapezoid")
+
+#: Euler-angle rates warn within this many degrees of pitch +/-90 deg, where 1/cos(theta) passes 19.
+GIMBAL_MARGIN_DEG = 3.0
+
+
+class GimbalLockWarning(UserWarning):
+    """Pitch near +/-90 deg: Euler-angle rates (and roll and yaw) become ill-defined there."""
 
 
 # --------------------------------------------------------------------------------------
@@ -86,16 +96,21 @@ _METHODS = ("rectangle", "trapezoid")
 def _gyr(gyr, name: str = "gyr") -> tuple[np.ndarray, bool]:
     w, single = vectors(gyr, name)
     finite(w, name)
-    return w, single
+    return rad_per_s(w, name), single
 
 
 def _times(t, n: int) -> np.ndarray:
-    t = np.asarray(t, dtype=float)
+    t = numbers(t, "t")
     if t.ndim != 1 or t.size != n:
-        raise IMULabError(f"t must be a 1-D array of {n} sample times (s), one per row of the rates; got {t.shape}")
+        raise IMULabError(f"t must be a 1-D array of {n} sample times (s), one per row of the rates; got shape "
+                          f"{t.shape}. Pass the times of the same samples (rec.t, or rec.t[sel] with the rates' sel)")
     finite(t, "t")
-    if n > 1 and np.any(np.diff(t) <= 0):
-        raise IMULabError("t must be strictly increasing; sort the samples and drop duplicate time stamps")
+    step = np.diff(t)
+    if np.any(step <= 0):
+        k = int(np.argmax(step <= 0)) + 1
+        how = "repeats" if step[k - 1] == 0 else "steps back"
+        raise IMULabError(f"t must be strictly increasing, but t[{k}] = {t[k]:g} follows t[{k - 1}] = {t[k - 1]:g} "
+                          f"(time {how}); sort the samples by time and drop duplicate time stamps")
     return t
 
 
@@ -103,6 +118,10 @@ def _method(method: str) -> str:
     if method not in _METHODS:
         raise IMULabError(f"method must be 'rectangle' or 'trapezoid'; got {method!r}")
     return method
+
+
+def _seconds(x, name: str, fix: str = "") -> float:
+    return positive(x, name, "s", fix)
 
 
 # --------------------------------------------------------------------------------------
@@ -128,19 +147,39 @@ def _bias3(bias) -> np.ndarray:
 
 
 def euler_rate_matrix(phi, theta) -> np.ndarray:
-    """The matrix ``W`` with ``[phi_dot, theta_dot, psi_dot] = W [p, q, r]`` (Z-Y-X), shape (..., 3, 3).
+    """The matrix ``W`` with ``[phi_dot, theta_dot, psi_dot] = W [p, q, r]`` (Z-Y-X), (3, 3) or (N, 3, 3).
 
-    ``W = [[1, sin phi tan theta, cos phi tan theta], [0, cos phi, -sin phi],
-    [0, sin phi / cos theta, cos phi / cos theta]]``. Refuses |theta| within 1e-9 rad
-    of 90 deg, where yaw and roll rates are undefined (gimbal lock).
+    ``phi``, ``theta`` (rad) are scalars or (N,). ``W = [[1, sin phi tan theta, cos phi tan theta],
+    [0, cos phi, -sin phi], [0, sin phi / cos theta, cos phi / cos theta]]``. Pitch must lie within
+    +/-90 deg (+/-pi/2 rad: a larger number is likely degrees). Refuses |theta| within 1e-9 rad of
+    90 deg, where yaw and roll rates are undefined (gimbal lock), and warns
+    (:class:`GimbalLockWarning`) within :data:`GIMBAL_MARGIN_DEG` of it, where ``tan theta``
+    and ``1 / cos theta`` pass 19 and amplify every error.
     """
-    phi, theta = np.broadcast_arrays(np.asarray(phi, float), np.asarray(theta, float))
+    phi, theta = per_reading(None, phi=phi, theta=theta)
+    phi, theta = np.broadcast_arrays(phi, theta)
+    out = np.abs(theta) > np.pi / 2 + 1e-9
+    if out.any():
+        k = int(np.argmax(out.ravel()))
+        raise IMULabError(
+            f"theta (pitch) must lie within +/-pi/2 rad (+/-90 deg); got {theta.ravel()[k]:g} at index {k}. "
+            "Angles are in rad: convert degrees with np.radians(...)"
+        )
     ct = np.cos(theta)
     if np.any(np.abs(ct) < 1e-9):
         raise IMULabError(
             "pitch theta is at +/-90 deg (gimbal lock) in "
             f"{int(np.sum(np.abs(ct) < 1e-9))} sample(s): Euler-angle rates are undefined there; "
             "integrate quaternions instead (integrate_quat)"
+        )
+    near = np.abs(ct) < np.sin(np.radians(GIMBAL_MARGIN_DEG))
+    if near.any():
+        worst = float(np.degrees(np.max(np.abs(theta[near]))))
+        warnings.warn(
+            f"pitch theta comes within {GIMBAL_MARGIN_DEG:g} deg of +/-90 deg (gimbal lock) in {int(near.sum())} "
+            f"sample(s), up to {worst:.2f} deg: tan(theta) and 1/cos(theta) reach {1 / np.min(np.abs(ct)):.0f} "
+            "there, so the roll and yaw rates blow up; integrate quaternions instead (integrate_quat)",
+            GimbalLockWarning, stacklevel=3,
         )
     sf, cf, tt = np.sin(phi), np.cos(phi), np.tan(theta)
     o, z = np.ones_like(phi), np.zeros_like(phi)
@@ -156,6 +195,7 @@ def euler_rates(phi, theta, gyr) -> np.ndarray:
     See the module docstring for the equations.
     """
     w, single = _gyr(gyr)
+    phi, theta = per_reading(w.shape[0], phi=phi, theta=theta)
     W = euler_rate_matrix(phi, theta)
     out = np.einsum("...ij,...j->...i", W, w)
     return out[0] if single and out.ndim == 2 else out
@@ -169,7 +209,7 @@ def body_rates(phi, theta, euler_dot) -> np.ndarray:
         r = -theta_dot sin phi + psi_dot cos phi cos theta
     """
     e, single = _gyr(euler_dot, "euler_dot")
-    phi, theta = np.broadcast_arrays(np.asarray(phi, float), np.asarray(theta, float))
+    phi, theta = np.broadcast_arrays(*per_reading(e.shape[0], phi=phi, theta=theta))
     sf, cf, st, ct = np.sin(phi), np.cos(phi), np.sin(theta), np.cos(theta)
     fd, td, pd = e[..., 0], e[..., 1], e[..., 2]
     out = np.stack([fd - pd * st, td * cf + pd * sf * ct, -td * sf + pd * cf * ct], axis=-1)
@@ -188,17 +228,24 @@ def integrate(rate, t, angle0=0.0, method: str = "trapezoid") -> np.ndarray:
     (``(omega_k + omega_{k+1}) dt_k / 2``, via scipy's ``cumulative_trapezoid``).
     Returns an array of the shape of ``rate``; its first row is ``angle0``.
     """
-    w = np.asarray(rate, dtype=float)
-    if w.ndim not in (1, 2):
-        raise IMULabError(f"rate must have shape (N,) or (N, k); got {w.shape}")
-    finite(w, "rate")
+    w = numbers(rate, "rate")
+    if w.ndim not in (1, 2) or w.shape[0] == 0:
+        raise IMULabError(f"rate must have shape (N,) or (N, k), one row per sample; got {w.shape}")
+    if w.ndim == 2 and 3 < w.shape[1] and w.shape[0] < w.shape[1]:
+        raise IMULabError(f"rate must have one row per sample, shape (N,) or (N, k); got {w.shape}. "
+                          "It looks transposed: pass rate.T")
+    rad_per_s(finite(w, "rate"), "rate")
     t = _times(t, w.shape[0])
-    if _method(method) == "trapezoid":
+    method = _method(method)
+    a0 = finite(numbers(angle0, "angle0"), "angle0")
+    if a0.ndim > 1 or a0.size not in (1, w.shape[1] if w.ndim == 2 else 1):
+        raise IMULabError(f"angle0 must be one angle or one per column of rate (rad); got shape {a0.shape}")
+    if method == "trapezoid":
         steps = cumulative_trapezoid(w, t, axis=0, initial=0.0)
     else:
         dt = np.diff(t).reshape((-1,) + (1,) * (w.ndim - 1))
         steps = np.concatenate([np.zeros((1,) + w.shape[1:]), np.cumsum(w[:-1] * dt, axis=0)])
-    return np.asarray(angle0, dtype=float) + steps
+    return a0 + steps
 
 
 def _qmul(a1, a2, b1, b2):
@@ -293,14 +340,16 @@ def integrate_quat(gyr, t, q0=(1.0, 0.0, 0.0, 0.0), method: str = "trapezoid") -
     """
     w, _ = _gyr(gyr)
     t = _times(t, w.shape[0])
-    q0 = np.asarray(q0, dtype=float)
-    if q0.shape != (4,) or not np.all(np.isfinite(q0)) or np.linalg.norm(q0) == 0:
-        raise IMULabError(f"q0 must be one quaternion [w, x, y, z] (4 finite values, not all 0); got {q0!r}")
+    method = _method(method)
+    q0 = numbers(q0, "q0")
+    if q0.shape != (4,) or not np.all(np.isfinite(q0)) or not np.any(q0):
+        raise IMULabError(f"q0 must be one attitude quaternion [w, x, y, z]: 4 finite values, not all 0; got "
+                          f"{q0.tolist()}. Use (1, 0, 0, 0) to start level with heading 0")
     q0 = q0 / np.linalg.norm(q0)
     out = np.empty((w.shape[0], 2), dtype=complex)  # viewed as (N, 4) floats [w, x, y, z] below
     out[0] = q0[0] + 1j * q0[1], q0[2] + 1j * q0[3]
     if w.shape[0] > 1:
-        z1, z2 = _increments(w, t, _method(method))
+        z1, z2 = _increments(w, t, method)
         z1[:1], z2[:1] = _qmul(out[0, :1], out[0, 1:], z1[:1], z2[:1])  # q0 * e_0, then * e_1 * ...
         out[1:, 0], out[1:, 1] = _prefix_product(z1, z2)
     return out.view(float)
@@ -319,10 +368,15 @@ def random_walk_drift(t, noise_density) -> np.ndarray:
 
     ``noise_density`` N in rad/s/sqrt(Hz) (= rad/sqrt(s)); ``t`` in s, >= 0.
     """
-    t = np.asarray(t, dtype=float)
+    t = finite(numbers(t, "t"), "t")
     if np.any(t < 0):
         raise IMULabError("random_walk_drift: times must be >= 0 (s since the integration started)")
-    return float(noise_density) * np.sqrt(t)
+    return _density(noise_density) * np.sqrt(t)
+
+
+def _density(noise_density) -> float:
+    return nonnegative(noise_density, "noise_density", "rad/s/sqrt(Hz)",
+                       "It is the white-noise density N of the datasheet, in rad (not deg)")
 
 
 def total_drift(t, bias, noise_density) -> np.ndarray:
@@ -331,10 +385,18 @@ def total_drift(t, bias, noise_density) -> np.ndarray:
 
 
 def crossover_time(bias, noise_density) -> float:
-    """The time (s) after which the bias term outgrows the random walk: ``t* = (N / b)^2``."""
-    if bias == 0:
+    """The time (s) after which the bias term outgrows the random walk: ``t* = (N / b)^2``.
+
+    ``inf`` for ``b = 0`` (without a bias the random walk always wins); ``0`` for ``N = 0``
+    (the bias wins from the start). Only the bias's size counts, not its sign.
+    """
+    b = finite(numbers(bias, "bias"), "bias")
+    if b.ndim:
+        raise IMULabError(f"bias must be one number (rad/s, one axis); got shape {b.shape}: call once per axis")
+    n = _density(noise_density)
+    if b == 0:
         return float("inf")
-    return float((noise_density / bias) ** 2)
+    return float((n / b) ** 2)
 
 
 @lru_cache(maxsize=8)
@@ -361,8 +423,11 @@ def drift_demo(
     errors (rad), ``rms`` and ``mean`` over the runs, and the predictions ``bias_line``
     (``b t``), ``walk`` (``N sqrt(t)``) and ``total``.
     """
-    if duration <= 0 or fs <= 0 or n_runs < 2:
-        raise IMULabError("drift_demo needs duration > 0 s, fs > 0 Hz and at least 2 runs")
+    duration, fs = _seconds(duration, "duration"), positive(fs, "fs", "Hz")
+    bias = float(finite(numbers(bias, "bias"), "bias"))
+    noise_density = _density(noise_density)
+    if not isinstance(n_runs, int | np.integer) or n_runs < 2:
+        raise IMULabError(f"n_runs must be a whole number of runs, at least 2; got {n_runs!r}")
     n = int(round(duration * fs)) + 1
     t = np.arange(n) / fs
     # integral of y = b + n is b t + N W(t), W the walk of unit density (drawn once per seed)
@@ -405,6 +470,11 @@ def stationary_mask(
     if a.shape != w.shape:
         raise IMULabError(f"gyr and acc must have the same shape; got {w.shape} and {a.shape}")
     t = _times(t, w.shape[0])
+    rate_threshold = positive(rate_threshold, "rate_threshold", "rad/s", "For 0.5 deg/s pass np.radians(0.5)")
+    acc_threshold = positive(acc_threshold, "acc_threshold", "m/s^2")
+    window, g = _seconds(window, "window"), positive(g, "g", "m/s^2")
+    if w.shape[0] < 2:
+        raise IMULabError("stationary_mask needs at least 2 samples")
     size = max(1, int(round(window * _fs(t))))
     ws = uniform_filter1d(w, size, axis=0, mode="nearest")
     acs = uniform_filter1d(a, size, axis=0, mode="nearest")
@@ -416,10 +486,17 @@ def stationary_mask(
 def stationary_segments(mask, t, min_duration: float = 2.0) -> list[tuple[float, float]]:
     """Runs of True in ``mask`` lasting at least ``min_duration`` s, as (first, last) sample times (s)."""
     m = np.asarray(mask, dtype=bool)
+    if m.ndim != 1:
+        raise IMULabError(f"mask must be 1-D, one bool per sample; got shape {m.shape}")
     t = _times(t, m.size)
+    min_duration = _min_duration(min_duration)
     edges = np.diff(np.concatenate([[0], m.astype(np.int8), [0]]))
     starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
     return [(float(t[i]), float(t[j])) for i, j in zip(starts, stops, strict=True) if t[j] - t[i] >= min_duration]
+
+
+def _min_duration(x) -> float:
+    return _seconds(x, "min_duration", "It is the shortest still run to keep; a bias needs a few seconds, e.g. 2.0")
 
 
 def segments_mask(t, segments) -> np.ndarray:
@@ -456,6 +533,8 @@ def detect_stationary(
     """
     w, _ = _gyr(gyr)
     t = _times(t, w.shape[0])
+    min_duration = _min_duration(min_duration)
+    first_pass = positive(first_pass, "first_pass", "rad/s", "For 10 deg/s pass np.radians(10)")
     loose = segments_mask(t, stationary_segments(
         stationary_mask(w, acc, t, first_pass, acc_threshold, window, None, g), t, min_duration))
     if not loose.any():
@@ -485,13 +564,20 @@ def estimate_bias(gyr, mask=None) -> BiasEstimate:
     not in it.
     """
     w, _ = _gyr(gyr)
+    n = w.shape[0]
     if mask is not None:
-        mask = np.asarray(mask, dtype=bool)
-        if mask.shape != (w.shape[0],):
-            raise IMULabError(f"mask must have one entry per sample, shape ({w.shape[0]},); got {mask.shape}")
+        mask = np.asarray(mask)
+        if mask.dtype != bool:
+            raise IMULabError(f"mask must be True/False per sample (dtype bool); got dtype {mask.dtype}. "
+                              "For sample indices idx, pass m = np.zeros(len(gyr), bool); m[idx] = True")
+        if mask.shape != (n,):
+            raise IMULabError(f"mask must have one entry per sample, shape ({n},); got {mask.shape}")
         w = w[mask]
     if w.shape[0] < 2:
-        raise IMULabError("estimate_bias needs at least 2 still samples; the mask selects fewer")
+        raise IMULabError(
+            f"estimate_bias needs at least 2 still samples; the mask selects {w.shape[0]} of {n}. Find still "
+            "samples with detect_stationary(gyr, acc, t).mask, or record a few seconds at rest"
+        )
     return BiasEstimate(w.mean(axis=0), w.std(axis=0, ddof=1) / np.sqrt(w.shape[0]), int(w.shape[0]))
 
 
@@ -512,8 +598,8 @@ def fit_bias(t, rate, reference) -> float:
     This is what tuning the offset by hand until the curves lie on top of each other
     converges to.
     """
-    w = np.asarray(rate, dtype=float)
-    ref = np.asarray(reference, dtype=float)
+    w = numbers(rate, "rate")
+    ref = numbers(reference, "reference")
     if w.ndim != 1 or ref.shape != w.shape:
         raise IMULabError(f"rate and reference must be 1-D arrays of equal length; got {w.shape} and {ref.shape}")
     finite(ref, "reference")
@@ -529,8 +615,9 @@ def bias_tuning(t, rate, reference, bias: float) -> dict:
     Returns ``t``, ``angle``, ``reference`` (rad, unwrapped), ``error`` (rad) and the
     ``final_error`` and ``rms_error`` (rad).
     """
-    ref = np.unwrap(np.asarray(reference, dtype=float))
-    angle = integrate(np.asarray(rate, dtype=float) - bias, t, angle0=ref[0])
+    ref = np.unwrap(finite(numbers(reference, "reference"), "reference"))
+    bias = float(finite(numbers(bias, "bias"), "bias"))
+    angle = integrate(numbers(rate, "rate") - bias, t, angle0=ref[0])
     err = angle - ref
     return {"t": np.asarray(t, float), "angle": angle, "reference": ref, "error": err,
             "final_error": float(err[-1]), "rms_error": float(np.sqrt(np.mean(err**2)))}

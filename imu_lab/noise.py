@@ -46,17 +46,18 @@ import matplotlib.pyplot as plt
 import numpy as np
 from scipy.signal import welch
 
-from .validate import IMULabError, finite
+from .validate import IMULabError, finite, nonnegative, numbers, positive
 
 #: The Allan-deviation floor of flicker rate noise per unit bias instability, sqrt(2 ln 2 / pi).
 FLICKER_FLOOR = float(np.sqrt(2.0 * np.log(2.0) / np.pi))
 
 _DPS = np.pi / 180.0
+_MIN_WELCH = 8  # samples in the shortest Welch segment psd uses
 
 
 def _samples(x, name: str = "x") -> tuple[np.ndarray, bool]:
     """(n, k) float columns and whether the input was 1-D."""
-    a = np.asarray(x, dtype=float)
+    a = numbers(x, name)
     if a.ndim == 1:
         a2, flat = a[:, None], True
     elif a.ndim == 2:
@@ -72,9 +73,14 @@ def _samples(x, name: str = "x") -> tuple[np.ndarray, bool]:
 
 
 def _positive(fs: float) -> float:
-    if not fs > 0:
-        raise IMULabError(f"the sample rate fs must be positive (Hz); got {fs}")
-    return float(fs)
+    return positive(fs, "the sample rate fs", "Hz", "Pass the recording's rate, rec.fs")
+
+
+def _taus(taus) -> np.ndarray:
+    t = finite(numbers(taus, "taus"), "taus")
+    if np.any(t <= 0):
+        raise IMULabError(f"taus must be positive cluster times (s); got {np.min(t):g}")
+    return t
 
 
 # --------------------------------------------------------------------------------------
@@ -86,11 +92,17 @@ def cluster_sizes(n: int, per_decade: int = 10, max_fraction: float = 0.25) -> n
     Beyond a quarter of the record the estimate rests on a handful of independent
     clusters and scatters by tens of percent.
     """
+    max_fraction = positive(max_fraction, "max_fraction", "of the record")
+    if max_fraction > 0.5:
+        raise IMULabError(f"max_fraction must be at most 0.5 (2 clusters in the record); got {max_fraction:g}")
     m_max = int(max_fraction * n)
-    if m_max < 1 or max_fraction > 0.5:
+    if m_max < 1:
         raise IMULabError(
-            f"need 0 < max_fraction <= 0.5 and enough samples; got n = {n}, max_fraction = {max_fraction}"
+            f"{n} samples are too few for clusters of up to {max_fraction:g} of the record (not one whole sample); "
+            f"record at least {int(np.ceil(1 / max_fraction))} samples, far more for a useful curve"
         )
+    if not isinstance(per_decade, int | np.integer) or per_decade < 1:
+        raise IMULabError(f"per_decade must be a whole number >= 1; got {per_decade!r}")
     count = max(2, int(np.ceil(per_decade * np.log10(max(m_max, 2)))) + 1)
     return np.unique(np.round(np.logspace(0.0, np.log10(m_max), count)).astype(int))
 
@@ -107,15 +119,19 @@ def allan_deviation(x, fs: float, taus=None, per_decade: int = 10) -> tuple[np.n
     fs = _positive(fs)
     n = a.shape[0]
     if n < 3:
-        raise IMULabError(f"the Allan deviation needs at least 3 samples; got {n}")
+        raise IMULabError(f"the Allan deviation needs at least 3 samples; got {n}. Record for longer")
     if taus is None:
         m = cluster_sizes(n, per_decade)
     else:
-        m = np.unique(np.round(np.atleast_1d(np.asarray(taus, dtype=float)) * fs).astype(int))
-        if m.size == 0 or m[0] < 1 or m[-1] > n // 2:
+        t = np.atleast_1d(_taus(taus))
+        if t.size == 0:
+            raise IMULabError("taus is empty; pass the cluster times (s), or None for a log-spaced set")
+        m = np.unique(np.round(t * fs).astype(int))
+        if m[0] < 1 or m[-1] > n // 2:
+            fix = "drop the taus below one sample" if m[0] < 1 else "drop the longer taus or record for longer"
             raise IMULabError(
-                f"taus must lie between one sample ({1 / fs:g} s) and half the record ({(n // 2) / fs:g} s); "
-                f"got {np.min(taus):g} to {np.max(taus):g} s"
+                f"taus must lie between one sample ({1 / fs:g} s) and half the record ({(n // 2) / fs:g} s), "
+                f"so that at least 2 clusters fit; got {np.min(t):g} to {np.max(t):g} s: {fix}"
             )
     out = np.empty((m.size, a.shape[1]))
     for j in range(a.shape[1]):
@@ -159,7 +175,13 @@ def arw_from_allan(taus, adev, tau_range=None, slope_tol: float = 0.1) -> float:
     """
     taus, adev = _curve(taus, adev)
     if tau_range is not None:
-        sel = (taus >= tau_range[0]) & (taus <= tau_range[1])
+        lo, hi = _tau_range(tau_range)
+        sel = (taus >= lo) & (taus <= hi)
+        if not sel.any():
+            raise IMULabError(
+                f"tau_range ({lo:g}, {hi:g}) s holds none of the curve's taus ({taus[0]:g} to {taus[-1]:g} s); "
+                "choose a range inside them"
+            )
     else:
         slope = np.gradient(np.log(adev), np.log(taus))
         sel = (np.abs(slope + 0.5) <= slope_tol) & (taus <= taus[np.argmin(adev)])
@@ -172,6 +194,13 @@ def arw_from_allan(taus, adev, tau_range=None, slope_tol: float = 0.1) -> float:
     return float(np.exp(np.average(np.log(adev[sel] * np.sqrt(taus[sel])), weights=1.0 / taus[sel])))
 
 
+def _tau_range(tau_range) -> tuple[float, float]:
+    r = numbers(tau_range, "tau_range")
+    if r.shape != (2,) or not np.all(np.isfinite(r)) or not 0 < r[0] < r[1]:
+        raise IMULabError(f"tau_range must be (t0, t1) in s with 0 < t0 < t1; got {tau_range!r}")
+    return float(r[0]), float(r[1])
+
+
 def bias_instability_from_allan(taus, adev, tau_max: float | None = None) -> tuple[float, float]:
     """Bias instability ``B = min(sigma) / 0.664`` (unit of adev) and the tau (s) of that minimum.
 
@@ -179,6 +208,8 @@ def bias_instability_from_allan(taus, adev, tau_max: float | None = None) -> tup
     rests on fewer than ten independent clusters, and a low point there is chance.
     """
     taus, adev = _curve(taus, adev)
+    if tau_max is not None:
+        tau_max = positive(tau_max, "tau_max", "s", "A tenth of the record is a good limit")
     sel = np.ones(taus.size, bool) if tau_max is None else taus <= tau_max
     if not sel.any():
         raise IMULabError(f"no tau at or below tau_max = {tau_max:g} s (the curve starts at {taus[0]:g} s)")
@@ -187,26 +218,37 @@ def bias_instability_from_allan(taus, adev, tau_max: float | None = None) -> tup
 
 
 def _curve(taus, adev) -> tuple[np.ndarray, np.ndarray]:
-    taus = np.asarray(taus, dtype=float)
-    adev = np.asarray(adev, dtype=float)
+    taus = numbers(taus, "taus")
+    adev = numbers(adev, "adev")
     if taus.ndim != 1 or adev.shape != taus.shape or taus.size < 3:
+        hint = " (pick one axis: adev[:, 0])" if adev.ndim == 2 and adev.shape[0] == taus.size else ""
         raise IMULabError(
             f"taus and adev must be 1-D arrays of equal length (3 or more; one axis at a time); "
-            f"got {taus.shape} and {adev.shape}"
+            f"got {taus.shape} and {adev.shape}{hint}"
         )
+    finite(taus, "taus")
+    finite(adev, "adev")
     if np.any(adev <= 0) or np.any(taus <= 0):
         raise IMULabError("taus and adev must be positive to be read on a log-log plot")
+    if np.any(np.diff(taus) <= 0):
+        raise IMULabError("taus must increase; pass the curve as allan_deviation returns it")
     return taus, adev
 
 
 def allan_white(taus, noise_density: float) -> np.ndarray:
     """Allan deviation of white rate noise: ``N / sqrt(tau)``."""
-    return noise_density / np.sqrt(np.asarray(taus, dtype=float))
+    return _density(noise_density) / np.sqrt(_taus(taus))
+
+
+def _density(noise_density) -> float:
+    return nonnegative(noise_density, "noise_density", "rate unit/sqrt(Hz), e.g. rad/s/sqrt(Hz)")
 
 
 def allan_gauss_markov(taus, sigma: float, corr_time: float) -> np.ndarray:
     """Allan deviation of a first-order Gauss-Markov rate (std ``sigma``, correlation time ``corr_time`` s)."""
-    x = np.asarray(taus, dtype=float) / corr_time
+    sigma = nonnegative(sigma, "sigma", "the bias's standard deviation, rate unit")
+    corr_time = positive(corr_time, "corr_time", "s", "It is the bias's correlation time, e.g. 100")
+    x = _taus(taus) / corr_time
     # inner = 1 - (3 - 4 e^-x + e^-2x) / (2x); its series x^2/3 - x^3/4 + 7x^4/60 where the difference cancels
     with np.errstate(divide="ignore", invalid="ignore"):
         exact = 1.0 - (-4.0 * np.expm1(-x) + np.expm1(-2.0 * x)) / (2.0 * x)
@@ -217,7 +259,7 @@ def allan_gauss_markov(taus, sigma: float, corr_time: float) -> np.ndarray:
 def allan_model(taus, noise_density: float, bias_sigma: float = 0.0, bias_corr_time: float = 100.0) -> np.ndarray:
     """White noise plus a Gauss-Markov bias (the simulator's gyro), summed as variances."""
     white = allan_white(taus, noise_density)
-    if bias_sigma == 0:
+    if nonnegative(bias_sigma, "bias_sigma", "rate unit") == 0:
         return white
     return np.hypot(white, allan_gauss_markov(taus, bias_sigma, bias_corr_time))
 
@@ -234,9 +276,24 @@ def psd(x, fs: float, seconds: float = 10.0) -> tuple[np.ndarray, np.ndarray]:
     """
     a, flat = _samples(x)
     fs = _positive(fs)
-    nperseg = int(min(a.shape[0], max(8, round(seconds * fs))))
+    seconds = positive(seconds, "seconds", "s", "It is the length of one Welch segment")
+    if a.shape[0] < _MIN_WELCH:
+        raise IMULabError(f"the spectrum needs at least {_MIN_WELCH} samples for one Welch segment; got "
+                          f"{a.shape[0]}. Record for longer")
+    nperseg = int(min(a.shape[0], max(_MIN_WELCH, round(seconds * fs))))
     f, p = welch(a, fs=fs, nperseg=nperseg, axis=0, detrend="constant")
     return f, (p[:, 0] if flat else p)
+
+
+def _spectrum(f, p) -> tuple[np.ndarray, np.ndarray]:
+    f = finite(numbers(f, "f"), "f")
+    p = finite(numbers(p, "p"), "p")
+    if f.ndim != 1 or f.size < 2 or p.shape[:1] != f.shape:
+        raise IMULabError(f"f must be 1-D (2 or more frequencies) and p must have one row per frequency; got "
+                          f"{f.shape} and {p.shape}. Pass the two arrays psd returns")
+    if np.any(p < 0):
+        raise IMULabError("p is a power spectral density and cannot be negative; pass the P that psd returns")
+    return f, p
 
 
 def density_from_psd(f, p, band=None) -> np.ndarray:
@@ -245,10 +302,11 @@ def density_from_psd(f, p, band=None) -> np.ndarray:
     The median over ``band`` (Hz; default from a tenth of the Nyquist frequency to 0.8 of
     it) is robust to a few peaks.
     """
-    f = np.asarray(f, dtype=float)
-    p = np.asarray(p, dtype=float)
-    if p.shape[0] != f.size:
-        raise IMULabError(f"p must have one row per frequency ({f.size}); got {p.shape}")
+    f, p = _spectrum(f, p)
+    if band is not None:
+        b = numbers(band, "band")
+        if b.shape != (2,) or not np.all(np.isfinite(b)) or not b[0] < b[1]:
+            raise IMULabError(f"band must be (f_lo, f_hi) in Hz with f_lo < f_hi; got {band!r}")
     lo, hi = band if band is not None else (0.1 * f[-1], 0.8 * f[-1])
     sel = (f >= lo) & (f <= hi)
     if not sel.any():
@@ -262,8 +320,8 @@ def band_rms(f, p, f_hi: float) -> np.ndarray:
     What is left of the noise after an ideal low-pass at ``f_hi`` (a real filter leaves a
     little more); over the whole band it is the standard deviation.
     """
-    f = np.asarray(f, dtype=float)
-    p = np.asarray(p, dtype=float)
+    f, p = _spectrum(f, p)
+    f_hi = positive(f_hi, "f_hi", "Hz")
     sel = f <= f_hi
     if sel.sum() < 2:
         raise IMULabError(f"f_hi = {f_hi:g} Hz is below the spectrum's second frequency ({f[1]:g} Hz)")

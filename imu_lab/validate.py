@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 
 
@@ -43,16 +45,59 @@ def _short(x) -> str:
     return text if len(text) <= 60 else text[:57] + "..."
 
 
-def positive(x, name: str, unit: str = "") -> float:
-    """``x`` as a positive, finite float, or a clear error naming it and its unit."""
+def positive(x, name: str, unit: str = "", fix: str = "") -> float:
+    """``x`` as a positive, finite float, or a clear error naming it, its unit and (if given) the fix."""
+    value = _scalar(x)
+    if not (np.isfinite(value) and value > 0):
+        raise IMULabError(f"{name} must be a positive number{f' ({unit})' if unit else ''}; got {_short(x)}"
+                          + (f". {fix}" if fix else ""))
+    return value
+
+
+def nonnegative(x, name: str, unit: str = "", fix: str = "") -> float:
+    """``x`` as a finite float >= 0 (a standard deviation, a noise density), or a clear error."""
+    value = _scalar(x)
+    if not (np.isfinite(value) and value >= 0):
+        raise IMULabError(f"{name} must be a number >= 0{f' ({unit})' if unit else ''}; got {_short(x)}"
+                          + (f". {fix}" if fix else ""))
+    return value
+
+
+def _scalar(x) -> float:
+    # one number (a size-1 array too); NaN for anything else, which the callers refuse
     try:
         a = np.asarray(x, dtype=float)
-        value = float(a.reshape(-1)[0]) if a.size == 1 else float("nan")
+        return float(a.reshape(-1)[0]) if a.size == 1 else float("nan")
     except (TypeError, ValueError):
-        value = float("nan")
-    if not (np.isfinite(value) and value > 0):
-        raise IMULabError(f"{name} must be a positive number{f' ({unit})' if unit else ''}; got {_short(x)}")
-    return value
+        return float("nan")
+
+
+class UnitWarning(UserWarning):
+    """Numbers that fit another unit better than the course's (deg/s where rad/s is expected)."""
+
+
+def rad_per_s(w: np.ndarray, name: str) -> np.ndarray:
+    """Warn (:class:`UnitWarning`) when body rates look like deg/s rather than rad/s.
+
+    The test of the loaders and the recording (:func:`imu_lab.loaders.infer_unit`): hand
+    motion stays below about 35 rad/s, so a 99th-percentile ``|w|`` above 40 that fits
+    deg/s is most likely deg/s. A warning, not an error: these functions also serve
+    fast simulated spins, whose numbers are right.
+    """
+    if w.size == 0 or np.max(np.abs(w)) * np.sqrt(w.shape[-1] if w.ndim > 1 else 1) <= 40.0:
+        return w  # no |w| can exceed 40 rad/s: the common case, without computing any norm
+    from .loaders import infer_unit  # loaders imports this module
+
+    rows = w.reshape(w.shape[0], -1) if w.ndim > 1 else w[:, np.newaxis]
+    if infer_unit("gyr", rows) == "deg/s":
+        p99 = float(np.percentile(np.linalg.norm(rows, axis=1), 99))
+        warnings.warn(
+            f"{name} looks like deg/s, not rad/s: its 99th-percentile |w| is {p99:.3g}, and hand motion stays "
+            f"below about 35 rad/s (2000 deg/s). Convert with np.radians({name}) first (if the rates really are "
+            "this fast, ignore imu_lab.validate.UnitWarning)",
+            UnitWarning, stacklevel=3,
+        )
+    return w
 
 
 def broadcast(**arrays) -> tuple[np.ndarray, ...]:
