@@ -6,7 +6,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 
-from imu_lab import IMULabError, gyro
+from imu_lab import IMULabError, UnitWarning, gyro
 from imu_lab.rotations import euler_to_quat, quat_angle, quat_conj, quat_from_rotvec, quat_multiply, quat_to_euler
 from imu_lab.simulate import GyroSpec, simulate_course
 
@@ -82,7 +82,8 @@ def test_pairwise_product_equals_the_step_by_step_product(n, method):
 def test_large_steps_use_the_exact_half_angle():
     # 3 rad per step is far outside the series' range: the exact branch must take over
     w = np.tile([300.0, 0.0, 0.0], (3, 1))
-    q = gyro.integrate_quat(w, np.array([0.0, 0.01, 0.02]), method="rectangle")
+    with pytest.warns(UnitWarning, match="deg/s"):  # 300 rad/s is rare enough to be questioned
+        q = gyro.integrate_quat(w, np.array([0.0, 0.01, 0.02]), method="rectangle")
     np.testing.assert_allclose(q[1], [np.cos(1.5), np.sin(1.5), 0, 0], atol=1e-14)
     np.testing.assert_allclose(q[2], [np.cos(3.0), np.sin(3.0), 0, 0], atol=1e-14)
 
