@@ -4,6 +4,12 @@
     python course.py          open the course in JupyterLab at the start notebook
     python course.py test     run the whole test suite (unit tests and every notebook)
     python course.py setup    only create or update the course's environment
+    python course.py student OUTDIR
+                              write student versions of the notebooks (no worked solutions),
+                              the lab sheets and printable handouts into OUTDIR
+    python course.py key 03 [--recording PATH]
+                              print lesson 03's assessment answer key, computed on the
+                              course recording or on PATH (for instructors; "all" for every lesson)
 
 (On Windows type ``py`` instead of ``python``; on some Linux and macOS machines it is
 ``python3``.) The first run creates a virtual environment in ``.venv`` beside this
@@ -128,20 +134,31 @@ def test(py: Path, extra: list[str]) -> int:
     return subprocess.call([str(py), "-m", "pytest", *extra], cwd=ROOT)
 
 
+def classroom(py: Path, what: str, extra: list[str]) -> int:
+    """``student`` and ``key``: tools/classroom.py in the course's environment, in the folder the command was typed
+    in (so that relative paths mean what they say)."""
+    return subprocess.call([str(py), str(ROOT / "tools" / "classroom.py"), what, *extra])
+
+
 def main(argv: list[str]) -> int:
     what = argv[0] if argv else "lab"
     extra = argv[1:]
     if what in ("-h", "--help", "help"):
         print(__doc__)
         return 0
-    if what not in ("lab", "test", "setup"):
+    if what not in ("lab", "test", "setup", "student", "key"):
         print(f"unknown command {what!r}\n{__doc__}")
+        return 2
+    if what in ("student", "key") and not extra:
+        print(f"python course.py {what} needs an argument:\n{__doc__}")
         return 2
     py = setup()
     if what == "lab":
         return lab(py, extra)
     if what == "test":
         return test(py, extra)
+    if what in ("student", "key"):
+        return classroom(py, what, extra)
     return 0
 
 

@@ -1,0 +1,768 @@
+"""Classroom use: markers in the instructor notebooks, student versions and handouts, answer keys, Binder files.
+
+The student versions are written into a temporary folder once per module (tools/classroom.py,
+all notebooks executed in parallel for the handouts); nothing is written into notebooks/ or data/.
+The answer keys are held against the numbers the instructor notebooks print (their stored,
+nbval-checked outputs) on the shipped recording, and run on a small file in BROAD's structure.
+"""
+
+import hashlib
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import nbformat
+import numpy as np
+import pytest
+import scipy.io
+
+import imu_lab
+from imu_lab import G, IMULabError, assess, datasets, loaders
+from imu_lab.rotations import euler_to_quat, quat_rotate
+from tools import binder, classroom
+
+ROOT = Path(__file__).resolve().parent.parent
+NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))
+#: Notebooks the lead has not marked yet (python -m tools.classroom mark ...); remove a name once it is marked.
+PENDING_MARKS = {"07_complementary_filter"}
+
+
+def _read(path):
+    return nbformat.read(path, as_version=4)
+
+
+def _solution_lines(nb) -> set[str]:
+    """Lines inside the solution regions that appear nowhere else in the instructor notebook."""
+    inside, outside = set(), set()
+    for cell in nb.cells:
+        region = False
+        for line in cell.source.split("\n"):
+            s = line.strip()
+            if s in (classroom.BEGIN, classroom.END):
+                region = s == classroom.BEGIN
+                continue
+            (inside if region else outside).add(s)
+    return {s for s in inside - outside if len(s) >= 8 and not s.startswith("#")}
+
+
+def _tree_digest(*folders) -> str:
+    h = hashlib.sha256()
+    for folder in folders:
+        for p in sorted(folder.rglob("*")):
+            if p.is_file():
+                h.update(str(p.relative_to(ROOT)).encode() + p.read_bytes())
+    return h.hexdigest()
+
+
+# --------------------------------------------------------------------------------------
+# The instructor notebooks carry the markers
+# --------------------------------------------------------------------------------------
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
+def test_instructor_notebooks_are_marked_for_nbgrader(path):
+    nb = _read(path)
+    lesson = classroom._lesson(path)
+    found = classroom.exercises(nb)
+    assert found, "every lesson has an exercise"
+    marked = classroom.mark(nb, lesson)
+    assert classroom.nbgrader_problems(marked) == []
+    if path.stem in PENDING_MARKS:
+        assert not classroom.is_marked(nb, lesson), f"{path.stem} is marked now: remove it from PENDING_MARKS"
+        return
+    assert classroom.is_marked(nb, lesson), f"run: python -m tools.classroom mark {path.relative_to(ROOT)}"
+    for ex in found:
+        assert classroom.TAG_EXERCISE in nb.cells[ex["exercise"]].metadata["tags"]
+        assert "..." in nb.cells[ex["exercise"]].source
+        assert nb.cells[ex["check"]].metadata["nbgrader"]["locked"] is True
+        assert nb.cells[ex["worked"]].metadata["nbgrader"]["points"] == 0
+        for i in ex["solutions"]:
+            lines = [ln.strip() for ln in nb.cells[i].source.split("\n")]
+            b, e = lines.index(classroom.BEGIN), lines.index(classroom.END)
+            assert e > b + 1 and nb.cells[i].metadata["nbgrader"]["solution"] is True
+            assert classroom.NBVAL not in lines or lines[0] == classroom.NBVAL  # nbval's marker stays first
+    assert _solution_lines(nb), "the solution regions hold code of their own"
+
+
+def test_mark_is_idempotent_and_refuses_a_broken_pattern():
+    nb = nbformat.v4.new_notebook()
+    nb.cells = [
+        nbformat.v4.new_code_cell("x = ..."),
+        nbformat.v4.new_code_cell("imu_lab.check('x', x, expected=1.0, tol=0.1)"),
+        nbformat.v4.new_markdown_cell("*Worked solution.* One."),
+        nbformat.v4.new_code_cell(
+            "# NBVAL_CHECK_OUTPUT\nx = 1.0\nprint(x)\n\nimu_lab.check('x', x, expected=1.0, tol=0.1)"
+        ),
+    ]
+    once = classroom.mark(nb, "99")
+    assert once.cells[3].source.split("\n") == [
+        "# NBVAL_CHECK_OUTPUT",
+        classroom.BEGIN,
+        "x = 1.0",
+        "print(x)",
+        classroom.END,
+        "",
+        "imu_lab.check('x', x, expected=1.0, tol=0.1)",
+    ]
+    assert [c.metadata.get("nbgrader", {}).get("grade_id") for c in once.cells] == [
+        None,
+        "l99-check",
+        "l99-worked-solution",
+        "l99-solution",
+    ]
+    assert nbformat.writes(classroom.mark(once, "99")) == nbformat.writes(once)
+    assert classroom.nbgrader_problems(once) == []
+    bad = nbformat.v4.new_notebook()
+    bad.cells = [nbformat.v4.new_markdown_cell("*Worked solution.* no check before it"), nbformat.v4.new_code_cell("1")]
+    with pytest.raises(classroom.ClassroomError, match="no self-check"):
+        classroom.mark(bad, "99")
+    wrong = nbformat.v4.new_notebook()
+    wrong.cells = [
+        nbformat.v4.new_markdown_cell(
+            "text",
+            metadata={
+                "nbgrader": {
+                    "grade": False,
+                    "solution": True,
+                    "locked": False,
+                    "schema_version": 3,
+                    "grade_id": "a b",
+                    "extra": 1,
+                }
+            },
+        )
+    ]
+    assert classroom.nbgrader_problems(wrong)  # an unknown key
+    del wrong.cells[0].metadata["nbgrader"]["extra"]
+    problems = classroom.nbgrader_problems(wrong)
+    assert any("grade_id" in p for p in problems) and any("markdown" in p for p in problems)
+
+
+def test_student_version_of_a_synthetic_notebook():
+    nb = nbformat.v4.new_notebook()
+    nb.cells = [
+        nbformat.v4.new_markdown_cell("# 99 · Test"),
+        nbformat.v4.new_code_cell("x = ...", metadata={"tags": ["exercise"]}),
+        nbformat.v4.new_code_cell("imu_lab.check('x', x, expected=1.0, tol=0.1)", metadata={"tags": ["self-check"]}),
+        nbformat.v4.new_markdown_cell("*Worked solution.* It is one.", metadata={"tags": ["worked-solution"]}),
+        nbformat.v4.new_code_cell(f"{classroom.BEGIN}\ny = 2\n{classroom.END}", metadata={"tags": ["solution"]}),
+        nbformat.v4.new_code_cell(
+            f"# NBVAL_CHECK_OUTPUT\n{classroom.BEGIN}\nx = 1.0\n{classroom.END}\nimu_lab.check()",
+            metadata={"tags": ["solution"]},
+        ),
+        nbformat.v4.new_code_cell(
+            f"def f():\n    {classroom.BEGIN}\n    return 1\n    {classroom.END}\n"
+            f"{classroom.BEGIN_HIDDEN}\nassert f() == 1\n{classroom.END_HIDDEN}\nprint(f())"
+        ),
+        nbformat.v4.new_code_cell("print(assess.key_01(rec))", metadata={"tags": ["answer-key"]}),
+        nbformat.v4.new_markdown_cell(f"Explain.\n{classroom.BEGIN}\nBecause.\n{classroom.END}"),
+    ]
+    nb.cells[5].outputs = [nbformat.v4.new_output("stream", text="[x] correct\n")]
+    nb.cells[5].execution_count = 3
+    student, notes = classroom.student_version(nb, "99")
+    assert notes == []
+    src = [c.source for c in student.cells]
+    assert src[:3] == ["# 99 · Test", "x = ...", "imu_lab.check('x', x, expected=1.0, tol=0.1)"]
+    assert src[3] == classroom.CODE_STUB + "\nimu_lab.check()"  # the stub-only cell before it was dropped
+    assert (
+        src[4]
+        == "def f():\n" + "\n".join("    " + ln for ln in classroom.CODE_STUB.split("\n")) + "\n    ...\nprint(f())"
+    )  # an indented block keeps a statement; hidden tests are gone
+    assert src[5] == f"Explain.\n{classroom.TEXT_STUB}"
+    assert len(src) == 6 and all(c.get("outputs", []) == [] for c in student.cells)
+    compile(src[4], "cell", "exec")
+    unmarked = nbformat.v4.new_notebook()
+    unmarked.cells = [
+        nb.cells[1],
+        nb.cells[2],
+        nbformat.v4.new_markdown_cell("*Worked solution.* One."),
+        nbformat.v4.new_code_cell("x = 1.0\nimu_lab.check('x', x, expected=1.0, tol=0.1)"),
+    ]
+    for c in unmarked.cells:
+        c.metadata = {}
+    student, notes = classroom.student_version(unmarked, "99")
+    assert "marked in memory" in notes[0]
+    assert [c.source for c in student.cells][
+        2
+    ] == classroom.CODE_STUB + "\nimu_lab.check('x', x, expected=1.0, tol=0.1)"
+
+
+# --------------------------------------------------------------------------------------
+# Student versions and handouts, written once into a temporary folder
+# --------------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    before = _tree_digest(ROOT / "notebooks", ROOT / "data")
+    res = classroom.build_student(tmp_path_factory.mktemp("class") / "student", log=lambda *a: None)
+    assert _tree_digest(ROOT / "notebooks", ROOT / "data") == before, "the command wrote into notebooks/ or data/"
+    return res
+
+
+def test_student_versions_hold_no_solution_and_no_key(built):
+    assert set(built["notebooks"]) == {p.stem for p in NOTEBOOKS}
+    for path in NOTEBOOKS:
+        instructor = classroom.mark(_read(path), classroom._lesson(path))
+        student = _read(built["notebooks"][path.stem]["path"])
+        text = "\n".join(c.source for c in student.cells)
+        lines = {ln.strip() for ln in text.split("\n")}
+        leaked = _solution_lines(instructor) & lines
+        assert not leaked, f"{path.stem}: solution code in the student version: {sorted(leaked)[:3]}"
+        for word in (
+            "BEGIN SOLUTION",
+            "END SOLUTION",
+            "HIDDEN TESTS",
+            "Worked solution",
+            "NBVAL_CHECK_OUTPUT",
+            "assess.",
+        ):
+            assert word not in text, f"{path.stem}: {word!r} in the student version"
+        assert classroom.CODE_STUB in text
+        for cell in student.cells:
+            assert not {classroom.TAG_WORKED, classroom.TAG_KEY, classroom.TAG_SOLUTION} & set(classroom._tags(cell))
+            assert "nbgrader" not in cell.metadata
+            if cell.cell_type == "code":
+                assert cell.outputs == [] and cell.execution_count is None
+        for ex in classroom.exercises(instructor):  # the student's cell and the self-check are kept as they are
+            assert instructor.cells[ex["exercise"]].source in [c.source for c in student.cells]
+            assert instructor.cells[ex["check"]].source in [c.source for c in student.cells]
+        assert "widgets" not in student.metadata and student.metadata["kernelspec"]["name"] == "python3"
+
+
+def test_student_notebooks_run_and_the_checks_say_not_done_yet(built):
+    for name, info in built["notebooks"].items():
+        assert info["error"] == "", f"{name} failed to run: {info['error'][:400]}"
+        ran = info["executed"]
+        assert not [o for c in ran.cells if c.cell_type == "code" for o in c.outputs if o.output_type == "error"]
+        checks = [c for c in ran.cells if {classroom.TAG_CHECK, classroom.TAG_YOUR_TURN} & set(classroom._tags(c))]
+        assert len(checks) >= 2, name
+        for cell in checks:
+            said = "".join(o.get("text", "") for o in cell.outputs if o.output_type == "stream")
+            assert "not done yet" in said and "] correct" not in said, f"{name}: {cell.source[:60]!r} said {said!r}"
+
+
+def test_handouts_are_printable_and_hold_no_solution(built):
+    out = built["outdir"]
+    for path in NOTEBOOKS:
+        page = (out / "handouts" / f"{path.stem}.html").read_text(encoding="utf-8")
+        text = classroom.text_of_html(page)
+        assert built["notebooks"][path.stem]["title"] in text
+        assert "not done yet" in text and "Worked solution" not in text
+        assert not _solution_lines(classroom.mark(_read(path), classroom._lesson(path))) & {
+            ln.strip() for ln in text.split("\n")
+        }
+        assert page.count("data:image/png") >= 2, f"{path.stem}: figures missing"
+        assert "widget-view+json" not in page and "interactive(children" not in text
+    sheets = sorted((ROOT / "labs").glob("[0-9][0-9]_*.md"))
+    assert len(sheets) >= 8
+    for sheet in sheets:
+        assert (out / "labs" / sheet.name).read_text(encoding="utf-8") == sheet.read_text(encoding="utf-8")
+        lab = classroom.text_of_html((out / "handouts" / f"{sheet.stem}-lab.html").read_text(encoding="utf-8"))
+        assert "Assessment" in lab and "Q1." in lab and "Path A" in lab and "Path B" in lab
+    assert "student version" in (out / "README.md").read_text()
+    sliders = classroom.text_of_html((out / "handouts" / "01_tilt_from_gravity.html").read_text(encoding="utf-8"))
+    assert "Sliders at their starting values" in sliders and "roll phi (deg) = 20" in sliders
+
+
+def test_the_command_writes_only_where_it_may(tmp_path):
+    for bad in (ROOT / "notebooks" / "student", ROOT / "data", ROOT):
+        with pytest.raises(classroom.ClassroomError, match="choose"):
+            classroom.build_student(bad, handouts=False, log=lambda *a: None)
+    (tmp_path / "mine").mkdir()
+    (tmp_path / "mine" / "notes.txt").write_text("a student's work")
+    with pytest.raises(classroom.ClassroomError, match="did not write"):
+        classroom.build_student(tmp_path / "mine", handouts=False, log=lambda *a: None)
+    first = classroom.build_student(tmp_path / "again", [NOTEBOOKS[0]], handouts=False, log=lambda *a: None)
+    classroom.build_student(tmp_path / "again", [NOTEBOOKS[0]], handouts=False, log=lambda *a: None)  # its own
+    assert first["notebooks"][NOTEBOOKS[0].stem]["path"].exists()
+    assert not (tmp_path / "again" / "handouts" / f"{NOTEBOOKS[0].stem}.html").exists()
+
+
+# --------------------------------------------------------------------------------------
+# Answer keys
+# --------------------------------------------------------------------------------------
+def _printed(name: str) -> str:
+    """Everything the instructor notebook's checked cells print (their stored outputs)."""
+    nb = _read(ROOT / "notebooks" / f"{name}.ipynb")
+    return "".join(o.get("text", "") for c in nb.cells if c.cell_type == "code" for o in c.outputs)
+
+
+def _arr(text: str) -> np.ndarray:
+    return np.array(text.replace(",", " ").split(), dtype=float)
+
+
+def _f(v, fmt):
+    return format(float(v), fmt)
+
+
+# (notebook, pattern of what it prints, lesson, question, the same numbers from the key: strings or arrays)
+AGREE = [
+    (
+        "00_start_here",
+        r"tilts\s+(\S+) s to\s+(\S+) s",
+        "00",
+        "Q1",
+        lambda v: (_f(v["segments"]["tilts"][0], ".1f"), _f(v["segments"]["tilts"][1], ".1f")),
+    ),
+    (
+        "02_gyro_integration_and_drift",
+        r"mean gyro reading in the opening rest \(deg/s\): \[([^\]]+)\]",
+        "00",
+        "Q3",
+        lambda v: (np.round(v["gyr_mean_dps"], 3),),
+    ),
+    (
+        "01_tilt_from_gravity",
+        r"rest, exact : roll error mean (\S+) deg, std (\S+) deg; pitch error mean (\S+) deg, "
+        r"std (\S+) deg",
+        "01",
+        "Q1",
+        lambda v: (
+            _f(v["roll_err_mean_deg"], "+.2f"),
+            _f(v["roll_err_std_deg"], ".2f"),
+            _f(v["pitch_err_mean_deg"], "+.2f"),
+            _f(v["pitch_err_std_deg"], ".2f"),
+        ),
+    ),
+    (
+        "01_tilt_from_gravity",
+        r"accelerometer noise at rest \(std per sample, m/s\^2\): \[([^\]]+)\]",
+        "01",
+        "Q2",
+        lambda v: (np.round(v["acc_std"], 4),),
+    ),
+    (
+        "01_tilt_from_gravity",
+        r"roll offset b_y/g = (\S+) deg, pitch offset -b_x/g = (\S+) deg",
+        "01",
+        "Q2",
+        lambda v: (_f(v["roll_offset_deg"], "+.2f"), _f(v["pitch_offset_deg"], "+.2f")),
+    ),
+    (
+        "01_tilt_from_gravity",
+        r"tilts\s+course: RMS error roll\s+(\S+) deg, pitch\s+(\S+) deg; worst\s+(\S+) deg",
+        "01",
+        "Q3",
+        lambda v: tuple(_f(v[k], ".2f") for k in ("course_rms_roll_deg", "course_rms_pitch_deg", "course_worst_deg")),
+    ),
+    (
+        "01_tilt_from_gravity",
+        r"tilts\s+exact : RMS error roll\s+(\S+) deg, pitch\s+(\S+) deg; worst\s+(\S+) deg",
+        "01",
+        "Q3",
+        lambda v: tuple(_f(v[k], ".2f") for k in ("exact_rms_roll_deg", "exact_rms_pitch_deg", "exact_worst_deg")),
+    ),
+    (
+        "01_tilt_from_gravity",
+        r"peak horizontal acceleration (\S+) m/s\^2 -> predicted tilt error atan\(a/g\) = (\S+) "
+        r"deg; observed worst (\S+) deg",
+        "01",
+        "Q4",
+        lambda v: (
+            _f(v["peak_horizontal_acc"], ".2f"),
+            _f(v["predicted_deg"], ".1f"),
+            _f(v["worst_tilt_error_deg"], ".1f"),
+        ),
+    ),
+    (
+        "02_gyro_integration_and_drift",
+        r"bias from the opening rest \(deg/s\): \[([^\]]+)\] \+/- \[([^\]]+)\]",
+        "02",
+        "Q1",
+        lambda v: (np.round(v["bias_dps"], 4), np.round(v["stderr_dps"], 4)),
+    ),
+    (
+        "02_gyro_integration_and_drift",
+        r"raw integral: (\S+) deg after 10 s, (\S+) deg after",
+        "02",
+        "Q2",
+        lambda v: (_f(v["raw_err_10s_deg"], ".1f"), _f(v["raw_err_end_deg"], ".1f")),
+    ),
+    (
+        "02_gyro_integration_and_drift",
+        r"bias removed: (\S+) deg after 10 s, (\S+) deg after",
+        "02",
+        "Q2",
+        lambda v: (_f(v["corrected_err_10s_deg"], ".2f"), _f(v["corrected_err_end_deg"], ".2f")),
+    ),
+    (
+        "02_gyro_integration_and_drift",
+        r"noise density from the spectrum \(deg/s/sqrt\(Hz\)\): \[([^\]]+)\]\n"
+        r"standard deviation at rest \(deg/s\):\s+\[([^\]]+)\]\npeak-to-peak at rest \(deg/s\):\s+\[([^\]]+)\]",
+        "02",
+        "Q3",
+        lambda v: (np.round(v["density_dps_rthz"], 4), np.round(v["std_dps"], 3), np.round(v["p2p_dps"], 3)),
+    ),
+    (
+        "02_gyro_integration_and_drift",
+        r"no bias removed: (\S+) deg over \d+ s -> bias (\S+) deg/s",
+        "02",
+        "Q4",
+        lambda v: (_f(v["final_error_deg"], ".2f"), _f(v["bias_end_dps"], ".3f")),
+    ),
+    (
+        "02_gyro_integration_and_drift",
+        r"rms error over the stretch is (\S+) deg \(with no bias removed: (\S+) deg\)",
+        "02",
+        "Q4",
+        lambda v: (_f(v["rms_tuned_deg"], ".2f"), _f(v["rms_untuned_deg"], ".1f")),
+    ),
+    ("03_filter_bandwidth_bode", r"noise floor (\S+) \(rad/s\)\^2/Hz", "03", "Q1", lambda v: (_f(v["floor"], ".2e"),)),
+    (
+        "03_filter_bandwidth_bode",
+        r"band edge (\S+) rad/s \((\S+) Hz\) -> wn = (\S+) rad/s",
+        "03",
+        "Q1",
+        lambda v: (_f(v["edge_rad_s"], ".1f"), _f(v["edge_hz"], ".2f"), _f(v["wn_rad_s"], ".1f")),
+    ),
+    (
+        "03_filter_bandwidth_bode",
+        r"wn  50\.0: bandwidth continuous\s+(\S+), Tustin\s+(\S+),",
+        "03",
+        "Q2",
+        lambda v: (_f(v["bandwidth"], ".2f"), _f(v["bandwidth_discrete"], ".2f")),
+    ),
+    (
+        "03_filter_bandwidth_bode",
+        r"delay: measured (\S+) ms, filter (\S+) ms",
+        "03",
+        "Q2",
+        lambda v: (_f(v["delay_measured_ms"], ".1f"), _f(v["delay_discrete_ms"], ".1f")),
+    ),
+    (
+        "03_filter_bandwidth_bode",
+        r"noise at rest: (\S+) -> (\S+) mrad/s \((\S+) % left; the filter alone predicts (\S+) %",
+        "03",
+        "Q2",
+        lambda v: (
+            _f(1e3 * v["noise_raw"], ".2f"),
+            _f(1e3 * v["noise_filtered"], ".2f"),
+            _f(v["noise_ratio_pct"], ".0f"),
+            _f(v["noise_gain_pct"], ".0f"),
+        ),
+    ),
+    *[
+        (
+            "03_filter_bandwidth_bode",
+            rf"wn {wn:5.1f} rad/s: delay\s+(\S+) ms \(measured\s+(\S+)\), noise left\s+(\S+) % "
+            r"\(measured\s+(\S+) %\)",
+            "03",
+            "Q3",
+            lambda v, i=i: (
+                _f(v["delay_ms"][i], ".1f"),
+                _f(v["delay_measured_ms"][i], ".1f"),
+                _f(v["noise_gain_pct"][i], ".1f"),
+                _f(v["noise_ratio_pct"][i], ".1f"),
+            ),
+        )
+        for i, wn in enumerate((10.0, 20.0, 50.0, 100.0, 200.0))
+    ],
+    (
+        "03_filter_bandwidth_bode",
+        r"wn = (\S+) rad/s: delay \S+ ms, noise left (\S+) \(.*measured at rest (\S+)\)",
+        "03",
+        "Q4",
+        lambda v: (_f(v["wn_rad_s"], ".1f"), _f(v["noise_left"], ".3f"), _f(v["noise_left_measured"], ".3f")),
+    ),
+    (
+        "04_angular_acceleration",
+        r"sigma = (\S+) mrad/s per sample",
+        "04",
+        "Q1",
+        lambda v: (_f(1e3 * v["sigma"], ".2f"),),
+    ),
+    (
+        "04_angular_acceleration",
+        r"raw difference: std (\S+) rad/s\^2",
+        "04",
+        "Q1",
+        lambda v: (_f(v["noise_raw"], ".3f"),),
+    ),
+    (
+        "04_angular_acceleration",
+        r"s H\(s\), wn 80: std (\S+) rad/s\^2 .*, (\S+) times less",
+        "04",
+        "Q1",
+        lambda v: (_f(v["noise_filtered"], ".3f"), _f(v["ratio"], ".1f")),
+    ),
+    *[
+        (
+            "04_angular_acceleration",
+            rf"wn {wn:5.1f} rad/s: noise at rest (\S+) rad/s\^2, delay\s+(\S+) ms",
+            "04",
+            "Q2",
+            lambda v, wn=wn: (_f(v[f"noise_{wn:g}"], ".3f"), _f(v[f"delay_{wn:g}_ms"], ".1f")),
+        )
+        for wn in (10.0, 50.0, 100.0)
+    ],
+    (
+        "04_angular_acceleration",
+        r"noise ratio wn 100 / wn 50: (\S+);",
+        "04",
+        "Q2",
+        lambda v: (_f(v["ratio_100_50"], ".2f"),),
+    ),
+    (
+        "04_angular_acceleration",
+        r"raw difference (\S+) rad/s\^2, s H\(s\) with wn 80 (\S+) rad/s\^2",
+        "04",
+        "Q3",
+        lambda v: (_f(v["rms_raw"], ".3f"), _f(v["rms_filtered_80"], ".3f")),
+    ),
+    (
+        "04_angular_acceleration",
+        r"best wn (\S+) rad/s: RMS error (\S+) rad/s\^2, (\S+) times",
+        "04",
+        "Q3",
+        lambda v: (_f(v["best_wn"], ".0f"), _f(v["best_rms"], ".3f"), _f(v["improvement"], ".1f")),
+    ),
+    (
+        "05_magnetometer_calibration",
+        r"(\d+)% of 104 direction bins",
+        "05",
+        "Q1",
+        lambda v: (_f(100 * v["fraction"], ".0f"),),
+    ),
+    ("05_magnetometer_calibration", r"'\+y': (\d+)", "05", "Q1", lambda v: (_f(v["pole_gap_deg"]["+y"], ".0f"),)),
+    (
+        "05_magnetometer_calibration",
+        r"min/max hard iron  : \[([^\]]+)\]",
+        "05",
+        "Q2",
+        lambda v: (np.round(v["h_minmax_uT"], 2),),
+    ),
+    (
+        "05_magnetometer_calibration",
+        r"fitted hard iron : \[([^\]]+)\]",
+        "05",
+        "Q2",
+        lambda v: (np.round(v["h_fit_uT"], 2),),
+    ),
+    *[
+        (
+            "05_magnetometer_calibration",
+            rf"{re.escape(name)}\s*: spread of \|m\|\s+(\S+) %",
+            "05",
+            "Q3",
+            lambda v, key=key: (_f(v[f"{key}_spread_pct"], ".2f"),),
+        )
+        for name, key in (
+            ("raw", "raw"),
+            ("hard iron only", "hard_iron_only"),
+            ("min/max", "minmax"),
+            ("ellipsoid fit", "ellipsoid_fit"),
+        )
+    ],
+    *[
+        (
+            "05_magnetometer_calibration",
+            rf"{re.escape(name)}\s*: spread of .*; dip\s+(\S+) deg, spread\s+(\S+) deg",
+            "05",
+            "Q4",
+            lambda v, key=key: (_f(v[f"{key}_dip_deg"], ".1f"), _f(v[f"{key}_dip_spread_deg"], ".2f")),
+        )
+        for name, key in (
+            ("raw", "raw"),
+            ("hard iron only", "hard_iron_only"),
+            ("min/max", "minmax"),
+            ("ellipsoid fit", "ellipsoid_fit"),
+        )
+    ],
+    ("06_heading", r"(\d+) magnetometer samples in the turns", "06", "Q1", lambda v: (str(v["n"]),)),
+    ("06_heading", r"full calibration, true tilt: (\S+) deg", "06", "Q1", lambda v: (_f(v["rms_true_deg"], ".2f"),)),
+    *[
+        (
+            "06_heading",
+            rf"{label}\s*: RMS error level\s+(\S+) deg, at 15 deg tilt\s+(\S+) deg, at 30 deg tilt\s+(\S+) deg",
+            "06",
+            "Q1",
+            lambda v, k=k: tuple(_f(v[f"rms_{k}_{c}_deg"], ".2f") for c in (0, 15, 30)),
+        )
+        for label, k in (("true tilt", "true"), ("no tilt compensation", "none"))
+    ],
+    (
+        "06_heading",
+        r"accelerometer tilt error: roll RMS (\S+) deg, pitch RMS (\S+) deg",
+        "06",
+        "Q2",
+        lambda v: (_f(v["tilt_rms_roll_deg"], ".2f"), _f(v["tilt_rms_pitch_deg"], ".2f")),
+    ),
+    (
+        "06_heading",
+        r"accelerometer tilt: (\S+) deg \(true tilt: (\S+) deg\); added in quadrature: (\S+) deg",
+        "06",
+        "Q2",
+        lambda v: (_f(v["rms_acc_deg"], ".2f"), _f(v["rms_true_deg"], ".2f"), _f(v["added_deg"], ".2f")),
+    ),
+    (
+        "06_heading",
+        r"roll 15 deg : .*moved by\s+(\S+) uT\npitch 30 deg: .*moved by\s+(\S+) uT",
+        "06",
+        "Q3",
+        lambda v: (_f(v["moved_roll_uT"], ".1f"), _f(v["moved_pitch_uT"], ".1f")),
+    ),
+]
+
+
+@pytest.fixture(scope="module")
+def course_keys():
+    rec = imu_lab.course_recording()
+    return {lid: assess.key(lid, rec) for lid in assess.KEYS}
+
+
+@pytest.mark.parametrize("case", AGREE, ids=lambda c: f"{c[2]}-{c[3]}-{c[1][:24]}")
+def test_the_key_agrees_with_the_notebook(case, course_keys):
+    name, pattern, lesson, q, expect = case
+    m = re.search(pattern, _printed(name))
+    assert m, f"{name} no longer prints {pattern!r}: update the key or this test"
+    answer = course_keys[lesson][q]
+    assert answer.available, answer.missing
+    for got, want in zip(m.groups(), expect(answer.values), strict=True):
+        if isinstance(want, np.ndarray):
+            np.testing.assert_array_equal(_arr(got), want)
+        else:
+            assert got == want, f"{name} prints {got}, the key {want} ({lesson} {q})"
+
+
+def test_every_key_answers_on_the_shipped_recording_and_the_lab_sheets_ask_its_questions(course_keys):
+    for lid, key in course_keys.items():
+        assert all(a.available and a.lines for a in key.values()), lid
+        sheet = (ROOT / "labs" / f"{assess.LESSONS[lid][0]}.md").read_text(encoding="utf-8")
+        assert re.findall(r"^\*\*(Q\d+)\.\*\*", sheet, flags=re.M) == list(key), f"lab sheet {lid} and its key differ"
+        text = assess.format_key(lid, key)
+        assert "NOT AVAILABLE" not in text and text.count("\nQ") == len(key)
+
+
+def test_the_key_of_lesson_08_agrees_with_its_phone_export(tmp_path):
+    course = imu_lab.course_recording().between(0, 70)  # exactly as notebook 08 writes it
+    export = loaders.write_phyphox_export(
+        course,
+        tmp_path / "phone-export.zip",
+        rates={"acc": 200.0, "gyr": 100.0, "mag": 50.0},
+        offsets={"acc": 0.0021, "gyr": 0.0137, "mag": 0.0093},
+        sep=";",
+        decimal=",",
+    )
+    key = assess.key_08(loaders.load_phyphox(export))
+    printed = _printed("08_your_own_recordings")
+    v1, v2 = key["Q1"].values, key["Q2"].values
+    assert f"{v1['n']} samples, {v1['duration_s']:.4g} s at {v1['fs_hz']:.1f} Hz" in printed
+    assert f"segments: {{'rest': {v1['segments']['rest']}}} mag_rate {v1['mag_rate_hz']:.1f} Hz" in printed
+    assert f"roll {v2['roll_deg']:+.2f} deg, pitch {v2['pitch_deg']:+.2f} deg" in printed
+    assert "NOT AVAILABLE" in assess.format_key("08", key) and "ground-truth" in key["Q3"].missing
+
+
+def _broad_like(path, n=900, fs=100.0):
+    """A small file in BROAD's structure: rest, a slow roll and yaw (ENU), rest; a few rows without reference."""
+    k = np.arange(n)
+    s = np.clip((k - 300) / 300, 0, 1)
+    phi, psi = np.radians(25) * np.sin(np.pi * s), np.radians(90) * s
+    q_enu = euler_to_quat(phi, np.zeros(n), psi)
+    body = lambda v: quat_rotate(q_enu * [1, -1, -1, -1], v)  # noqa: E731  (world -> body)
+    rng = np.random.default_rng(3)
+    acc = body(np.array([0.0, 0.0, G])) + rng.normal(0, 0.02, (n, 3))
+    mag = body(np.array([0.0, 18.0, -45.0])) + rng.normal(0, 0.2, (n, 3))  # north 18 uT, 45 uT down (ENU)
+    gyr = np.gradient(np.column_stack([phi, np.zeros(n), psi]), 1 / fs, axis=0) + 0.01
+    q = q_enu.copy()
+    q[400:405] = np.nan
+    scipy.io.savemat(
+        path,
+        {
+            "imu_gyr": gyr,
+            "imu_acc": acc,
+            "imu_mag": mag,
+            "opt_quat": q,
+            "sampling_rate": np.array([[fs]]),
+            "movement": ((k >= 300) & (k < 600))[:, None],
+            "info": np.array(["Trial: 99_fixture\nslow roll and yaw\n"]),
+        },
+    )
+    return path
+
+
+def test_the_keys_run_on_broads_structure_and_say_what_is_missing(tmp_path):
+    rec = datasets.read_broad_mat(_broad_like(tmp_path / "99_fixture.mat"))
+    assert set(rec.segments) == {"rest", "movement", "rest_end"}
+    keys = {lid: assess.key(lid, rec) for lid in assess.KEYS}
+    q4 = keys["01"]["Q4"]
+    assert not q4.available and "'accelerating'" in q4.missing and "rest, movement, rest_end" in q4.missing
+    assert not keys["04"]["Q3"].available and "true body rate" in keys["04"]["Q3"].missing
+    assert keys["01"]["Q3"].available and "'movement' in its place" in " ".join(keys["01"]["Q3"].notes)
+    assert keys["06"]["Q1"].available and any("longest stretch" in n for n in keys["06"]["Q1"].notes)
+    check = keys["08"]["Q3"].values
+    np.testing.assert_allclose(check["gravity"], [0.0, 0.0, G], atol=0.02)  # ENU -> NWU: gravity up ...
+    assert abs(check["heading_deg"]) < 1.0  # ... and the field's horizontal part north
+    np.testing.assert_allclose(keys["02"]["Q1"].values["bias_dps"], np.degrees(0.01), atol=0.01)
+    for lid, key in keys.items():
+        assert "Q1" in assess.format_key(lid, key, rec)
+
+
+def test_the_key_command(capsys, tmp_path):
+    assert classroom.main(["key", "1"]) == 0
+    out = capsys.readouterr().out
+    assert (
+        "Answer key, lesson 01" in out and "Q4. Tilt while the body accelerates" in out and "NOT AVAILABLE" not in out
+    )
+    path = imu_lab.course_recording().between(0.0, 40.0).save(tmp_path / "short.npz")
+    assert classroom.main(["key", "01", "--recording", str(path), "--segment", "accelerating=20:30"]) == 0
+    assert "NOT AVAILABLE" not in capsys.readouterr().out
+    assert classroom.main(["key", "07"]) == 2
+    assert "no answer key for lesson '07'" in capsys.readouterr().err
+    assert classroom.main(["key", "01", "--segment", "tilts=5"]) == 2
+    with pytest.raises(IMULabError):
+        assess.lesson_id("99")
+
+
+def test_course_py_runs_the_classroom_commands_in_the_course_environment(monkeypatch):
+    import course
+
+    calls = []
+    monkeypatch.setattr(course, "setup", lambda: Path(sys.executable))
+    monkeypatch.setattr(course.subprocess, "call", lambda cmd, **kw: calls.append((cmd, kw)) or 0)
+    assert course.main(["key", "03", "--recording", "x.npz"]) == 0
+    assert course.main(["student", "out"]) == 0
+    assert course.main(["test", "-k", "tilt"]) == 0
+    assert [c[0][1:] for c in calls] == [
+        [str(ROOT / "tools" / "classroom.py"), "key", "03", "--recording", "x.npz"],
+        [str(ROOT / "tools" / "classroom.py"), "student", "out"],
+        ["-m", "pytest", "-k", "tilt"],
+    ]
+    assert calls[2][1] == {"cwd": ROOT}  # unchanged
+    assert course.main(["student"]) == 2 and course.main(["nonsense"]) == 2
+
+
+# --------------------------------------------------------------------------------------
+# JupyterHub and Binder
+# --------------------------------------------------------------------------------------
+def test_binder_files_are_in_step_with_environment_txt():
+    py = binder.image_python()
+    tested = re.search(r"tested on Python ([\d., ]+)", (ROOT / "environment.txt").read_text()).group(1)
+    assert py in [v.strip() for v in tested.split(",")], (
+        "binder/runtime.txt must name a Python the course was tested on"
+    )
+    text = (ROOT / "binder" / "requirements.txt").read_text()
+    assert text == binder.requirements_text(), "run: python tools/binder.py"
+    pins = [ln for ln in text.splitlines() if ln and not ln.startswith("#")]
+    env = (ROOT / "environment.txt").read_text()
+    assert all(re.search(rf"^{re.escape(p)}(;|$)", env, flags=re.M) for p in pins)
+    assert {"numpy==2.4.6", "control==0.10.2", "jupyterlab==4.6.7"} <= set(pins) or py != "3.11"
+    assert len(pins) == len({p.split("==")[0].lower() for p in pins})  # one pin per package
+    post = ROOT / "binder" / "postBuild"
+    assert post.stat().st_mode & 0o111, "binder/postBuild must be executable (chmod +x)"
+    assert "pip install --no-deps -e ." in post.read_text()
+    res = subprocess.run(["bash", "-n", str(post)], capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+
+
+def test_nbgrader_config_uses_the_same_stubs():
+    config = {}
+
+    class _C(dict):
+        def __getattr__(self, name):
+            return self.setdefault(name, _C())
+
+        def __setattr__(self, name, value):
+            self[name] = value
+
+    c = _C()
+    exec((ROOT / "labs" / "nbgrader_config.py").read_text(), {"get_config": lambda: c}, config)
+    assert c["ClearSolutions"]["code_stub"] == {"python": classroom.CODE_STUB}
+    assert c["ClearSolutions"]["text_stub"] == classroom.TEXT_STUB

@@ -1,0 +1,602 @@
+"""Classroom use: instructor markers, student versions, printable handouts, answer keys.
+
+    python -m tools.classroom student OUTDIR [--no-handouts] [--jobs N]
+    python -m tools.classroom key 03 [--recording PATH] [--segment NAME=T0:T1 ...]
+    python -m tools.classroom mark notebooks/07_complementary_filter.ipynb [...]
+    python -m tools.classroom check
+
+(``python course.py student OUTDIR`` and ``python course.py key 03`` run the first two in the
+course's environment.)
+
+**The instructor notebooks** in ``notebooks/`` are the tested source of truth. Each exercise
+in them follows one pattern, and ``mark`` labels its cells (idempotent; it changes no code,
+only adds comment lines, tags and metadata):
+
+============================  =====================  ==========================================
+cell                          tag                    nbgrader metadata
+============================  =====================  ==========================================
+the student's cell with ...   ``exercise``           none (the student edits it freely)
+the self-check                ``self-check``         read-only (locked)
+"*Worked solution.*" text     ``worked-solution``    manually graded answer, 0 points
+the solution code             ``solution``           autograded answer; the solution between
+                                                     ``### BEGIN SOLUTION`` / ``### END SOLUTION``,
+                                                     the check after it outside the region
+============================  =====================  ==========================================
+
+A cell tagged ``answer-key`` (none in the lessons) is instructor-only and never reaches
+students; ``### BEGIN HIDDEN TESTS`` / ``### END HIDDEN TESTS`` regions are removed too, and
+so is the notebooks' test marker line ``# NBVAL_CHECK_OUTPUT``.
+
+**A student version** (``student``) keeps everything else: the exercise cell with its ``...``
+and the self-checks. Each solution region becomes :data:`CODE_STUB`, so the cell keeps its
+check, which says "not done yet" until the student writes an answer; a cell left with
+nothing but the stub, right before another such cell, is dropped. The worked-solution text
+and answer keys are removed, every output is stripped, and nothing is written into
+``notebooks/`` or ``data/``. The output folder::
+
+    OUTDIR/README.md                      what is here, for the students
+    OUTDIR/notebooks/NN_name.ipynb        student versions, no outputs
+    OUTDIR/labs/NN_name.md                the lab sheets (procedure and questions, no answers)
+    OUTDIR/handouts/NN_name.html          each lesson, executed, figures included, for printing
+    OUTDIR/handouts/NN_name-lab.html      each lab sheet, for printing
+
+The handouts are the *student* notebooks executed: they show every figure and number of the
+lesson, and by construction no solution (their exercise checks print "not done yet"). The
+notebooks run in parallel, one worker process and kernel each, in ``OUTDIR/notebooks``; a slider's figure is
+printed at its starting values (the interactive widget is replaced by its picture), so the
+HTML files need no network and no Jupyter.
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import html
+import multiprocessing
+import os
+import re
+import shutil
+import subprocess
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import nbformat
+
+from imu_lab.validate import IMULabError
+
+ROOT = Path(__file__).resolve().parent.parent
+NOTEBOOKS = ROOT / "notebooks"
+LABS = ROOT / "labs"
+PROTECTED = (ROOT / "notebooks", ROOT / "data")
+
+NBVAL = "# NBVAL_CHECK_OUTPUT"
+BEGIN, END = "### BEGIN SOLUTION", "### END SOLUTION"
+BEGIN_HIDDEN, END_HIDDEN = "### BEGIN HIDDEN TESTS", "### END HIDDEN TESTS"
+WORKED = "*Worked solution.*"
+CHECK_CALL = re.compile(r"^imu_lab\.check(_function)?\(")
+
+TAG_EXERCISE, TAG_CHECK, TAG_WORKED, TAG_SOLUTION = "exercise", "self-check", "worked-solution", "solution"
+TAG_KEY, TAG_YOUR_TURN = "answer-key", "your-turn"
+
+#: What replaces a solution region in a student version (and, through labs/nbgrader_config.py, in nbgrader's).
+CODE_STUB = ("# Your turn: write your solution here, or in the exercise cell above (replace its ...),\n"
+             "# then run the self-check.")
+TEXT_STUB = "*Your turn: write your answer here.*"
+
+MARKER = ".imu-lab-student"  # in an output folder: written by this tool, safe to overwrite
+
+
+class ClassroomError(Exception):
+    """Something an instructor can fix; the message says what."""
+
+
+# --------------------------------------------------------------------------------------
+# Cells
+# --------------------------------------------------------------------------------------
+def _tags(cell) -> list[str]:
+    return list(cell.get("metadata", {}).get("tags", []))
+
+
+def _add_tag(cell, tag: str) -> None:
+    tags = _tags(cell)
+    if tag not in tags:
+        cell.metadata["tags"] = [*tags, tag]
+
+
+def _nbgrader(grade_id: str, *, solution=False, grade=False, locked=False, points=None) -> dict:
+    meta = {"grade": grade, "grade_id": grade_id, "locked": locked, "schema_version": 3, "solution": solution,
+            "task": False}
+    if points is not None:
+        meta["points"] = points
+    return meta
+
+
+def _lesson(path: Path) -> str:
+    head = Path(path).stem.split("_", 1)[0]
+    return head if head.isdigit() else Path(path).stem
+
+
+def exercises(nb) -> list[dict]:
+    """The exercises of a notebook: indices of each one's cells, found by the lesson pattern or by their tags.
+
+    Each entry has ``worked`` (the worked-solution markdown), ``check`` (the self-check),
+    ``exercise`` (the student's cell, or None) and ``solutions`` (the solution code cells).
+    """
+    cells = nb.cells
+    found = []
+    for w, cell in enumerate(cells):
+        worked = cell.cell_type == "markdown" and (TAG_WORKED in _tags(cell) or cell.source.lstrip().startswith(WORKED))
+        if not worked:
+            continue
+        code_before = [i for i in range(w) if cells[i].cell_type == "code"]
+        check = next((i for i in reversed(code_before)
+                      if any(CHECK_CALL.match(ln) for ln in cells[i].source.splitlines())), None)
+        if check is None:
+            raise ClassroomError(f"cell {w}: a worked solution with no self-check (imu_lab.check...) before it")
+        before = [i for i in code_before if i < check]
+        exercise = before[-1] if before and "..." in cells[before[-1]].source else None
+        solutions = []
+        for i in range(w + 1, len(cells)):
+            if cells[i].cell_type != "code":
+                break
+            solutions.append(i)
+        if not solutions:
+            raise ClassroomError(f"cell {w}: a worked solution with no solution code cell after it")
+        found.append({"worked": w, "check": check, "exercise": exercise, "solutions": solutions})
+    return found
+
+
+def _wrap_solution(source: str) -> str:
+    """Put the solution lines of a solution cell between the markers; the checks at its end stay outside."""
+    lines = source.split("\n")
+    if any(ln.strip() == BEGIN for ln in lines):
+        return source
+    start = 1 if lines and lines[0].strip() == NBVAL else 0
+    end = next((i for i in range(start, len(lines)) if CHECK_CALL.match(lines[i])), len(lines))
+    while end > start and not lines[end - 1].strip():
+        end -= 1
+    if end == start:
+        return source
+    return "\n".join(lines[:start] + [BEGIN] + lines[start:end] + [END] + lines[end:])
+
+
+def mark(nb, lesson: str):
+    """A copy of ``nb`` with every exercise's cells tagged, the solutions between markers, nbgrader metadata set."""
+    nb = copy.deepcopy(nb)
+    found = exercises(nb)
+    for k, ex in enumerate(found):
+        base = f"l{lesson}" + (f"-e{k + 1}" if len(found) > 1 else "")
+        if ex["exercise"] is not None:
+            _add_tag(nb.cells[ex["exercise"]], TAG_EXERCISE)
+        check = nb.cells[ex["check"]]
+        _add_tag(check, TAG_CHECK)
+        check.metadata["nbgrader"] = _nbgrader(f"{base}-check", locked=True)
+        worked = nb.cells[ex["worked"]]
+        _add_tag(worked, TAG_WORKED)
+        worked.metadata["nbgrader"] = _nbgrader(f"{base}-worked-solution", solution=True, grade=True, points=0)
+        for j, i in enumerate(ex["solutions"]):
+            cell = nb.cells[i]
+            _add_tag(cell, TAG_SOLUTION)
+            cell.source = _wrap_solution(cell.source)
+            suffix = "" if len(ex["solutions"]) == 1 else f"-{j + 1}"
+            cell.metadata["nbgrader"] = _nbgrader(f"{base}-solution{suffix}", solution=True)
+    return nb
+
+
+def is_marked(nb, lesson: str) -> bool:
+    """True when :func:`mark` would change nothing."""
+    return nbformat.writes(mark(nb, lesson)) == nbformat.writes(nb)
+
+
+# --------------------------------------------------------------------------------------
+# nbgrader's cell metadata (schema version 3), checked without nbgrader installed
+# --------------------------------------------------------------------------------------
+_NBGRADER_KEYS = {"schema_version", "grade", "locked", "solution", "task", "grade_id", "points", "checksum",
+                  "cell_type"}
+
+
+def nbgrader_problems(nb) -> list[str]:
+    """What nbgrader's metadata validator would refuse (required keys, types, ids, markdown rules)."""
+    problems, ids = [], set()
+    for i, cell in enumerate(nb.cells):
+        meta = cell.get("metadata", {}).get("nbgrader")
+        if meta is None:
+            continue
+        extra = set(meta) - _NBGRADER_KEYS
+        missing = {"schema_version", "grade", "locked", "solution"} - set(meta)
+        if extra or missing:
+            problems.append(f"cell {i}: keys {sorted(extra)} not allowed, {sorted(missing)} missing")
+            continue
+        if meta["schema_version"] != 3 or not all(isinstance(meta[k], bool) for k in ("grade", "locked", "solution")):
+            problems.append(f"cell {i}: schema_version must be 3 and grade/locked/solution booleans")
+        if meta["grade"] or meta["solution"] or meta["locked"]:
+            gid = meta.get("grade_id", "")
+            if not re.fullmatch(r"[A-Za-z0-9_\-]+", gid):
+                problems.append(f"cell {i}: grade_id {gid!r} must be letters, digits, _ and -")
+            if gid in ids:
+                problems.append(f"cell {i}: duplicate grade_id {gid!r}")
+            ids.add(gid)
+        if meta["grade"] and not isinstance(meta.get("points"), (int, float)):
+            problems.append(f"cell {i}: a grade cell needs points")
+        if cell.cell_type == "markdown" and not meta.get("task", False) and meta["grade"] != meta["solution"]:
+            problems.append(f"cell {i}: a markdown cell must be both grade and solution, or neither")
+        lines = [ln.strip() for ln in cell.source.split("\n")]
+        if lines.count(BEGIN) != lines.count(END):
+            problems.append(f"cell {i}: unbalanced solution markers")
+        if BEGIN in lines and not meta["solution"]:
+            problems.append(f"cell {i}: a solution region in a cell not marked as a solution")
+    return problems
+
+
+# --------------------------------------------------------------------------------------
+# Student versions
+# --------------------------------------------------------------------------------------
+def _replace_regions(source: str, begin: str, end: str, stub: str | None) -> tuple[str, bool]:
+    out, inside, found = [], False, False
+    for line in source.split("\n"):
+        s = line.strip()
+        if s == begin:
+            if inside:
+                raise ClassroomError(f"nested {begin!r}")
+            inside = found = True
+            if stub is not None:
+                indent = line[: len(line) - len(line.lstrip())]
+                out += [indent + ln for ln in stub.split("\n")]
+                if indent and stub.lstrip().startswith("#"):
+                    out.append(indent + "...")  # an indented block needs a statement: the student's ...
+        elif s == end:
+            if not inside:
+                raise ClassroomError(f"{end!r} without {begin!r}")
+            inside = False
+        elif not inside:
+            out.append(line)
+    if inside:
+        raise ClassroomError(f"{begin!r} without {end!r}")
+    return "\n".join(out), found
+
+
+def _stub_only(source: str) -> bool:
+    rest = [ln for ln in source.split("\n") if ln.strip() and ln.strip() != NBVAL and not ln.lstrip().startswith("#")]
+    return not rest
+
+
+def student_version(nb, lesson: str = "") -> tuple[nbformat.NotebookNode, list[str]]:
+    """The student version of an instructor notebook, and notes on what was done.
+
+    An instructor notebook not yet marked (see :func:`mark`) is marked in memory first.
+    """
+    notes = []
+    if exercises(nb) and not any(TAG_WORKED in _tags(c) for c in nb.cells):
+        nb = mark(nb, lesson)
+        notes.append("not marked yet: marked in memory (run: python -m tools.classroom mark <notebook>)")
+    else:
+        nb = copy.deepcopy(nb)
+    cells = []
+    for cell in nb.cells:
+        tags = _tags(cell)
+        meta = cell.metadata.get("nbgrader", {})
+        if TAG_WORKED in tags or TAG_KEY in tags:
+            continue
+        if cell.cell_type == "markdown" and meta.get("solution"):
+            continue  # any other written solution: students write their own
+        stub = CODE_STUB if cell.cell_type == "code" else TEXT_STUB
+        cell.source, replaced = _replace_regions(cell.source, BEGIN, END, stub)
+        cell.source, _ = _replace_regions(cell.source, BEGIN_HIDDEN, END_HIDDEN, None)
+        if cell.cell_type == "code" and meta.get("solution") and not replaced:
+            cell.source = stub
+        if cell.cell_type == "code":  # the notebooks' test marker means nothing in a student's copy
+            cell.source = "\n".join(ln for ln in cell.source.split("\n") if ln.strip() != NBVAL)
+        if TAG_SOLUTION in tags:
+            cell.metadata["tags"] = [t if t != TAG_SOLUTION else TAG_YOUR_TURN for t in tags]
+        for key in ("nbgrader", "execution", "collapsed", "scrolled"):
+            cell.metadata.pop(key, None)
+        if cell.cell_type == "code":
+            cell.outputs, cell.execution_count = [], None
+        cells.append(cell)
+    # a cell left with only the stub, followed by another "your turn" cell, says nothing the next one does not
+    keep = [not (TAG_YOUR_TURN in _tags(c) and _stub_only(c.source) and i + 1 < len(cells)
+                 and TAG_YOUR_TURN in _tags(cells[i + 1])) for i, c in enumerate(cells)]
+    nb.cells = [c for c, k in zip(cells, keep, strict=True) if k]
+    nb.metadata.pop("widgets", None)
+    nb.metadata["imu_lab"] = {"version": "student"}
+    return nb, notes
+
+
+def _check_outdir(outdir: Path) -> Path:
+    out = outdir.expanduser().resolve()
+    for p in PROTECTED:
+        if out == p or p in out.parents:
+            raise ClassroomError(f"{outdir} is inside {p.relative_to(ROOT)}/: choose a folder outside the course's "
+                                 "notebooks and data (for example build/student)")
+    if out == ROOT or out in ROOT.parents:
+        raise ClassroomError(f"{outdir} would put the student notebooks over the course's own: choose a new folder "
+                             "(for example build/student)")
+    if out.exists() and any(out.iterdir()) and not (out / MARKER).exists():
+        raise ClassroomError(f"{outdir} exists and holds files this tool did not write; choose an empty or new folder")
+    return out
+
+
+def _title(nb, fallback: str) -> str:
+    for cell in nb.cells:
+        if cell.cell_type == "markdown":
+            for line in cell.source.splitlines():
+                if line.startswith("# "):
+                    return line[2:].strip()
+    return fallback
+
+
+# --------------------------------------------------------------------------------------
+# Handouts
+# --------------------------------------------------------------------------------------
+def execute(nb, cwd: Path, timeout: int = 300) -> tuple[nbformat.NotebookNode, float, str]:
+    """Run a notebook in a fresh kernel (working folder ``cwd``): ``(executed copy, seconds, error or "")``."""
+    from nbclient import NotebookClient
+    from nbclient.exceptions import CellExecutionError
+
+    nb = copy.deepcopy(nb)
+    client = NotebookClient(nb, timeout=timeout, kernel_name="python3", resources={"metadata": {"path": str(cwd)}})
+    t0 = time.perf_counter()
+    try:
+        client.execute(stderr=subprocess.DEVNULL)  # the kernel's own log lines are noise here
+        err = ""
+    except CellExecutionError as e:
+        err = str(e)
+    return nb, time.perf_counter() - t0, err
+
+
+def _execute_file(path: str, timeout: int) -> tuple[str, float, str]:
+    """:func:`execute` on a notebook file, in its own folder; for a worker process (returns the notebook as JSON)."""
+    nb, seconds, err = execute(nbformat.read(path, as_version=4), Path(path).parent, timeout)
+    return nbformat.writes(nb), seconds, err
+
+
+def execute_all(paths: list[Path], jobs: int | None = None, timeout: int = 300) -> dict[str, tuple]:
+    """Run notebooks in parallel, one worker process and one kernel each: ``{stem: (executed, seconds, error)}``.
+
+    Separate processes, not threads: each runs nbclient the ordinary way, with its own
+    event loop and ZeroMQ context.
+    """
+    jobs = jobs or max(2, min(len(paths), os.cpu_count() or 2, 4))
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
+        futures = {p.stem: pool.submit(_execute_file, str(p), timeout) for p in paths}
+        out = {}
+        for name, fut in futures.items():
+            text, seconds, err = fut.result()
+            out[name] = (nbformat.reads(text, as_version=4), seconds, err)
+    return out
+
+
+def static_widgets(nb) -> nbformat.NotebookNode:
+    """Each interactive widget's output replaced by what it showed (its figure), and a line naming its sliders."""
+    nb = copy.deepcopy(nb)
+    state = nb.metadata.get("widgets", {}).get("application/vnd.jupyter.widget-state+json", {}).get("state", {})
+
+    def walk(mid: str, outs: list, sliders: list) -> None:
+        model = state.get(mid.removeprefix("IPY_MODEL_"))
+        if model is None:
+            return
+        st = model.get("state", {})
+        if model.get("model_name") == "OutputModel":
+            outs += st.get("outputs", [])
+        elif "value" in st and "description" in st and isinstance(st["value"], (int, float, bool)):
+            sliders.append(f"{st['description']} = {st['value']:g}")
+        for child in st.get("children", []):
+            walk(child, outs, sliders)
+
+    for cell in nb.cells:
+        if cell.cell_type != "code":
+            continue
+        new = []
+        for o in cell.get("outputs", []):
+            view = o.get("data", {}).get("application/vnd.jupyter.widget-view+json")
+            if view is None:
+                new.append(o)
+                continue
+            outs, sliders = [], []
+            walk(view["model_id"], outs, sliders)
+            if sliders:
+                new.append(nbformat.v4.new_output("stream", name="stdout", text="Sliders at their starting values "
+                                                  "(move them in the notebook): " + "; ".join(sliders) + "\n"))
+            new += [nbformat.from_dict(x) for x in outs]
+        cell.outputs = new
+    nb.metadata.pop("widgets", None)
+    return nb
+
+
+def to_html(nb, title: str) -> str:
+    from nbconvert import HTMLExporter
+
+    exporter = HTMLExporter(exclude_input_prompt=True, exclude_output_prompt=True)
+    body, _ = exporter.from_notebook_node(nb, resources={"metadata": {"name": title}})
+    return body
+
+
+_PAGE = """<!DOCTYPE html>
+<html><head><meta charset="utf-8"><title>{title}</title>
+<style>body{{font-family:sans-serif;max-width:46em;margin:2em auto;line-height:1.45}}
+code,pre{{background:#f4f4f4}} pre{{padding:.5em;overflow-x:auto}}
+table{{border-collapse:collapse}} td,th{{border:1px solid #bbb;padding:.2em .5em}}</style>
+</head><body>
+{body}
+</body></html>
+"""
+
+
+def markdown_to_html(text: str, title: str) -> str:
+    import mistune  # comes with nbconvert
+
+    render = mistune.create_markdown(plugins=["table"])
+    return _PAGE.format(title=html.escape(title), body=render(text))
+
+
+def text_of_html(page: str) -> str:
+    """The visible text of an HTML page (tags removed, entities decoded): what a reader sees."""
+    page = re.sub(r"<(script|style)\b.*?</\1>", " ", page, flags=re.S | re.I)
+    return html.unescape(re.sub(r"<[^>]+>", "", page))
+
+
+# --------------------------------------------------------------------------------------
+# The command
+# --------------------------------------------------------------------------------------
+_README = """# imu-lab: student version
+
+Written by `python course.py student` from the course's instructor notebooks.
+
+* `notebooks/`: the lessons. Each exercise has a cell with `...` for you to replace and a
+  self-check that says *correct*, *not yet* (with a hint) or *not done yet*. The worked
+  solutions are not in this version: where one was, a cell says it is your turn.
+* `labs/`: the lab sheets: what to record (simulated session or your own sensor), which
+  cells to run, what to note down, and the assessment questions.
+* `handouts/`: each lesson and each lab sheet as a web page, for printing.
+
+Open the notebooks in the course's environment (`python course.py` in the course folder
+opens JupyterLab; or on the class's JupyterHub or Binder).
+"""
+
+
+def build_student(outdir, notebooks=None, handouts: bool = True, jobs: int | None = None, timeout: int = 300,
+                  log=print) -> dict:
+    """Write student versions of ``notebooks`` (default: all in notebooks/) and their handouts into ``outdir``.
+
+    Returns ``{"outdir": Path, "notebooks": {name: info}}``, ``info`` holding ``path``, ``notes``,
+    and with handouts ``html``, ``seconds``, ``error`` (empty when it ran) and ``executed``
+    (the executed student notebook).
+    """
+    out = _check_outdir(Path(outdir))
+    paths = sorted(Path(p) for p in (notebooks or NOTEBOOKS.glob("*.ipynb")))
+    if not paths:
+        raise ClassroomError("no notebooks to convert")
+    for sub in ("notebooks", "labs", "handouts"):
+        (out / sub).mkdir(parents=True, exist_ok=True)
+    (out / MARKER).write_text("written by tools/classroom.py; safe to delete\n")
+    (out / "README.md").write_text(_README)
+    result = {"outdir": out, "notebooks": {}}
+    log(f"writing the student version into {out}")
+    students = {}
+    for path in paths:
+        nb = nbformat.read(path, as_version=4)
+        student, notes = student_version(nb, _lesson(path))
+        dest = out / "notebooks" / path.name
+        nbformat.write(student, dest)
+        students[path.stem] = student
+        result["notebooks"][path.stem] = {"path": dest, "notes": notes, "title": _title(nb, path.stem)}
+        log(f"  {dest.relative_to(out)}" + (f"  ({path.name} {'; '.join(notes)})" if notes else ""))
+    for sheet in sorted(LABS.glob("[0-9][0-9]_*.md")):
+        shutil.copy(sheet, out / "labs" / sheet.name)
+        if handouts:
+            page = out / "handouts" / f"{sheet.stem}-lab.html"
+            page.write_text(markdown_to_html(sheet.read_text(encoding="utf-8"), sheet.stem), encoding="utf-8")
+    if not handouts:
+        return result
+    log(f"  labs/ ({len(list((out / 'labs').glob('*.md')))} lab sheets)")
+    log(f"executing the {len(students)} student notebooks for the handouts ...")
+    runs = execute_all([out / "notebooks" / f"{name}.ipynb" for name in students], jobs, timeout)
+    for name, (executed, seconds, err) in runs.items():
+        info = result["notebooks"][name]
+        page = out / "handouts" / f"{name}.html"
+        page.write_text(to_html(static_widgets(executed), info["title"]), encoding="utf-8")
+        info.update(html=page, seconds=seconds, error=err, executed=executed)
+        log(f"  {page.relative_to(out)}  ({seconds:.1f} s)" + (f"  FAILED: {err.splitlines()[0]}" if err else ""))
+    return result
+
+
+def _load(spec: str | None):
+    import imu_lab
+    from imu_lab import datasets, load_recording, loaders
+
+    if spec is None:
+        return imu_lab.course_recording()
+    if spec.startswith("broad:"):
+        return datasets.load_broad(spec.split(":", 1)[1])
+    path = Path(spec).expanduser()
+    if path.suffix == ".npz":
+        return load_recording(path)
+    if path.suffix == ".mat":
+        return datasets.read_broad_mat(path)
+    if path.suffix == ".zip" or path.is_dir():
+        return loaders.load_phyphox(path)
+    raise ClassroomError(f"{spec}: give an imu-lab .npz, a BROAD .mat, a phyphox export (.zip or folder) or broad:N; "
+                         "for a CSV file, load it in a notebook and call imu_lab.assess.print_key(lesson, rec)")
+
+
+def _segment(text: str) -> tuple[str, tuple[float, float]]:
+    try:
+        name, span = text.split("=", 1)
+        t0, t1 = (float(v) for v in span.split(":", 1))
+    except ValueError:
+        raise ClassroomError(f"--segment {text!r}: write NAME=T0:T1 with times in s, e.g. tilts=12:40") from None
+    if not t0 < t1:
+        raise ClassroomError(f"--segment {text!r}: the end must come after the start")
+    return name, (t0, t1)
+
+
+def print_keys(lessons: list[str], recording: str | None = None, segments: list[str] = ()) -> None:
+    from imu_lab import assess
+
+    rec = _load(recording)
+    for text in segments:
+        name, span = _segment(text)
+        rec.segments[name] = span
+    ids = list(assess.KEYS) if lessons == ["all"] else [assess.lesson_id(x) for x in lessons]
+    for k, lid in enumerate(ids):
+        print(("\n" + "=" * 78 + "\n" if k else "") + assess.format_key(lid, assess.key(lid, rec), rec))
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m tools.classroom", description=__doc__.split("\n\n")[0])
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    st = sub.add_parser("student", help="write student versions and handouts into OUTDIR")
+    st.add_argument("outdir", type=Path)
+    st.add_argument("--no-handouts", action="store_true", help="skip executing the notebooks and the HTML")
+    st.add_argument("--jobs", type=int, default=None, help="notebooks executed at once (default: up to 4)")
+    ky = sub.add_parser("key", help="print the answer key of a lesson (or 'all') computed on a recording")
+    ky.add_argument("lessons", nargs="+")
+    ky.add_argument("--recording", default=None,
+                    help="an imu-lab .npz, a BROAD .mat, a phyphox export (.zip or folder) or broad:N "
+                         "(default: the course's simulated session)")
+    ky.add_argument("--segment", action="append", default=[], metavar="NAME=T0:T1",
+                    help="name a segment of the recording (s), e.g. tilts=12:40; bias_stretch=T0:T1 is lesson "
+                         "02's level stretch")
+    mk = sub.add_parser("mark", help="add the markers, tags and nbgrader metadata to instructor notebooks")
+    mk.add_argument("notebooks", nargs="+", type=Path)
+    sub.add_parser("check", help="exit 1 unless every instructor notebook is marked and nbgrader-valid")
+    args = ap.parse_args(argv)
+    try:
+        if args.cmd == "student":
+            t0 = time.perf_counter()
+            res = build_student(args.outdir, handouts=not args.no_handouts, jobs=args.jobs)
+            failed = [n for n, i in res["notebooks"].items() if i.get("error")]
+            print(f"done in {time.perf_counter() - t0:.0f} s: {res['outdir']}")
+            if failed:
+                print("these notebooks failed to run (their handouts show where): " + ", ".join(failed))
+                return 1
+        elif args.cmd == "key":
+            print_keys(args.lessons, args.recording, args.segment)
+        elif args.cmd == "mark":
+            for path in args.notebooks:
+                nb = nbformat.read(path, as_version=4)
+                marked = mark(nb, _lesson(path))
+                if nbformat.writes(marked) != nbformat.writes(nb):
+                    nbformat.write(marked, path)
+                    print(f"{path}: marked; now run tools/refresh_outputs.py {path}")
+                else:
+                    print(f"{path}: already marked")
+        else:
+            bad = 0
+            for path in sorted(NOTEBOOKS.glob("*.ipynb")):
+                nb = nbformat.read(path, as_version=4)
+                problems = ([] if is_marked(nb, _lesson(path)) else ["not marked"]) + nbgrader_problems(nb)
+                bad += bool(problems)
+                print(f"{path.name}: " + ("; ".join(problems) or "ok"))
+            return int(bad > 0)
+    except (ClassroomError, IMULabError) as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
+
