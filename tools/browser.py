@@ -52,6 +52,13 @@ ALL_RAN_JS = """() => {
 }"""
 
 
+ANY_RUN_JS = """() => {
+  const panel = document.querySelector('.jp-NotebookPanel:not(.lm-mod-hidden)');
+  return !!panel && Array.from(panel.querySelectorAll('.jp-CodeCell .jp-InputPrompt'))
+    .some(p => /\\[(\\d+|\\*)\\]/.test(p.textContent));
+}"""
+
+
 def find_chromium() -> str | None:
     for cand in (os.environ.get("IMU_LAB_CHROMIUM"), "chromium", "chromium-browser", "/usr/bin/chromium"):
         if cand and (path := shutil.which(cand)):
@@ -149,10 +156,23 @@ def run_notebook(ctx, base: str, token: str, name: str, screenshot: Path | None 
         page.goto(f"{base}/lab/tree/notebooks/{name}?token={token}&reset")
         page.wait_for_selector(f".lm-TabBar-tab.lm-mod-current:has-text('{name}')", timeout=90_000)
         page.wait_for_function(IDLE_JS, timeout=90_000, polling=200)
-        page.click("li.lm-MenuBar-item:has-text('Run')")
-        page.click(".lm-Menu-item:has-text('Run All Cells')")
-        # done when every code cell of the visible notebook shows an execution number, [12]:
-        page.wait_for_function(ALL_RAN_JS, timeout=120_000, polling=200)
+        # Run All; done when every code cell of the visible notebook shows an execution number, [12]:.
+        # Right after the page opens, a Run All can reach the cells before the kernel is connected and
+        # run nothing, so it is repeated when nothing runs.
+        deadline = time.perf_counter() + 150
+        while True:
+            page.click("li.lm-MenuBar-item:has-text('Run')")
+            page.click(".lm-Menu-item:has-text('Run All Cells')")
+            try:
+                page.wait_for_function(ALL_RAN_JS, timeout=20_000, polling=200)
+                break
+            except Exception:
+                busy = page.evaluate(ANY_RUN_JS)
+                if time.perf_counter() > deadline:
+                    raise
+                if busy:  # still working through the cells: keep waiting
+                    page.wait_for_function(ALL_RAN_JS, timeout=120_000, polling=200)
+                    break
         page.wait_for_function(IDLE_JS, timeout=60_000, polling=200)
         run_s = time.perf_counter() - t0
         panel = page.locator(".jp-NotebookPanel:not(.lm-mod-hidden)")
