@@ -81,6 +81,12 @@ class _Missing(Exception):
 # --------------------------------------------------------------------------------------
 # Helpers: what a recording has, and one question at a time
 # --------------------------------------------------------------------------------------
+def _recording(rec) -> None:
+    if not isinstance(rec, Recording):
+        raise IMULabError(f"an answer key is computed from an imu_lab.Recording; got {type(rec).__name__} "
+                          "(load one with imu_lab.course_recording(), load_recording, load_phyphox or load_broad)")
+
+
 def _has(rec: Recording) -> str:
     return ", ".join(rec.segments) or "none"
 
@@ -172,6 +178,7 @@ def _tilt_errors(r: Recording) -> dict[str, tuple[np.ndarray, np.ndarray]]:
 # --------------------------------------------------------------------------------------
 def key_00(rec: Recording) -> dict[str, Answer]:
     """Lesson 00: what the recording holds; what a still accelerometer and gyroscope read."""
+    _recording(rec)
 
     def q1(notes):
         segs = {k: (round(a, 2), round(b, 2)) for k, (a, b) in rec.segments.items()}
@@ -211,6 +218,7 @@ def key_00(rec: Recording) -> dict[str, Answer]:
 # --------------------------------------------------------------------------------------
 def key_01(rec: Recording) -> dict[str, Answer]:
     """Lesson 01: roll and pitch at rest, their noise and offset, the two forms in the tilts, acceleration."""
+    _recording(rec)
 
     def q1(notes):
         rest = _part(rec, "rest", notes, fallback=False)
@@ -307,6 +315,7 @@ def key_02(rec: Recording, stretch: tuple[float, float] = BIAS_STRETCH) -> dict[
     (the lesson's 49 s to 81 s by default); a segment named ``bias_stretch`` in the
     recording takes its place.
     """
+    _recording(rec)
     stretch = rec.segments.get("bias_stretch", stretch)
 
     def q1(notes):
@@ -409,6 +418,7 @@ def _lesson_data(rec: Recording, notes: list[str], axis: int, window_s: float = 
 
 def key_03(rec: Recording) -> dict[str, Answer]:
     """Lesson 03 (roll rate p in the figure-8): where to cut, the filter and its effect, the trade, a delay budget."""
+    _recording(rec)
 
     def q1(notes):
         data = _lesson_data(rec, notes, axis=0)
@@ -481,6 +491,7 @@ def key_03(rec: Recording) -> dict[str, Answer]:
 # --------------------------------------------------------------------------------------
 def key_04(rec: Recording) -> dict[str, Answer]:
     """Lesson 04 (pitch rate q): noise of the raw and filtered derivative, the cut-off's trade, the best cut-off."""
+    _recording(rec)
 
     def q1(notes):
         data = _lesson_data(rec, notes, axis=1, window_s=3.0)
@@ -543,6 +554,7 @@ def _sweep(rec: Recording, notes: list[str]):
 
 def key_05(rec: Recording) -> dict[str, Answer]:
     """Lesson 05: coverage of the sweep, hard iron two ways, how much calibration shrank |m|, the dip angle."""
+    _recording(rec)
 
     def q1(notes):
         _, _, m = _sweep(rec, notes)
@@ -619,6 +631,7 @@ def _turns(rec: Recording, notes: list[str]) -> Recording:
 
 def key_06(rec: Recording) -> dict[str, Answer]:
     """Lesson 06: heading error with and without tilt compensation, with the accelerometer's tilt, the offset's move."""
+    _recording(rec)
 
     def by_tilt(res) -> dict[float, tuple[float, int]]:
         out = {}
@@ -686,6 +699,7 @@ def key_06(rec: Recording) -> dict[str, Answer]:
 # --------------------------------------------------------------------------------------
 def key_08(rec: Recording) -> dict[str, Answer]:
     """Lesson 08: what the loader made of a recording, tilt at rest, and (with a reference) the frame check."""
+    _recording(rec)
 
     def q1(notes):
         segs = {k: (round(a, 2), round(b, 2)) for k, (a, b) in rec.segments.items()}

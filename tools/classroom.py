@@ -337,6 +337,7 @@ def execute(nb, cwd: Path, timeout: int = 300) -> tuple[nbformat.NotebookNode, f
 
     nb = copy.deepcopy(nb)
     client = NotebookClient(nb, timeout=timeout, kernel_name="python3", resources={"metadata": {"path": str(cwd)}})
+    client.on_notebook_start = lambda **_: _poll_in_slices(client.kc)
     t0 = time.perf_counter()
     try:
         client.execute(stderr=subprocess.DEVNULL)  # the kernel's own log lines are noise here
@@ -344,6 +345,32 @@ def execute(nb, cwd: Path, timeout: int = 300) -> tuple[nbformat.NotebookNode, f
     except CellExecutionError as e:
         err = str(e)
     return nb, time.perf_counter() - t0, err
+
+
+def _poll_in_slices(kc, step: float = 1.0) -> None:
+    """Make the kernel client wait for its shell and IOPub messages in slices of ``step`` seconds.
+
+    With pyzmq's asyncio sockets a message can arrive without waking the poll that waits for it
+    (seen on slider cells, whose widgets send many messages, with several kernels at work): the
+    wait then lasts its whole timeout (300 s) before the message is read. Each slice ends with a
+    fresh look at the socket, so such a miss costs at most ``step``.
+    """
+    from queue import Empty
+
+    for channel in (kc.shell_channel, kc.iopub_channel):
+        def get_msg(timeout=None, _get=channel.get_msg):
+            async def wait():
+                deadline = None if timeout is None else time.monotonic() + timeout
+                while True:
+                    left = step if deadline is None else min(step, max(0.0, deadline - time.monotonic()))
+                    try:
+                        return await _get(timeout=left)
+                    except Empty:
+                        if deadline is not None and time.monotonic() >= deadline:
+                            raise
+            return wait()
+
+        channel.get_msg = get_msg
 
 
 def _execute_file(path: str, timeout: int) -> tuple[str, float, str]:
@@ -417,18 +444,30 @@ _PAGE = """<!DOCTYPE html>
 <html><head><meta charset="utf-8"><title>{title}</title>
 <style>body{{font-family:sans-serif;max-width:46em;margin:2em auto;line-height:1.45}}
 code,pre{{background:#f4f4f4}} pre{{padding:.5em;overflow-x:auto}}
-table{{border-collapse:collapse}} td,th{{border:1px solid #bbb;padding:.2em .5em}}</style>
+table{{border-collapse:collapse}} td,th{{border:1px solid #bbb;padding:.3em .5em}} td:last-child{{min-width:14em}}
+@media print{{pre{{white-space:pre-wrap}}}}</style>
+<script>window.MathJax = {{tex: {{inlineMath: [["$", "$"]]}}}};</script>
+<script async src="https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-chtml.js"></script>
 </head><body>
 {body}
 </body></html>
 """
+_MATH = re.compile(r"\$\$.+?\$\$|\$[^$\n]+\$", re.S)
 
 
 def markdown_to_html(text: str, title: str) -> str:
+    """A lab sheet as a page to print: Markdown with tables; formulas kept for MathJax (typeset when online)."""
     import mistune  # comes with nbconvert
 
-    render = mistune.create_markdown(plugins=["table"])
-    return _PAGE.format(title=html.escape(title), body=render(text))
+    maths = []
+
+    def keep(m):
+        maths.append(m.group(0))
+        return f"MATH{len(maths) - 1}MATH"
+
+    body = mistune.create_markdown(plugins=["table"])(_MATH.sub(keep, text))
+    body = re.sub(r"MATH(\d+)MATH", lambda m: html.escape(maths[int(m.group(1))]), body)
+    return _PAGE.format(title=html.escape(title), body=body)
 
 
 def text_of_html(page: str) -> str:
@@ -468,7 +507,7 @@ def build_student(outdir, notebooks=None, handouts: bool = True, jobs: int | Non
     paths = sorted(Path(p) for p in (notebooks or NOTEBOOKS.glob("*.ipynb")))
     if not paths:
         raise ClassroomError("no notebooks to convert")
-    for sub in ("notebooks", "labs", "handouts"):
+    for sub in ("notebooks", "labs") + (("handouts",) if handouts else ()):
         (out / sub).mkdir(parents=True, exist_ok=True)
     (out / MARKER).write_text("written by tools/classroom.py; safe to delete\n")
     (out / "README.md").write_text(_README)
@@ -483,14 +522,15 @@ def build_student(outdir, notebooks=None, handouts: bool = True, jobs: int | Non
         students[path.stem] = student
         result["notebooks"][path.stem] = {"path": dest, "notes": notes, "title": _title(nb, path.stem)}
         log(f"  {dest.relative_to(out)}" + (f"  ({path.name} {'; '.join(notes)})" if notes else ""))
-    for sheet in sorted(LABS.glob("[0-9][0-9]_*.md")):
+    sheets = sorted(LABS.glob("[0-9][0-9]_*.md"))
+    for sheet in sheets:
         shutil.copy(sheet, out / "labs" / sheet.name)
         if handouts:
             page = out / "handouts" / f"{sheet.stem}-lab.html"
             page.write_text(markdown_to_html(sheet.read_text(encoding="utf-8"), sheet.stem), encoding="utf-8")
+    log(f"  labs/ ({len(sheets)} lab sheets)" + (", handouts/NN_name-lab.html" if handouts else ""))
     if not handouts:
         return result
-    log(f"  labs/ ({len(list((out / 'labs').glob('*.md')))} lab sheets)")
     log(f"executing the {len(students)} student notebooks for the handouts ...")
     runs = execute_all([out / "notebooks" / f"{name}.ipynb" for name in students], jobs, timeout)
     for name, (executed, seconds, err) in runs.items():
