@@ -20,7 +20,7 @@ import numpy as np
 
 PASS = "correct"
 FAIL = "not yet"
-TODO = "not done yet"
+NOT_DONE = "not done yet"
 
 
 def _is_todo(answer) -> bool:
@@ -58,7 +58,7 @@ def verdict(name: str, answer, expected, tol: float, unit: str = "", hint: str =
     ``"not done yet"``.
     """
     if _is_todo(answer):
-        return _say(name, TODO, "replace the ... in the exercise cell with your answer, then run this check again")
+        return _say(name, NOT_DONE, "replace the ... in the exercise cell with your answer, then run this check again")
     if isinstance(answer, (str, bytes)):
         return _say(name, FAIL, f"your answer is text ({answer!r}); give a number, without quotes")
     try:
@@ -96,7 +96,7 @@ def function_verdict(
     radians). An exception is reported by type and message.
     """
     if _is_todo(func):
-        return _say(name, TODO, "write the function in the exercise cell, then run this check again")
+        return _say(name, NOT_DONE, "write the function in the exercise cell, then run this check again")
     inputs = list(inputs)
     for k, x in enumerate(inputs):
         args = x if isinstance(x, tuple) else (x,)
@@ -105,7 +105,7 @@ def function_verdict(
         except Exception as exc:  # the student's code: report, don't crash the notebook
             return _say(name, FAIL, f"your function raised {type(exc).__name__}: {exc}")
         if got is Ellipsis:
-            return _say(name, TODO, "your function still returns ...; write its body, then run this check again")
+            return _say(name, NOT_DONE, "your function still returns ...; write its body, then run this check again")
         if got is None:
             return _say(name, FAIL, "your function returns None: did you forget the return statement?")
         want = reference(*args)
