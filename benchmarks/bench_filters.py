@@ -5,8 +5,8 @@ filtering 10^6 samples on 3 axes well under 50 ms; a slider's compute and redraw
 100 ms median. The first case, bare ``scipy.signal.lfilter`` on the same coefficients, is
 the baseline; ``control.forced_response`` is shown on 10^5 samples of one axis, for why
 the package does not use it on recordings. The slider cases recompute and redraw a
-lesson's figure on the course recording and encode it as the notebook's inline backend
-does (PNG, ``bbox_inches="tight"``). Run alone with ``python benchmarks/bench_filters.py``.
+lesson's figure on the course recording and encode it as the lessons' sliders do (one PNG
+at the figure's own size). Run with ``python tools/benchmark.py``.
 """
 
 from __future__ import annotations
@@ -63,20 +63,3 @@ def cases():
                                                                                            with_phase=False)), n
     yield "filters: slider 04, derivative_study", lambda: filters.derivative_study(d04, 95.0, 1.0), n
     yield "filters: slider 04, compute + draw + PNG", lambda: _inline_png(filters.show_derivative(d04, 95.0)), n
-
-
-def main() -> None:
-    import time
-
-    for name, run, n_samples in cases():
-        run()  # warm-up
-        times = []
-        for _ in range(7):
-            t0 = time.perf_counter()
-            run()
-            times.append(time.perf_counter() - t0)
-        print(f"{name:48s} median {1e3 * float(np.median(times)):8.1f} ms  ({n_samples:,} samples)")
-
-
-if __name__ == "__main__":
-    main()

@@ -3,13 +3,11 @@
 ``cases()`` yields ``(name, run, n_samples)``; ``run()`` does the job once. The issue's
 target: the linear filter processes 10^6 samples at >= 10 M samples/s. The recursive
 filter and the ``ahrs`` filters are per-sample Python loops, so they run on fewer
-samples (the count is in the name); VQF is C++ (Cython wrapper). Run alone with
-``python benchmarks/bench_fusion.py`` (median of 7 runs after one warm-up).
+samples (the count is in the name); VQF is C++ (Cython wrapper). Run with
+``python tools/benchmark.py``.
 """
 
 from __future__ import annotations
-
-import time
 
 import numpy as np
 from scipy import signal
@@ -72,19 +70,3 @@ def cases():
         lambda: Complementary(gyr=g4, acc=a4, mag=m4, frequency=FS), n_py
     yield f"fusion: ahrs Madgwick (Python loop), 9D, {n_py:,} samples", \
         lambda: Madgwick(gyr=g4, acc=a4, mag=m4, frequency=FS), n_py
-
-
-def main() -> None:
-    for name, run, n in cases():
-        run()
-        times = []
-        for _ in range(7):
-            t0 = time.perf_counter()
-            run()
-            times.append(time.perf_counter() - t0)
-        med = float(np.median(times))
-        print(f"{name:75s} {n:>9,d} samples  median {1e3 * med:8.1f} ms  {n / med / 1e6:8.2f} M samples/s")
-
-
-if __name__ == "__main__":
-    main()

@@ -1,13 +1,10 @@
 """Benchmarks of lesson 02: integration and Allan deviation of 10^6 samples.
 
 ``cases()`` yields ``(name, run, n_samples)``; ``run()`` does the job once. The
-issue's target for each is well under 100 ms. Run alone with
-``python benchmarks/bench_gyro.py`` (median of 7 runs after one warm-up).
+issue's target for each is well under 100 ms. Run with ``python tools/benchmark.py``.
 """
 
 from __future__ import annotations
-
-import time
 
 import numpy as np
 
@@ -34,18 +31,3 @@ def cases():
     yield "gyro: integrate, 1 axis, rectangle", lambda: gyro.integrate(z, t, method="rectangle"), N
     yield "gyro: integrate_quat, 3 axes, trapezoid", lambda: gyro.integrate_quat(w, t), N
     yield "noise: allan_deviation, 1 axis, 10 taus per decade", lambda: noise.allan_deviation(z, FS), N
-
-
-def main() -> None:
-    for name, run, n in cases():
-        run()
-        times = []
-        for _ in range(7):
-            t0 = time.perf_counter()
-            run()
-            times.append(time.perf_counter() - t0)
-        print(f"{name:55s} {n:>8d} samples  median {1e3 * np.median(times):6.1f} ms  min {1e3 * min(times):6.1f} ms")
-
-
-if __name__ == "__main__":
-    main()
