@@ -898,10 +898,14 @@ def cutoff_from_spectrum(data: LessonData, factor: float = 2.0, nperseg: int = 1
     Welch PSDs of the measured rate while moving and at rest; the band edge is
     :func:`band_edge`; the suggested ``wn`` puts the filter's -3 dB bandwidth there.
     Returns ``f`` (Hz), ``p_motion``, ``p_rest`` ((rad/s)^2/Hz), ``floor`` (the noise
-    floor), ``edge_hz``, ``edge`` (rad/s) and ``wn`` (rad/s).
+    floor), ``edge_hz``, ``edge`` (rad/s) and ``wn`` (rad/s). Both spectra use Welch segments
+    of ``nperseg`` samples, or of the shorter stretch's length if that is shorter, so that they
+    share one frequency grid.
     """
-    f, pm = spectrum(data.gyr[data.motion], data.fs, nperseg)
-    _, pr = spectrum(data.gyr[data.rest], data.fs, nperseg)
+    moving, still = data.gyr[data.motion], data.gyr[data.rest]
+    n = min(nperseg, moving.shape[0], still.shape[0]) if isinstance(nperseg, int | np.integer) else nperseg
+    f, pm = spectrum(moving, data.fs, n)
+    _, pr = spectrum(still, data.fs, n)
     edge = band_edge(f, pm, pr, factor)
     return {"f": f, "p_motion": pm, "p_rest": pr, "floor": float(np.mean(pr[1:])), "edge_hz": edge,
             "edge": 2 * np.pi * edge,

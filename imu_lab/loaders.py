@@ -662,6 +662,11 @@ def read_phyphox(path) -> dict[str, SensorSeries]:
     return _read_phyphox(Path(path))[0]
 
 
+#: The file in ``meta/`` where :func:`write_phyphox_export` keeps the source's name and provenance
+#: (its credit and licence, for a published dataset); phyphox itself writes no such file.
+SOURCE_FILE = "imu-lab-source.csv"
+
+
 def _device(meta: dict[str, str]) -> dict[str, str]:
     """``meta/device.csv`` as {property: value} (empty if absent or unreadable)."""
     out = {}
@@ -674,6 +679,11 @@ def _device(meta: dict[str, str]) -> dict[str, str]:
             if len(row) == 2:
                 out[row[0]] = row[1]
                 break
+    if out.get("deviceBrand") == "imu-lab":  # the recording an export was written from
+        rows = csv.reader(io.StringIO(meta.get(SOURCE_FILE, "")), delimiter=",", quotechar='"')
+        for key, value, *_ in (row + [""] for row in rows):
+            if key in ("name", "provenance") and value:
+                out[f"source{key.title()}"] = value
     return out
 
 
@@ -749,9 +759,10 @@ def load_phyphox(
         acc=acc,
         gyr=gyr,
         mag=mag,
-        name=name or f"phyphox {path.stem}",
+        name=name or device.get("sourceName") or f"phyphox {path.stem}",
         provenance=(
             ("SIMULATED data written in phyphox's format; " if simulated else "")
+            + (f"written from: {device['sourceProvenance']}; " if "sourceProvenance" in device else "")
             + f"phyphox export {path.name} from {phone}" + (f", phyphox {version}" if version else "")
             + f": {rate_text}; resampled to {fs:.1f} Hz over experiment time {t0:.3f} to {t1:.3f} s "
             "(t = 0 at its start), accelerometer and gyroscope linearly, magnetometer held. "
@@ -805,8 +816,9 @@ def write_phyphox_export(
     recording's rate, and ``mag_rate`` for the magnetometer) starting ``offsets`` s after the
     recording's start: accelerometer and gyroscope by linear interpolation, magnetometer
     held. ``sep`` and ``decimal`` choose one of phyphox's variants. ``meta/device.csv`` names
-    imu-lab as the source (and says "simulated" for a simulated recording), so that
-    :func:`load_phyphox` keeps the label.
+    imu-lab as the source (and says "simulated" for a simulated recording), and
+    ``meta/imu-lab-source.csv`` holds the recording's name and provenance (with a published
+    dataset's credit and licence), so that :func:`load_phyphox` keeps the label and the credit.
     """
     path = Path(path)
     if (sep, decimal) not in {(",", "."), ("\t", "."), (";", "."), ("\t", ","), (";", ",")}:
@@ -833,6 +845,11 @@ def write_phyphox_export(
         f'"{k}"{sep}"{v}"' for k, v in (("property", "value"), ("deviceBrand", "imu-lab"),
                                          ("deviceModel", model))
     ) + "\n"
+    source = io.StringIO()
+    csv.writer(source, lineterminator="\n").writerows(
+        [("name", rec.name), ("provenance", " ".join(rec.provenance.split()))]
+    )
+    files[f"meta/{SOURCE_FILE}"] = source.getvalue()
     files["meta/time.csv"] = (
         sep.join(f'"{h}"' for h in ("event", "experiment time", "system time", "system time text")) + "\n"
         + sep.join(['"START"', _java_number(0.0, decimal), f"0{decimal}000", '"1970-01-01 00:00:00.000 UTC+00:00"'])

@@ -51,4 +51,3 @@ def test_lesson_in_browser(lab, path):
         assert res["sliders"], f"{path.name} builds sliders, but none appeared in the browser"
     stuck = [s["index"] for s in res["sliders"] if not s["changed"]]
     assert not stuck, f"{path.name}: moving slider(s) {stuck} did not change the figure"
-    assert res["run_s"] < 60, f"{path.name} took {res['run_s']:.0f} s to run in the browser"

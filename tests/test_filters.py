@@ -345,3 +345,16 @@ def test_lesson_figures_build(recwarn):
         plt.close(f)
     plt.close("all")
     assert not [w for w in recwarn if issubclass(w.category, (UserWarning, FutureWarning, DeprecationWarning))]
+
+
+def test_cutoff_from_spectrum_on_a_rest_shorter_than_a_welch_segment():
+    rec = _synthetic_recording()
+    rec = Recording(t=rec.t, acc=rec.acc, gyr=rec.gyr, name="short rest", simulated=True,
+                    segments={"still": (0.0, 4.5), "move": (10.0, 30.0)})  # 4.5 s - 2 s settling = 500 samples
+    data = filters.prepare(rec, motion="move", rest="still")
+    assert data.rest.stop - data.rest.start < 1024
+    spec = filters.cutoff_from_spectrum(data)  # segments shrink to the rest, one grid for both spectra
+    assert spec["p_motion"].shape == spec["p_rest"].shape
+    assert spec["f"][1] == pytest.approx(FS / (data.rest.stop - data.rest.start))
+    assert spec["floor"] == pytest.approx(2 * 0.004**2 / FS, rel=0.25)
+    assert 0.5 < spec["edge_hz"] < 20

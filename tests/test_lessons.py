@@ -12,12 +12,12 @@ import nbformat
 import numpy as np
 import pytest
 import scipy.io
-from nbclient import NotebookClient
 
 import imu_lab
 from imu_lab import IMULabError, datasets, lessons, loaders
 from imu_lab.rotations import quat_angle, quat_from_rotvec, quat_multiply, quat_to_euler
 from imu_lab.simulate import BERLIN, ICM20948, figure8, moves, pose, script_poses, simulate_script
+from tools import classroom
 
 FS = 2000 / 7  # BROAD's rate
 NOTEBOOKS = Path(__file__).resolve().parent.parent / "notebooks"
@@ -289,7 +289,8 @@ def test_lesson_runs_on_another_recording(name, kind, broad_file, phone_file, tm
     choosers = [c for c in nb.cells if c.cell_type == "code" and "rec = imu_lab.course_recording()" in c.source]
     assert len(choosers) == 1, "a lesson chooses its recording in one cell"
     choosers[0].source = choosers[0].source.replace("imu_lab.course_recording()", load, 1)
-    NotebookClient(nb, timeout=120, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}).execute()
+    nb, _, error = classroom.execute(nb, tmp_path, timeout=120)
+    assert error == "", f"{name} stops with an error on the {kind} recording:\n{error[-1500:]}"
     text = "".join(o.get("text", "") for c in nb.cells if c.cell_type == "code" for o in c.outputs)
     if kind == "broad":
         assert "segment 'movement' stands in" in text and "derived from the reference attitude" in text

@@ -429,3 +429,15 @@ def test_fuzz_phyphox_on_any_bytes(data, as_zip):
             path = d / "x.zip"
             path.write_bytes(b"PK\x03\x04" + data)
         _loads_or_refuses(lambda: loaders.load_phyphox(path))
+
+
+def test_an_export_keeps_the_name_and_credit_of_its_source(tmp_path):
+    t = np.arange(400) / 200.0
+    acc = np.tile([0.0, 0.0, G], (t.size, 1))
+    gyr = np.zeros((t.size, 3))
+    credit = "BROAD trial 02 (Laidig et al. 2021), CC BY 4.0;\\n resampled"
+    rec = Recording(t=t, acc=acc, gyr=gyr, name="BROAD 02", provenance=credit.replace("\\n", "\n"))
+    back = loaders.load_phyphox(loaders.write_phyphox_export(rec, tmp_path / "e.zip"))
+    assert back.name == "BROAD 02"
+    assert "written from: BROAD trial 02 (Laidig et al. 2021), CC BY 4.0; resampled" in back.provenance
+    assert loaders.load_phyphox(tmp_path / "e.zip", name="mine").name == "mine"

@@ -44,21 +44,6 @@ INSTALL_HINT = (
 )
 
 
-ALL_RAN_JS = """() => {
-  const panel = document.querySelector('.jp-NotebookPanel:not(.lm-mod-hidden)');
-  if (!panel) return false;
-  const prompts = Array.from(panel.querySelectorAll('.jp-CodeCell .jp-InputPrompt'));
-  return prompts.length > 0 && prompts.every(p => /\\[\\d+\\]/.test(p.textContent));
-}"""
-
-
-ANY_RUN_JS = """() => {
-  const panel = document.querySelector('.jp-NotebookPanel:not(.lm-mod-hidden)');
-  return !!panel && Array.from(panel.querySelectorAll('.jp-CodeCell .jp-InputPrompt'))
-    .some(p => /\\[(\\d+|\\*)\\]/.test(p.textContent));
-}"""
-
-
 def find_chromium() -> str | None:
     for cand in (os.environ.get("IMU_LAB_CHROMIUM"), "chromium", "chromium-browser", "/usr/bin/chromium"):
         if cand and (path := shutil.which(cand)):
@@ -141,13 +126,87 @@ def chromium():
             shutil.rmtree(profile, ignore_errors=True)
 
 
+PROGRESS_JS = """() => {
+  const panel = document.querySelector('.jp-NotebookPanel:not(.lm-mod-hidden)');
+  if (!panel) return null;
+  const prompts = Array.from(panel.querySelectorAll('.jp-CodeCell .jp-InputPrompt')).map(p => p.textContent);
+  return {total: prompts.length, done: prompts.filter(t => /\\[\\d+\\]/.test(t)).length,
+          queued: prompts.filter(t => t.includes('*')).length};
+}"""
+
+
+def _accept_kernel_dialog(page) -> bool:
+    """Accept JupyterLab's "Select Kernel" dialog (shown when the kernel list arrives late); True if one was open."""
+    dialog = page.locator(".jp-Dialog:has-text('Select Kernel')")
+    if dialog.count() and dialog.first.is_visible():
+        dialog.locator(".jp-Dialog-button.jp-mod-accept").first.click()
+        return True
+    return False
+
+
+def _kernel_state(base: str, token: str, name: str) -> tuple[str, int] | None:
+    """(execution_state, connections) of the kernel of notebook ``name``, from the server; None if it has none."""
+    with urllib.request.urlopen(f"{base}/api/sessions?token={token}", timeout=5) as r:
+        sessions = json.load(r)
+    for s in sessions:
+        if s.get("path", "").endswith(name) and s.get("kernel"):
+            return s["kernel"].get("execution_state", ""), int(s["kernel"].get("connections", 0))
+    return None
+
+
+def _wait_for_kernel(page, base: str, token: str, name: str, timeout: float = 120) -> None:
+    """Wait until the notebook's kernel is started, idle and connected to this page."""
+    deadline = time.perf_counter() + timeout
+    while True:
+        _accept_kernel_dialog(page)
+        state = _kernel_state(base, token, name)
+        if state is not None and state[0] == "idle" and state[1] >= 1 and page.evaluate(IDLE_JS):
+            return
+        if time.perf_counter() > deadline:
+            raise RuntimeError(f"{name}: the kernel was not ready after {timeout:.0f} s (server says {state})")
+        time.sleep(0.2)
+
+
+def _run_all(page, base: str, token: str, name: str, stall_s: float = 20, timeout: float = 300) -> int:
+    """Run All Cells; when every code cell shows an execution number, [12]:, return how many Run Alls it took.
+
+    A Run All that reaches the cells before the kernel is connected runs nothing, and one
+    that meets the "Select Kernel" dialog runs part of the notebook: when nothing is running
+    and nothing has changed for ``stall_s`` seconds, Run All is repeated. ``timeout`` only
+    guards against a hang.
+    """
+    t0 = time.perf_counter()
+    last, changed, runs = None, t0, 1
+    page.click("li.lm-MenuBar-item:has-text('Run')")
+    page.click(".lm-Menu-item:has-text('Run All Cells')")
+    while True:
+        now = time.perf_counter()
+        if _accept_kernel_dialog(page):
+            _wait_for_kernel(page, base, token, name)
+            last, changed = None, now
+        progress = page.evaluate(PROGRESS_JS)
+        if progress and progress["total"] and progress["done"] == progress["total"] and not progress["queued"]:
+            return runs
+        if progress != last:
+            last, changed = progress, now
+        elif now - changed > stall_s and not (progress or {}).get("queued"):
+            page.click("li.lm-MenuBar-item:has-text('Run')")
+            page.click(".lm-Menu-item:has-text('Run All Cells')")
+            changed, runs = now, runs + 1
+        if now - t0 > timeout:
+            raise RuntimeError(f"{name}: Run All did not finish in {timeout:.0f} s; cells: {progress}, "
+                               f"kernel: {_kernel_state(base, token, name)}")
+        time.sleep(0.2)
+
+
 def run_notebook(ctx, base: str, token: str, name: str, screenshot: Path | None = None, presses: int = 1) -> dict:
     """Open notebook ``name``, run all cells, move every slider; return what happened.
 
     The result has ``errors`` (texts of error/stderr outputs), ``sliders`` (one entry per
     slider: did its figure change after each of ``presses`` key presses, and the median
     seconds from key press to the new image),
-    and ``run_s`` (seconds from opening to the kernel being idle after Run All).
+    ``run_s`` (seconds from opening to the kernel being idle after Run All) and ``runs``
+    (how many Run Alls that took; more than one when the first met a kernel not yet ready).
     """
     page = ctx.new_page()
     try:
@@ -155,24 +214,8 @@ def run_notebook(ctx, base: str, token: str, name: str, screenshot: Path | None 
         # reset: start from an empty workspace, so no earlier notebook's tab is restored
         page.goto(f"{base}/lab/tree/notebooks/{name}?token={token}&reset")
         page.wait_for_selector(f".lm-TabBar-tab.lm-mod-current:has-text('{name}')", timeout=90_000)
-        page.wait_for_function(IDLE_JS, timeout=90_000, polling=200)
-        # Run All; done when every code cell of the visible notebook shows an execution number, [12]:.
-        # Right after the page opens, a Run All can reach the cells before the kernel is connected and
-        # run nothing, so it is repeated when nothing runs.
-        deadline = time.perf_counter() + 150
-        while True:
-            page.click("li.lm-MenuBar-item:has-text('Run')")
-            page.click(".lm-Menu-item:has-text('Run All Cells')")
-            try:
-                page.wait_for_function(ALL_RAN_JS, timeout=20_000, polling=200)
-                break
-            except Exception:
-                busy = page.evaluate(ANY_RUN_JS)
-                if time.perf_counter() > deadline:
-                    raise
-                if busy:  # still working through the cells: keep waiting
-                    page.wait_for_function(ALL_RAN_JS, timeout=120_000, polling=200)
-                    break
+        _wait_for_kernel(page, base, token, name)
+        runs = _run_all(page, base, token, name)
         page.wait_for_function(IDLE_JS, timeout=60_000, polling=200)
         run_s = time.perf_counter() - t0
         panel = page.locator(".jp-NotebookPanel:not(.lm-mod-hidden)")
@@ -209,6 +252,6 @@ def run_notebook(ctx, base: str, token: str, name: str, screenshot: Path | None 
             screenshot.parent.mkdir(parents=True, exist_ok=True)
             page.screenshot(path=str(screenshot))
         n_cells = panel.locator(".jp-CodeCell").count()
-        return {"name": name, "run_s": run_s, "errors": errors, "sliders": sliders, "code_cells": n_cells}
+        return {"name": name, "run_s": run_s, "runs": runs, "errors": errors, "sliders": sliders, "code_cells": n_cells}
     finally:
         page.close(run_before_unload=False)
