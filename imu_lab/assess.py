@@ -15,11 +15,16 @@ or, in a terminal, ``python course.py key 03 [--recording path]``.
 An :class:`Answer` holds the printed lines and the numbers behind them (``values``, in
 the units their names say: ``_deg`` degrees, ``_dps`` deg/s, ``_ms`` milliseconds,
 ``_pct`` percent, ``_uT`` microtesla; rad/s and rad/s^2 for rates and angular
-accelerations unless named otherwise). A question the recording cannot answer (a BROAD
-trial has only the segments ``rest``, ``movement`` and ``rest_end``; a phone has no
-ground truth) gets ``missing``, a sentence that says what it lacks, instead of an error.
-Where a lesson's segment is absent but ``movement`` exists, the key uses ``movement``
-and says so in ``notes``.
+accelerations unless named otherwise). A question the recording cannot answer (a phone
+has no ground truth) gets ``missing``, a sentence that says what it lacks, instead of an
+error.
+
+The keys of lessons 01 to 07 take the recording exactly as the lessons do, through
+:func:`imu_lab.lessons.choose`: a reference with gaps is cut to its longest stretch, a
+segment the recording lacks gets the lesson's stand-in (a BROAD trial has only ``rest``,
+``movement`` and ``rest_end``: ``movement`` stands in for the others), and the true body
+rate and linear acceleration are derived from the reference where the recording lacks
+them. Each answer says in ``notes`` which stand-ins it used.
 
 Units and frames are the package's (:mod:`imu_lab.conventions`): body frame, world NWU,
 attitude ``R = Rz(psi) Ry(theta) Rx(phi)``, roll and pitch by the exact ``atan2`` form.
@@ -27,13 +32,15 @@ attitude ``R = Rz(psi) Ry(theta) Rx(phi)``, roll and pitch by the exact ``atan2`
 
 from __future__ import annotations
 
+import contextlib
+import io
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import filters, gyro, noise
+from . import filters, fusion, gyro, lessons, noise
 from . import heading as hd
 from . import magnetometer as mag
 from .conventions import G, wrap_angle
@@ -52,6 +59,7 @@ LESSONS = {
     "04": ("04_angular_acceleration", "Angular acceleration from the gyroscope"),
     "05": ("05_magnetometer_calibration", "Magnetometer calibration"),
     "06": ("06_heading", "Heading from the magnetometer"),
+    "07": ("07_complementary_filter", "The complementary filter"),
     "08": ("08_your_own_recordings", "Your own recordings"),
 }
 
@@ -100,6 +108,50 @@ def _part(rec: Recording, name: str, notes: list[str], fallback: bool = True) ->
         return rec.segment(FALLBACK_SEGMENT)
     raise _Missing(f"needs a {name!r} segment; this recording has: {_has(rec)} "
                    f"(name one with --segment {name}=T0:T1, times in s)")
+
+
+def _chooser(rec: Recording) -> Callable[[list[str]], tuple[Recording, lessons.Parts]]:
+    """``get(notes) -> (rec, part)``: the recording and its parts as the lessons choose them, chosen once.
+
+    :func:`imu_lab.lessons.choose` does it; a reference it cut to its longest stretch is noted
+    in each answer, and a recording it refuses raises its :class:`IMULabError` in each question.
+    """
+    box: list = []
+
+    def get(notes: list[str]) -> tuple[Recording, lessons.Parts]:
+        if not box:
+            try:
+                box.append(lessons.choose(rec, verbose=False))
+            except IMULabError as err:
+                box.append(err)
+        if isinstance(box[0], IMULabError):
+            raise box[0]
+        r, part = box[0]
+        notes += [line for line in part.standins if line.startswith("reference:") and line not in notes]
+        return r, part
+
+    return get
+
+
+def _role(r: Recording, part: lessons.Parts, role: str, notes: list[str]) -> Recording:
+    """The segment that plays ``role`` (``lessons.COURSE_NAMES``) in the lessons, its stand-in noted."""
+    name, course = getattr(part, role), lessons.COURSE_NAMES[role]
+    if name is None:
+        raise _Missing(f"needs a {lessons.WHAT[role]} segment ({course!r}); this recording has none "
+                       f"(it has: {_has(r)}; name one with --segment {course}=T0:T1, times in s)")
+    if name != course:
+        notes.append(f"this recording has no {course!r} segment; the key used {name!r} in its place, as the "
+                     "lesson does")
+    return r.segment(name)
+
+
+def _said(notes: list[str], fn: Callable, *args, **kwargs):
+    """``fn(*args, **kwargs)`` for a lessons helper that prints what it stood in: its lines become notes."""
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        result = fn(*args, **kwargs)
+    notes += [line for line in out.getvalue().splitlines() if line.strip()]
+    return result
 
 
 def _needs_reference(rec: Recording) -> None:
@@ -219,9 +271,11 @@ def key_00(rec: Recording) -> dict[str, Answer]:
 def key_01(rec: Recording) -> dict[str, Answer]:
     """Lesson 01: roll and pitch at rest, their noise and offset, the two forms in the tilts, acceleration."""
     _recording(rec)
+    get = _chooser(rec)
 
     def q1(notes):
-        rest = _part(rec, "rest", notes, fallback=False)
+        r, part = get(notes)
+        rest = _role(r, part, "rest", notes)
         phi, theta = _deg(tilt_exact(rest.acc.mean(axis=0)))
         lines = [f"from the mean reading over {rest.duration:.1f} s at rest (exact form): roll {phi:+.2f} deg, "
                  f"pitch {theta:+.2f} deg"]
@@ -237,7 +291,8 @@ def key_01(rec: Recording) -> dict[str, Answer]:
         return lines, values
 
     def q2(notes):
-        rest = _part(rec, "rest", notes, fallback=False)
+        r, part = get(notes)
+        rest = _role(r, part, "rest", notes)
         sigma = rest.acc.std(axis=0)
         phi, theta = tilt_exact(rest.acc)
         pred_roll, pred_pitch = _deg(sigma[1] / G), _deg(sigma[0] / G)
@@ -258,10 +313,11 @@ def key_01(rec: Recording) -> dict[str, Answer]:
         return lines, values
 
     def q3(notes):
-        _needs_reference(rec)
-        part = _part(rec, "tilts", notes)
+        r, part = get(notes)
+        _needs_reference(r)
+        tilts = _role(r, part, "tilts", notes)
         lines, values = [], {}
-        for name, (e_phi, e_theta) in _tilt_errors(part).items():
+        for name, (e_phi, e_theta) in _tilt_errors(tilts).items():
             worst = max(np.abs(e_phi).max(), np.abs(e_theta).max())
             lines.append(f"{name:6s} form: RMS error roll {_rms(e_phi):5.2f} deg, pitch {_rms(e_theta):5.2f} deg; "
                          f"worst {worst:5.2f} deg")
@@ -272,14 +328,16 @@ def key_01(rec: Recording) -> dict[str, Answer]:
         return lines, values
 
     def q4(notes):
-        _needs_reference(rec)
-        part = _part(rec, "accelerating", notes, fallback=False)
-        e_phi, e_theta = _tilt_errors(part)["exact"]
+        r, part = get(notes)
+        _needs_reference(r)
+        moving = _role(r, part, "accelerating", notes)
+        e_phi, e_theta = _tilt_errors(moving)["exact"]
         worst = float(np.hypot(e_phi, e_theta).max())
         lines = [f"worst tilt error while accelerating (exact form): {worst:.1f} deg"]
         values = {"worst_tilt_error_deg": worst}
-        if "lin_acc" in part.extras:
-            lin = part.extras["lin_acc"]
+        if "lin_acc" in moving.extras:
+            notes += [line for line in part.standins if line.startswith("linear acceleration:")]
+            lin = moving.extras["lin_acc"]
             peak = float(np.hypot(lin[:, 0], lin[:, 1]).max())
             pred = float(_deg(np.arctan(peak / G)))
             lines.append(f"peak horizontal acceleration {peak:.2f} m/s^2 -> predicted atan(a/g) = {pred:.1f} deg")
@@ -299,27 +357,25 @@ def key_01(rec: Recording) -> dict[str, Answer]:
 # --------------------------------------------------------------------------------------
 # 02 Gyroscope: integration and drift
 # --------------------------------------------------------------------------------------
-#: The stretch of the course session the lesson's bias-tuning exercise uses (s): level, one yaw turn.
-BIAS_STRETCH = (49.0, 81.0)
-
-
 def _opening_bias(rec: Recording):
     found = gyro.detect_stationary(rec.gyr, rec.acc, rec.t)
     return found, gyro.estimate_bias(rec.gyr, gyro.segments_mask(rec.t, found.segments[:1]))
 
 
-def key_02(rec: Recording, stretch: tuple[float, float] = BIAS_STRETCH) -> dict[str, Answer]:
+def key_02(rec: Recording, stretch: tuple[float, float] | None = None) -> dict[str, Answer]:
     """Lesson 02: the bias from rest, drift with and without it, noise at rest, tuning the bias by hand.
 
-    ``stretch`` (s) is the part of the recording with a level yaw motion for question 4
-    (the lesson's 49 s to 81 s by default); a segment named ``bias_stretch`` in the
-    recording takes its place.
+    Question 4 uses the lesson's stretch (:func:`imu_lab.lessons.bias_lab`: 49 s to 81 s of
+    the simulated session, the rest segment of any other recording) unless ``stretch``
+    (t0, t1 in s, a level yaw motion with a reference) or a segment named ``bias_stretch``
+    in the recording is given.
     """
     _recording(rec)
-    stretch = rec.segments.get("bias_stretch", stretch)
+    get = _chooser(rec)
 
     def q1(notes):
-        found, est = _opening_bias(rec)
+        r, _ = get(notes)
+        found, est = _opening_bias(r)
         a, b = found.segments[0]
         lines = [f"first still stretch found: {a:.3f} s to {b:.3f} s ({len(found.segments)} in all)",
                  f"bias (mean reading there): {_fmt3(np.round(_deg(est.bias), 4), '+.4f')} deg/s, standard error "
@@ -327,29 +383,35 @@ def key_02(rec: Recording, stretch: tuple[float, float] = BIAS_STRETCH) -> dict[
         return lines, {"stretch_s": (a, b), "bias_dps": _deg(est.bias), "stderr_dps": _deg(est.stderr)}
 
     def q2(notes):
-        _needs_reference(rec)
-        ok = _finite_ref(rec)
+        r, part = get(notes)
+        _needs_reference(r)
+        t_rest = _role(r, part, "rest", notes).t[-1]  # the end of the opening rest, as the lesson reads it
+        ok = _finite_ref(r)
         i0 = int(np.argmax(ok))
         if i0:
-            notes.append(f"the reference starts at t = {rec.t[i0]:.2f} s; the integration starts there")
-        t, ref = rec.t[i0:], rec.ref_quat[i0:]
+            notes.append(f"the reference starts at t = {r.t[i0]:.2f} s; the integration starts there")
+        t, ref = r.t[i0:], r.ref_quat[i0:]
         good = ok[i0:]
-        _, est = _opening_bias(rec)
-        out, values = [], {}
-        for label, w in (("raw gyro", rec.gyr[i0:]), ("bias removed", gyro.remove_bias(rec.gyr[i0:], est.bias))):
+        _, est = _opening_bias(r)
+        out, values = [], {"rest_s": float(t_rest - t[0])}
+        for label, w in (("raw gyro", r.gyr[i0:]), ("bias removed", gyro.remove_bias(r.gyr[i0:], est.bias))):
             err = _deg(quat_angle(gyro.integrate_quat(w, t, ref[0]), np.where(good[:, None], ref, ref[0])))
             at10 = float(err[good & (t <= t[0] + 10.0)][-1])
+            at_rest = float(err[good & (t <= t_rest)][-1])
             end = float(err[good][-1])
-            out.append(f"{label:12s}: attitude error {at10:.2f} deg after 10 s, {end:.2f} deg after "
+            after_rest = (f", {at_rest:.2f} deg after the opening rest ({t_rest - t[0]:.0f} s)"
+                          if abs(t_rest - t[0] - 10.0) > 0.5 else "")
+            out.append(f"{label:12s}: attitude error {at10:.2f} deg after 10 s{after_rest}, {end:.2f} deg after "
                        f"{t[good][-1] - t[0]:.0f} s")
             key = "raw" if label == "raw gyro" else "corrected"
-            values.update({f"{key}_err_10s_deg": at10, f"{key}_err_end_deg": end})
+            values.update({f"{key}_err_10s_deg": at10, f"{key}_err_rest_deg": at_rest, f"{key}_err_end_deg": end})
         out.append("a bias b grows an error b t; after removing it, what is left is its uncertainty times t plus "
                    "the angle random walk N sqrt(t)")
         return out, values
 
     def q3(notes):
-        rest = _part(rec, "rest", notes, fallback=False)
+        r, part = get(notes)
+        rest = _role(r, part, "rest", notes)
         f, P = noise.psd(rest.gyr, rest.fs, seconds=1.0)
         dens = _deg(noise.density_from_psd(f, P))
         std = _deg(rest.gyr.std(axis=0))
@@ -363,24 +425,31 @@ def key_02(rec: Recording, stretch: tuple[float, float] = BIAS_STRETCH) -> dict[
         return lines, {"density_dps_rthz": dens, "std_dps": std, "p2p_dps": p2p, "peak_dps": peak}
 
     def q4(notes):
-        _needs_reference(rec)
-        t0, t1 = stretch
-        if rec.t[0] > t0 or rec.t[-1] < t1:
-            raise _Missing(f"needs the stretch {t0:g} s to {t1:g} s (the lesson's); this recording spans "
-                           f"{rec.t[0]:.1f} s to {rec.t[-1]:.1f} s")
-        lab = rec.between(t0, t1)
-        ok = _finite_ref(lab)
-        t, rate = lab.t[ok], lab.gyr[ok, 2]
-        yaw = np.unwrap(quat_to_euler(lab.ref_quat[ok])[2])
+        r, part = get(notes)
+        span = r.segments.get("bias_stretch", stretch)
+        if span is None:  # the lesson's own stretch
+            lab, yaw = _said(notes, lessons.bias_lab, r, part)
+        else:
+            _needs_reference(r)
+            t0, t1 = span
+            if r.t[0] > t0 or r.t[-1] < t1:
+                raise _Missing(f"needs the stretch {t0:g} s to {t1:g} s; this recording spans "
+                               f"{r.t[0]:.1f} s to {r.t[-1]:.1f} s")
+            lab = r.between(t0, t1)
+            yaw = np.unwrap(quat_to_euler(lab.ref_quat)[2])
+        t, rate = lab.t, lab.gyr[:, 2]
         best = float(_deg(gyro.fit_bias(t, rate, yaw)))
         untuned = gyro.bias_tuning(t, rate, yaw, 0.0)
-        by_end = float(_deg(untuned["final_error"])) / float(t[-1] - t[0])
+        by_end = float(_deg(untuned["final_error"])) / lab.duration
         tuned = gyro.bias_tuning(t, rate, yaw, np.radians(by_end))
-        tilt = float(_deg(hd.tilt_angle(*quat_to_euler(lab.ref_quat[ok])[:2])).max())
-        if tilt > 5.0:
-            notes.append(f"the body tilts by up to {tilt:.0f} deg in this stretch: the integral of r alone is the yaw "
-                         "only while level, so choose a level stretch (key_02(rec, stretch=(t0, t1)))")
-        lines = [f"stretch {t0:g} s to {t1:g} s: with no bias removed the yaw is "
+        if lab.ref_quat is not None:
+            tilt = float(_deg(hd.tilt_angle(*quat_to_euler(lab.ref_quat)[:2])).max())
+            if tilt > 5.0:
+                notes.append(f"the body tilts by up to {tilt:.0f} deg in this stretch: the integral of r alone is the "
+                             "yaw only while level, so choose a level stretch (--segment bias_stretch=T0:T1)")
+        else:
+            notes.append("no reference: the yaw is taken to stay put over the stretch (the rest), as the lesson does")
+        lines = [f"stretch {t[0]:.1f} s to {t[-1]:.1f} s: with no bias removed the yaw is "
                  f"{_deg(untuned['final_error']):.2f} deg off at the end -> bias {by_end:.3f} deg/s "
                  f"(least-squares fit: {best:.3f} deg/s)",
                  f"with it the RMS error over the stretch is {_deg(tuned['rms_error']):.2f} deg (with no bias "
@@ -388,7 +457,7 @@ def key_02(rec: Recording, stretch: tuple[float, float] = BIAS_STRETCH) -> dict[
                  "tuned by hand: move the offset until the integrated angle lies on the reference and the error "
                  "stays flat; the final error divided by the duration is the bias"]
         try:
-            _, est = _opening_bias(rec)
+            _, est = _opening_bias(r)
             lines.append(f"the bias from the opening rest: {_deg(est.bias[2]):.3f} deg/s (found without a reference)")
         except IMULabError:
             pass
@@ -406,22 +475,21 @@ def key_02(rec: Recording, stretch: tuple[float, float] = BIAS_STRETCH) -> dict[
 # --------------------------------------------------------------------------------------
 # 03 Filter bandwidth
 # --------------------------------------------------------------------------------------
-def _lesson_data(rec: Recording, notes: list[str], axis: int, window_s: float = 1.0) -> filters.LessonData:
-    motion = "figure8" if "figure8" in rec.segments else None
-    if motion is None:
-        _part(rec, "figure8", notes)  # notes the fallback, or raises
-        motion = FALLBACK_SEGMENT
-    if "rest" not in rec.segments:
-        raise _Missing(f"needs a 'rest' segment; this recording has: {_has(rec)}")
-    return filters.prepare(rec, motion=motion, rest="rest", axis=axis, window_s=window_s)
+def _lesson_data(get, notes: list[str], axis: int, window_s: float = 1.0) -> filters.LessonData:
+    """The lesson's data for lessons 03 and 04: the sweep (figure-8) and the rest, as the notebooks prepare it."""
+    r, part = get(notes)
+    _role(r, part, "sweep", notes)
+    _role(r, part, "rest", notes)
+    return filters.prepare(r, motion=part.sweep, rest=part.rest, axis=axis, window_s=window_s)
 
 
 def key_03(rec: Recording) -> dict[str, Answer]:
     """Lesson 03 (roll rate p in the figure-8): where to cut, the filter and its effect, the trade, a delay budget."""
     _recording(rec)
+    get = _chooser(rec)
 
     def q1(notes):
-        data = _lesson_data(rec, notes, axis=0)
+        data = _lesson_data(get, notes, axis=0)
         spec = filters.cutoff_from_spectrum(data)
         lines = [f"noise floor at rest {spec['floor']:.2e} (rad/s)^2/Hz (2 sigma^2 / fs = "
                  f"{2 * data.noise_std**2 / data.fs:.2e})",
@@ -433,7 +501,7 @@ def key_03(rec: Recording) -> dict[str, Answer]:
                        "wn_rad_s": spec["wn"]}
 
     def q2(notes):
-        data = _lesson_data(rec, notes, axis=0)
+        data = _lesson_data(get, notes, axis=0)
         wn = 50.0
         res = filters.cutoff_study(data, wn=wn)
         lines = [f"H(s) = wn^2 / (s^2 + 2 zeta wn s + wn^2), zeta = 1, wn = {wn:g} rad/s: "
@@ -449,6 +517,7 @@ def key_03(rec: Recording) -> dict[str, Answer]:
                   "noise_raw": res["noise_raw"], "noise_filtered": res["noise_filtered"],
                   "noise_ratio_pct": 100 * res["noise_ratio"], "noise_gain_pct": 100 * res["noise_gain"]}
         if "rms_error" in res:
+            notes += [line for line in get(notes)[1].standins if line.startswith("true body rate:")]
             raw = _rms((data.gyr - data.true_gyr)[data.motion])
             lines.append(f"RMS error against the truth while moving: measured {1e3 * raw:.1f} mrad/s, filtered "
                          f"{1e3 * res['rms_error']:.1f} mrad/s")
@@ -456,7 +525,7 @@ def key_03(rec: Recording) -> dict[str, Answer]:
         return lines, values
 
     def q3(notes):
-        data = _lesson_data(rec, notes, axis=0)
+        data = _lesson_data(get, notes, axis=0)
         wns = (10.0, 20.0, 50.0, 100.0, 200.0)
         trade = filters.tradeoff(data, wns)
         lines = []
@@ -471,7 +540,7 @@ def key_03(rec: Recording) -> dict[str, Answer]:
                        "noise_ratio_pct": 100 * trade["noise_ratio"]}
 
     def q4(notes):
-        data = _lesson_data(rec, notes, axis=0)
+        data = _lesson_data(get, notes, axis=0)
         wn = filters.wn_for_delay(0.025)
         Hd = filters.discretize(filters.lowpass(wn), data.fs)
         left = filters.noise_gain(Hd)
@@ -492,9 +561,10 @@ def key_03(rec: Recording) -> dict[str, Answer]:
 def key_04(rec: Recording) -> dict[str, Answer]:
     """Lesson 04 (pitch rate q): noise of the raw and filtered derivative, the cut-off's trade, the best cut-off."""
     _recording(rec)
+    get = _chooser(rec)
 
     def q1(notes):
-        data = _lesson_data(rec, notes, axis=1, window_s=3.0)
+        data = _lesson_data(get, notes, axis=1, window_s=3.0)
         sigma = data.noise_std
         s80 = filters.derivative_study(data, wn=80.0)
         lines = [f"gyro noise at rest sigma = {1e3 * sigma:.2f} mrad/s per sample",
@@ -507,7 +577,7 @@ def key_04(rec: Recording) -> dict[str, Answer]:
                        "ratio": s80["noise_raw"] / s80["noise_filtered"]}
 
     def q2(notes):
-        data = _lesson_data(rec, notes, axis=1, window_s=3.0)
+        data = _lesson_data(get, notes, axis=1, window_s=3.0)
         lines, values = [], {}
         for wn in (10.0, 50.0, 100.0):
             s = filters.derivative_study(data, wn)
@@ -522,10 +592,13 @@ def key_04(rec: Recording) -> dict[str, Answer]:
         return lines, values
 
     def q3(notes):
-        if "true_gyr" not in rec.extras:
-            raise _Missing("needs the true body rate (extras['true_gyr']) to measure the error; only the simulated "
-                           "recording has it")
-        data = _lesson_data(rec, notes, axis=1, window_s=3.0)
+        r, part = get(notes)
+        if "true_gyr" not in r.extras:
+            raise _Missing("needs the true body rate to measure the error: extras['true_gyr'] (the simulated "
+                           "session) or a reference attitude to derive it from (a BROAD trial); this recording has "
+                           "neither")
+        notes += [line for line in part.standins if line.startswith("true body rate:")]
+        data = _lesson_data(get, notes, axis=1, window_s=3.0)
         s80 = filters.derivative_study(data, wn=80.0)
         grid = filters.derivative_errors(data, np.arange(10.0, 201.0, 5.0))
         k = int(np.argmin(grid["rms"]))
@@ -545,9 +618,10 @@ def key_04(rec: Recording) -> dict[str, Answer]:
 # --------------------------------------------------------------------------------------
 # 05 Magnetometer calibration
 # --------------------------------------------------------------------------------------
-def _sweep(rec: Recording, notes: list[str]):
-    _needs_mag(rec)
-    sweep = _part(rec, "figure8", notes)
+def _sweep(get, notes: list[str]):
+    r, part = get(notes)
+    _needs_mag(r)
+    sweep = _role(r, part, "sweep", notes)
     idx, _, m = mag.distinct_samples(sweep)
     return sweep, idx, m
 
@@ -555,9 +629,10 @@ def _sweep(rec: Recording, notes: list[str]):
 def key_05(rec: Recording) -> dict[str, Answer]:
     """Lesson 05: coverage of the sweep, hard iron two ways, how much calibration shrank |m|, the dip angle."""
     _recording(rec)
+    get = _chooser(rec)
 
     def q1(notes):
-        _, _, m = _sweep(rec, notes)
+        _, _, m = _sweep(get, notes)
         cov = mag.coverage(m)
         worst = max(cov.pole_gap_deg, key=cov.pole_gap_deg.get)
         lines = [f"{len(m)} distinct readings; {cov.summary()}",
@@ -569,7 +644,7 @@ def key_05(rec: Recording) -> dict[str, Answer]:
                        "worst_direction": worst}
 
     def q2(notes):
-        _, _, m = _sweep(rec, notes)
+        _, _, m = _sweep(get, notes)
         h_mm = mag.calibrate_minmax(m, check="off").h
         h_fit = mag.calibrate_ellipsoid(m, check="off").h
         lines = [f"hard iron by min/max:   {_fmt3(np.round(h_mm, 2), '+.2f')} uT",
@@ -583,7 +658,7 @@ def key_05(rec: Recording) -> dict[str, Answer]:
         return {"raw": m, "hard iron only": m - minmax.h, "min/max": minmax.apply(m), "ellipsoid fit": fit.apply(m)}
 
     def q3(notes):
-        _, _, m = _sweep(rec, notes)
+        _, _, m = _sweep(get, notes)
         lines, values = [], {}
         for name, mc in stages(m).items():
             s = 100 * mag.magnitude_spread(mc)
@@ -593,8 +668,8 @@ def key_05(rec: Recording) -> dict[str, Answer]:
         return lines, values
 
     def q4(notes):
-        _needs_reference(rec)
-        sweep, idx, m = _sweep(rec, notes)
+        sweep, idx, m = _sweep(get, notes)
+        _needs_reference(sweep)
         ok = np.all(np.isfinite(sweep.ref_quat[idx]), axis=1)
         if not ok.any():
             raise _Missing("no magnetometer sample in the sweep has a reference")
@@ -619,19 +694,21 @@ def key_05(rec: Recording) -> dict[str, Answer]:
 # --------------------------------------------------------------------------------------
 # 06 Heading
 # --------------------------------------------------------------------------------------
-def _calibration(rec: Recording, notes: list[str]) -> mag.Calibration:
-    _, _, m = _sweep(rec, notes)
+def _calibration(get, notes: list[str]) -> mag.Calibration:
+    _, _, m = _sweep(get, notes)
     return mag.calibrate_ellipsoid(m, check="off")
 
 
-def _turns(rec: Recording, notes: list[str]) -> Recording:
-    _needs_reference(rec)
-    return _longest_referenced(_part(rec, "yaw_turns", notes), notes)
+def _turns(get, notes: list[str]) -> Recording:
+    r, part = get(notes)
+    _needs_reference(r)
+    return _longest_referenced(_role(r, part, "yaw_turns", notes), notes)
 
 
 def key_06(rec: Recording) -> dict[str, Answer]:
     """Lesson 06: heading error with and without tilt compensation, with the accelerometer's tilt, the offset's move."""
     _recording(rec)
+    get = _chooser(rec)
 
     def by_tilt(res) -> dict[float, tuple[float, int]]:
         out = {}
@@ -643,8 +720,8 @@ def key_06(rec: Recording) -> dict[str, Answer]:
         return out
 
     def q1(notes):
-        cal = _calibration(rec, notes)
-        turns = _turns(rec, notes)
+        cal = _calibration(get, notes)
+        turns = _turns(get, notes)
         res_true = hd.recording_heading(turns, cal, tilt="true")
         res_none = hd.recording_heading(turns, cal, tilt="none")
         e_true, e_none = _deg(hd.rms(res_true["error"])), _deg(hd.rms(res_none["error"]))
@@ -661,8 +738,8 @@ def key_06(rec: Recording) -> dict[str, Answer]:
         return lines, values
 
     def q2(notes):
-        cal = _calibration(rec, notes)
-        turns = _turns(rec, notes)
+        cal = _calibration(get, notes)
+        turns = _turns(get, notes)
         res_acc = hd.recording_heading(turns, cal, tilt="accelerometer")
         res_true = hd.recording_heading(turns, cal, tilt="true")
         idx, _, _ = mag.distinct_samples(turns)
@@ -678,7 +755,7 @@ def key_06(rec: Recording) -> dict[str, Answer]:
                        "added_deg": float(_deg(added))}
 
     def q3(notes):
-        h = _calibration(rec, notes).h
+        h = _calibration(get, notes).h
         lines, values = [], {}
         for name, (p, t) in {"level": (0, 0), "roll 15 deg": (15, 0), "pitch 30 deg": (0, 30)}.items():
             h_h = Ry(np.radians(t)) @ Rx(np.radians(p)) @ h
@@ -692,6 +769,234 @@ def key_06(rec: Recording) -> dict[str, Answer]:
     return {"Q1": _answer("Heading error with and without tilt compensation", q1),
             "Q2": _answer("Heading with the accelerometer's tilt", q2),
             "Q3": _answer("Why calibrate before tilt-correcting", q3)}
+
+
+# --------------------------------------------------------------------------------------
+# 07 The complementary filter
+# --------------------------------------------------------------------------------------
+#: Lesson 07's crossover grids (s): its trade-off sweep, and the exercise's finer sweep.
+TAUS_07 = np.geomspace(0.1, 30.0, 14)
+TAUS_07_FINE = np.geomspace(1.0, 4.0, 13)
+#: The exercise's limits on the roll RMS error without the bias removed (deg), per group of segments.
+LIMITS_07 = {"accelerating": 1.0, "quiet": 1.2}
+#: The gyro bias of the lesson's first-order table (deg/s: the y axis of the simulated session's gyro).
+BIAS_07_DPS = 0.3
+
+
+def key_07(rec: Recording) -> dict[str, Answer]:
+    """Lesson 07: the crossover, what tau trades, each sensor against the filter, the best tau, the bias, the exercise.
+
+    The filter is the lesson's (``fusion.on_recording``: tau = ``fusion.TAU`` for roll and pitch,
+    ``fusion.TAU_HEADING`` for heading, the gyro bias from the opening rest), on the recording and
+    segments :func:`imu_lab.lessons.choose` gives, the magnetometer calibrated by the ellipsoid fit
+    on the sweep (lesson 05). Errors are RMS against the reference, in degrees.
+    """
+    _recording(rec)
+    get = _chooser(rec)
+    done: dict[str, object] = {}
+
+    def once(name: str, make: Callable[[], object]):
+        if name not in done:
+            done[name] = make()
+        return done[name]
+
+    def calibration(notes, required: bool = True) -> mag.Calibration | None:
+        """The lesson's calibration; ``required=False``: None (noted) where the lesson's cell would stop."""
+        r, part = get(notes)
+        if r.mag is None:
+            notes.append("no magnetometer: roll and pitch only, the heading from the gyro alone")
+            return None
+
+        def make():
+            _, _, m8 = mag.distinct_samples(_role(r, part, "sweep", notes))
+            return mag.calibrate_ellipsoid(m8, field_uT=_said(notes, lessons.field_strength, r, m8))
+
+        try:
+            return once("cal", make)
+        except IMULabError as err:
+            if required:
+                raise
+            notes.append(f"the magnetometer calibration failed ({err}); roll and pitch only")
+            return None
+
+    def curves(notes) -> dict[str, dict]:
+        r, part = get(notes)
+        _needs_reference(r)
+        return once("curves", lambda: {
+            "raw gyro": fusion.tradeoff(r, TAUS_07, bias=None, groups=part.groups),
+            "bias from the opening rest removed": fusion.tradeoff(r, TAUS_07, bias="rest", groups=part.groups)})
+
+    def q1(notes):
+        tau = fusion.TAU
+        wc, fc = fusion.crossover(tau), fusion.crossover_hz(tau)
+        resp = fusion.pair_response(tau, np.array([0.1, 1.0, 10.0]) / tau)
+        lp_db, hp_db = 20 * np.log10(resp["lp"]), 20 * np.log10(resp["hp"])
+        lines = [f"tau = {tau:g} s: crossover w_c = 1/tau = {wc:.2f} rad/s, f_c = 1/(2 pi tau) = {fc:.4f} Hz"]
+        for i, w in enumerate(resp["omega"]):
+            lines.append(f"omega = {w:5.2f} rad/s: |LP| = {lp_db[i]:6.2f} dB ({resp['lp_phase'][i]:6.1f} deg), "
+                         f"|HP| = {hp_db[i]:6.2f} dB ({resp['hp_phase'][i]:5.1f} deg), "
+                         f"|LP + HP| = {resp['sum'][i]:.6f}")
+        move = {t: float(fusion.pair_response(t, [2 * np.pi])["lp"][0]) for t in (0.5, tau)}
+        k = 1.0 - np.exp(-1.0 / (tau * rec.fs))
+        lines += ["at the crossover LP and HP are both at -3 dB, phases -45 and +45 deg; a decade away one passes and "
+                  "the other is down 20 dB; their sum is 1 at every frequency, so the true angle passes unchanged",
+                  f"a one-second move (omega = 2 pi rad/s) passes LP at {move[0.5]:.2f} for tau 0.5 s and "
+                  f"{move[tau]:.3f} for tau {tau:g} s: that share of the accelerometer's error reaches the estimate",
+                  f"at this recording's {rec.fs:.1f} Hz the recursive filter moves each angle k = 1 - exp(-dt/tau) "
+                  f"= {k:.2e} of the way to the absolute one per sample"]
+        return lines, {"tau_s": tau, "crossover_rad_s": wc, "crossover_hz": fc, "omega": resp["omega"],
+                       "lp_db": lp_db, "hp_db": hp_db, "lp_phase_deg": resp["lp_phase"],
+                       "hp_phase_deg": resp["hp_phase"], "sum": resp["sum"], "lp_move_0.5": move[0.5],
+                       "lp_move_5": move[tau], "k_per_sample": float(k)}
+
+    def q2(notes):
+        r, part = get(notes)
+        v = _said(notes, lessons.peak_speed, _role(r, part, "accelerating", notes))
+        if v is not None:
+            notes += [line for line in part.standins if line.startswith("linear acceleration:")]
+        sigma = _said(notes, lessons.noise_density, r, part, "acc") * np.sqrt(r.fs) / G
+        n_gyr = _said(notes, lessons.noise_density, r, part)
+        taus = np.array([0.5, 1.0, 2.0, 5.0, 10.0])
+        bias = np.array([fusion.bias_error(BIAS_07_DPS, t) for t in taus])  # deg/s times s: deg
+        left = _deg([fusion.noise_left(sigma, r.fs, t) for t in taus])
+        walk = _deg([fusion.random_walk_cap(n_gyr, t) for t in taus])
+        leak = _deg([fusion.acceleration_leak(v, t) for t in taus]) if v is not None else None
+        lines = [(f"peak speed of the moves v = {v:.2f} m/s; " if v is not None else "")
+                 + f"accelerometer tilt noise {_deg(sigma):.2f} deg per sample",
+                 f"tau (s) | bias {BIAS_07_DPS:g} deg/s: b tau | tilt noise left | random walk cap | "
+                 "acceleration leak v/(g tau)"]
+        for i, t in enumerate(taus):
+            lines.append(f"{t:7.1f} | {bias[i]:14.2f} deg | {left[i]:11.3f} deg | {walk[i]:11.3f} deg | "
+                         + (f"{leak[i]:10.2f} deg" if leak is not None else "       n/a"))
+        values = {"tau_s": taus, "speed_m_s": v, "tilt_noise_deg": float(_deg(sigma)), "bias_error_deg": bias,
+                  "noise_left_deg": left, "random_walk_deg": walk, "leak_deg": leak}
+        if v is not None:
+            balance = float(np.sqrt(v / (G * np.radians(BIAS_07_DPS))))  # b tau = v / (g tau)
+            lines.append(f"lowering tau lets the acceleration leak in (as 1/tau), raising it the bias (as tau); the "
+                         f"two balance at tau = sqrt(v / (g b)) = {balance:.1f} s; noise and random walk stay below "
+                         f"{max(left.max(), walk.max()):.2f} deg")
+            values["balance_tau_s"] = balance
+        return lines, values
+
+    def q3(notes):
+        r, part = get(notes)
+        _needs_reference(r)
+        cal = calibration(notes)
+        comp = fusion.on_recording(r, cal, tau=fusion.TAU, tau_heading=fusion.TAU_HEADING, bias="rest")
+        ests = [fusion.accelerometer_only(r, cal), fusion.gyro_only(r, cal, bias=None),
+                fusion.gyro_only(r, cal, bias="rest"), comp]
+        table = fusion.rms_table(ests, r, part.groups)
+        acc, raw, c = table[ests[0].name], table[ests[1].name], table[comp.name]
+        lines = fusion.format_table(table).split("\n") + [
+            f"the filter (tau {fusion.TAU:g} s, bias from rest) over the whole recording: roll {c['all'][0]:.2f}, "
+            f"pitch {c['all'][1]:.2f}, heading {c['all'][2]:.2f} deg RMS; while accelerating "
+            f"{c['accelerating'][0]:.2f} / {c['accelerating'][1]:.2f} / {c['accelerating'][2]:.2f} deg",
+            f"the accelerometer alone while accelerating: roll {acc['accelerating'][0]:.2f}, pitch "
+            f"{acc['accelerating'][1]:.2f} deg (it reads the acceleration as tilt); the raw gyro over the recording: "
+            f"heading {raw['all'][2]:.2f} deg (its bias integrates)"]
+        if part.groups["quiet"] == part.groups["accelerating"]:
+            notes.append(f"this recording's one motion segment ({part.accelerating!r}) stands for both groups, quiet "
+                         "and accelerating")
+        return lines, {"table": table, "names": [e.name for e in ests]}
+
+    def q4(notes):
+        r, part = get(notes)
+        lines, values = [], {}
+        for name, cv in curves(notes).items():
+            worst = np.maximum(cv["quiet"], cv["accelerating"]).max(axis=1)
+            i, k = int(np.argmin(worst)), int(np.argmin(np.abs(cv["tau"] - fusion.TAU)))
+            lines += [f"{name:35s}: best tau on the grid {cv['tau'][i]:5.2f} s, worst RMS (roll or pitch, quiet or "
+                      f"accelerating) {_deg(worst[i]):.2f} deg",
+                      f"{'':35s}  at tau {cv['tau'][k]:.2f} s: quiet {_fmt3(_deg(cv['quiet'][k]), '.2f')}, "
+                      f"accelerating {_fmt3(_deg(cv['accelerating'][k]), '.2f')} deg (roll, pitch)"]
+            key = "raw" if name == "raw gyro" else "rest"
+            values.update({f"best_tau_{key}_s": float(cv["tau"][i]), f"worst_{key}_deg": float(_deg(worst[i])),
+                           f"tau_near_{key}_s": float(cv["tau"][k]), f"quiet_{key}_deg": _deg(cv["quiet"][k]),
+                           f"accelerating_{key}_deg": _deg(cv["accelerating"][k]),
+                           f"worst_{key}_curve_deg": _deg(worst)})
+        rest, k = values["worst_rest_curve_deg"], int(np.argmin(np.abs(TAUS_07 - fusion.TAU)))
+        lines += [f"left of the best tau the acceleration leak dominates (it falls as 1/tau), right of it the gyro "
+                  f"bias (b tau): with the raw gyro they balance at {values['best_tau_raw_s']:.2f} s",
+                  f"with the bias removed: worst error {rest[k]:.2f} deg at {TAUS_07[k]:.2f} s, {rest[-1]:.2f} deg at "
+                  f"{TAUS_07[-1]:g} s; " + ("the curve flattens, but a bias the rest missed, or one that wanders, "
+                                            "would cost b tau" if rest[-1] < 1.5 * rest[k] else
+                                            "it rises again: the bias measured at rest was not exact or wandered, and "
+                                            "what is left of it costs b tau")
+                  + f"; so the lesson takes tau = {fusion.TAU:g} s"]
+        cal = calibration(notes, required=False)
+        if cal is not None:
+            for t_h in (1.0, 5.0, 20.0):
+                e = fusion.on_recording(r, cal, tau_heading=t_h)
+                values[f"heading_{t_h:g}_deg"] = psi = float(fusion.rms_table([e], r, part.groups)[e.name]["all"][2])
+                lines.append(f"tau_heading {t_h:4.1f} s: heading RMS {psi:.2f} deg")
+        return lines, values
+
+    def q5(notes):
+        r, part = get(notes)
+        b = _deg(fusion.rest_bias(r.gyr, r.acc, r.t))
+        lines = [f"gyro bias from the opening rest: {_fmt3(np.round(b, 3), '+.3f')} deg/s; left in, it costs about "
+                 f"b tau = {abs(b[0]) * fusion.TAU:.2f} deg in roll and {abs(b[1]) * fusion.TAU:.2f} deg in pitch at "
+                 f"tau {fusion.TAU:g} s (and b t without end in the gyro alone)"]
+        values: dict[str, object] = {"rest_bias_dps": b}
+        cal = calibration(notes, required=False)
+        learned = fusion.on_recording(r, cal, bias=None, tau_bias=4 * fusion.TAU)
+        values["learned_bias_dps"] = lb = _deg(learned.bias[-1])
+        lines.append(f"learned without a rest (tau_bias = 4 tau = {4 * fusion.TAU:g} s), at the end: "
+                     f"{_fmt3(np.round(lb, 2), '+.2f')} deg/s (from the rest: {_fmt3(np.round(b, 2), '+.2f')})")
+        if not part.truth:
+            notes.append("no ground truth: the errors with and without the bias are left out")
+            return lines, values
+        data = fusion.prepare(r, part.tilts, part.accelerating)
+        for t_, unbiased in ((0.1, True), (2.0, True), (5.0, True), (20.0, True), (2.0, False), (20.0, False)):
+            res = fusion.crossover_study(data, t_, unbiased)
+            rq, rm = _deg(res["rms_quiet"]), _deg(res["rms_moving"])
+            how = "removed" if unbiased else "not removed"
+            lines.append(f"tau {t_:4.1f} s, bias {how}: RMS roll / pitch tilting {rq[0]:.2f} / {rq[1]:.2f} deg, "
+                         f"accelerating {rm[0]:.2f} / {rm[1]:.2f} deg")
+            values[f"study_{t_:g}_{'removed' if unbiased else 'kept'}_deg"] = np.concatenate([rq, rm])
+        end = {"rest_end": (part.rest_end,)} if part.rest_end else {}
+        row = fusion.rms_table([learned], r, end)[learned.name]
+        lines.append(f"raw gyro, bias learned: RMS roll / pitch / heading {row['all'][0]:.2f} / {row['all'][1]:.2f} / "
+                     f"{row['all'][2]:.2f} deg over the recording"
+                     + (f", {row['rest_end'][0]:.2f} / {row['rest_end'][1]:.2f} / {row['rest_end'][2]:.2f} deg at the "
+                        "closing rest" if end else ""))
+        lines.append("removing the bias measured at rest lets tau grow without the bias pulling the estimate off; "
+                     "learning it (a PI filter) needs no rest, but takes a few tau_bias to settle")
+        values["learned_deg"] = row
+        return lines, values
+
+    def q6(notes):
+        r, part = get(notes)
+        raw = curves(notes)["raw gyro"]
+        limits = {g: np.radians(lim) for g, lim in LIMITS_07.items()}
+        lines, values = [], {}
+        try:
+            window = fusion.tau_window(raw, limits)
+            lines.append(f"on the lesson's grid, roll stays under {LIMITS_07['accelerating']:g} deg accelerating and "
+                         f"{LIMITS_07['quiet']:g} deg quiet for tau from {window[0]:.2f} to {window[1]:.2f} s (the "
+                         "self-check accepts that range)")
+            values["window_s"] = window
+        except IMULabError:
+            lines.append("on the lesson's grid no tau keeps both limits on this recording")
+        fine = fusion.tradeoff(r, TAUS_07_FINE, bias=None, groups=part.groups)
+        ratio = np.maximum(fine["accelerating"][:, 0] / limits["accelerating"], fine["quiet"][:, 0] / limits["quiet"])
+        i = int(np.argmin(ratio))
+        acc, quiet = _deg(fine["accelerating"][i, 0]), _deg(fine["quiet"][i, 0])
+        lines += [f"the worked solution's tau (the finer sweep, smallest error as a share of its limit): "
+                  f"tau = {fine['tau'][i]:.2f} s: roll RMS {acc:.2f} deg accelerating, {quiet:.2f} deg in quiet motion"
+                  + ("" if ratio[i] < 1 else " (above a limit: no tau meets both here)"),
+                  "too short lets the accelerations in, too long lets the bias drift in (b tau): the answer is the "
+                  "window between the two"]
+        values.update(tau_s=float(fine["tau"][i]), roll_accelerating_deg=float(acc), roll_quiet_deg=float(quiet),
+                      meets=bool(ratio[i] < 1))
+        return lines, values
+
+    return {"Q1": _answer("The crossover of the lesson's tau", q1),
+            "Q2": _answer("What lowering or raising tau trades (first-order theory, this sensor)", q2),
+            "Q3": _answer("Each sensor alone and the filter against the reference", q3),
+            "Q4": _answer("The best tau from the trade-off sweep, and why it sits there", q4),
+            "Q5": _answer("What the gyro bias does, removed at rest or learned", q5),
+            "Q6": _answer("A crossover without the bias (the exercise)", q6)}
 
 
 # --------------------------------------------------------------------------------------
@@ -739,7 +1044,8 @@ def key_08(rec: Recording) -> dict[str, Answer]:
 # All lessons
 # --------------------------------------------------------------------------------------
 KEYS: dict[str, Callable[[Recording], dict[str, Answer]]] = {
-    "00": key_00, "01": key_01, "02": key_02, "03": key_03, "04": key_04, "05": key_05, "06": key_06, "08": key_08,
+    "00": key_00, "01": key_01, "02": key_02, "03": key_03, "04": key_04, "05": key_05, "06": key_06, "07": key_07,
+    "08": key_08,
 }
 
 

@@ -6,6 +6,7 @@ The answer keys are held against the numbers the instructor notebooks print (the
 nbval-checked outputs) on the shipped recording, and run on a small file in BROAD's structure.
 """
 
+import dataclasses
 import re
 import subprocess
 import sys
@@ -23,8 +24,6 @@ from tools import binder, classroom
 
 ROOT = Path(__file__).resolve().parent.parent
 NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))
-#: Notebooks the lead has not marked yet (python -m tools.classroom mark ...); remove a name once it is marked.
-PENDING_MARKS = {"07_complementary_filter"}
 
 
 def _read(path):
@@ -45,6 +44,22 @@ def _solution_lines(nb) -> set[str]:
     return {s for s in inside - outside if len(s) >= 8 and not s.startswith("#")}
 
 
+def _nbgrader_release(source: str) -> str:
+    """A cell as nbgrader's ClearSolutions writes it with labs/nbgrader_config.py: each solution region
+    replaced by the code stub (comments only) at the indent of its BEGIN marker."""
+    out, inside = [], False
+    for line in source.split("\n"):
+        if line.strip() == classroom.BEGIN:
+            indent = line[: len(line) - len(line.lstrip())]
+            out += [indent + ln for ln in classroom.CODE_STUB.split("\n")]
+            inside = True
+        elif line.strip() == classroom.END:
+            inside = False
+        elif not inside:
+            out.append(line)
+    return "\n".join(out)
+
+
 def _files(*folders) -> set[str]:
     return {str(p.relative_to(ROOT)) for folder in folders for p in folder.rglob("*")}
 
@@ -60,9 +75,6 @@ def test_instructor_notebooks_are_marked_for_nbgrader(path):
     assert found, "every lesson has an exercise"
     marked = classroom.mark(nb, lesson)
     assert classroom.nbgrader_problems(marked) == []
-    if path.stem in PENDING_MARKS:
-        assert not classroom.is_marked(nb, lesson), f"{path.stem} is marked now: remove it from PENDING_MARKS"
-        return
     assert classroom.is_marked(nb, lesson), f"run: python -m tools.classroom mark {path.relative_to(ROOT)}"
     for ex in found:
         assert classroom.TAG_EXERCISE in nb.cells[ex["exercise"]].metadata["tags"]
@@ -74,6 +86,10 @@ def test_instructor_notebooks_are_marked_for_nbgrader(path):
             b, e = lines.index(classroom.BEGIN), lines.index(classroom.END)
             assert e > b + 1 and nb.cells[i].metadata["nbgrader"]["solution"] is True
             assert classroom.NBVAL not in lines or lines[0] == classroom.NBVAL  # nbval's marker stays first
+            # nbgrader's stub is comments only: a region inside an indented block (an if part.compare(...):)
+            # would leave that block empty in nbgrader's student version
+            compile(_nbgrader_release(nb.cells[i].source), f"{path.stem} cell {i}", "exec")
+            assert not any(ln.lstrip().startswith("imu_lab.check") for ln in lines[b:e]), "the check is in the region"
     assert _solution_lines(nb), "the solution regions hold code of their own"
 
 
@@ -593,6 +609,157 @@ AGREE = [
         "Q3",
         lambda v: (_f(v["moved_roll_uT"], ".1f"), _f(v["moved_pitch_uT"], ".1f")),
     ),
+    (
+        "07_complementary_filter",
+        r"tau = 5 s: crossover 1/tau = (\S+) rad/s = (\S+) Hz",
+        "07",
+        "Q1",
+        lambda v: (_f(v["crossover_rad_s"], ".2f"), _f(v["crossover_hz"], ".4f")),
+    ),
+    *[
+        (
+            "07_complementary_filter",
+            rf"omega = {re.escape(f'{w:5.2f}')} rad/s: \|LP\| =\s+(\S+) dB \(\s*(\S+) deg\), \|HP\| =\s+(\S+) dB "
+            r"\(\s*(\S+) deg\), \|LP \+ HP\| = (\S+)",
+            "07",
+            "Q1",
+            lambda v, i=i: (
+                _f(v["lp_db"][i], ".2f"),
+                _f(v["lp_phase_deg"][i], ".1f"),
+                _f(v["hp_db"][i], ".2f"),
+                _f(v["hp_phase_deg"][i], ".1f"),
+                _f(v["sum"][i], ".6f"),
+            ),
+        )
+        for i, w in enumerate((0.02, 0.2, 2.0))
+    ],
+    (
+        "07_complementary_filter",
+        r"\|LP\| at 2 pi rad/s: (\S+) for tau 0.5 s, (\S+) for tau 5 s",
+        "07",
+        "Q1",
+        lambda v: (_f(v["lp_move_0.5"], ".2f"), _f(v["lp_move_5"], ".3f")),
+    ),
+    (
+        "07_complementary_filter",
+        r"peak speed of the moves v = (\S+) m/s; accelerometer tilt noise (\S+) deg per sample",
+        "07",
+        "Q2",
+        lambda v: (_f(v["speed_m_s"], ".2f"), _f(v["tilt_noise_deg"], ".2f")),
+    ),
+    *[
+        (
+            "07_complementary_filter",
+            rf"\n\s*{tau:.1f} \|\s+(\S+) deg \|\s+(\S+) deg \|\s+(\S+) deg \|\s+(\S+) deg",
+            "07",
+            "Q2",
+            lambda v, i=i: (
+                _f(v["bias_error_deg"][i], ".2f"),
+                _f(v["noise_left_deg"][i], ".3f"),
+                _f(v["random_walk_deg"][i], ".3f"),
+                _f(v["leak_deg"][i], ".2f"),
+            ),
+        )
+        for i, tau in enumerate((0.5, 1.0, 2.0, 5.0, 10.0))
+    ],
+    *[
+        (
+            "07_complementary_filter",
+            rf"\n{re.escape(name)}\s+\|" + r"\s+(\S+)\s+(\S+)\s+(\S+) \|" * 2 + r"\s+(\S+)\s+(\S+)\s+(\S+)\n",
+            "07",
+            "Q3",
+            lambda v, name=name: tuple(
+                _f(v["table"][name][g][j], ".2f") for g in ("quiet", "accelerating", "all") for j in range(3)
+            ),
+        )
+        for name in (
+            "accelerometer only (+ magnetometer)",
+            "gyro only (raw)",
+            "gyro only (bias from rest)",
+            "complementary (bias from rest)",
+        )
+    ],
+    *[
+        (
+            "07_complementary_filter",
+            rf"{re.escape(f'{name:35s}')}: best tau on the grid\s+(\S+) s, worst RMS \(roll or pitch, quiet or "
+            r"accelerating\) (\S+) deg\n\s+at tau (\S+) s: quiet \[([^\]]+)\], accelerating \[([^\]]+)\]",
+            "07",
+            "Q4",
+            lambda v, k=k: (
+                _f(v[f"best_tau_{k}_s"], ".2f"),
+                _f(v[f"worst_{k}_deg"], ".2f"),
+                _f(v[f"tau_near_{k}_s"], ".2f"),
+                np.round(v[f"quiet_{k}_deg"], 2),
+                np.round(v[f"accelerating_{k}_deg"], 2),
+            ),
+        )
+        for name, k in (("raw gyro", "raw"), ("bias from the opening rest removed", "rest"))
+    ],
+    *[
+        (
+            "07_complementary_filter",
+            rf"tau_heading {t_h:4.1f} s: heading RMS (\S+) deg",
+            "07",
+            "Q4",
+            lambda v, t_h=t_h: (_f(v[f"heading_{t_h:g}_deg"], ".2f"),),
+        )
+        for t_h in (1.0, 5.0, 20.0)
+    ],
+    (
+        "07_complementary_filter",
+        r"gyro bias from the opening rest \(deg/s\): \[([^\]]+)\]",
+        "07",
+        "Q5",
+        lambda v: (np.round(v["rest_bias_dps"], 3),),
+    ),
+    *[
+        (
+            "07_complementary_filter",
+            rf"tau {t_:4.1f} s, bias {'removed' if kept == 'removed' else 'not removed'}: RMS roll / pitch tilting "
+            r"(\S+) / (\S+) deg, accelerating (\S+) / (\S+) deg",
+            "07",
+            "Q5",
+            lambda v, t_=t_, kept=kept: tuple(_f(x, ".2f") for x in v[f"study_{t_:g}_{kept}_deg"]),
+        )
+        for t_, kept in (
+            (0.1, "removed"),
+            (2.0, "removed"),
+            (5.0, "removed"),
+            (20.0, "removed"),
+            (2.0, "kept"),
+            (20.0, "kept"),
+        )
+    ],
+    (
+        "07_complementary_filter",
+        r"bias learned \(tau_bias = 4 tau = 20 s\): RMS roll / pitch / heading (\S+) / (\S+) / (\S+) deg over the "
+        r"recording, (\S+) / (\S+) / (\S+) deg at the closing rest",
+        "07",
+        "Q5",
+        lambda v: tuple(_f(x, ".2f") for g in ("all", "rest_end") for x in v["learned_deg"][g]),
+    ),
+    (
+        "07_complementary_filter",
+        r"learned bias at the end \(deg/s\): \[([^\]]+)\]  from the rest: \[([^\]]+)\]",
+        "07",
+        "Q5",
+        lambda v: (np.round(v["learned_bias_dps"], 2), np.round(v["rest_bias_dps"], 2)),
+    ),
+    (
+        "07_complementary_filter",
+        r"tau = (\S+) s: roll RMS (\S+) deg accelerating, (\S+) deg in quiet motion",
+        "07",
+        "Q6",
+        lambda v: (_f(v["tau_s"], ".2f"), _f(v["roll_accelerating_deg"], ".2f"), _f(v["roll_quiet_deg"], ".2f")),
+    ),
+    (
+        "07_complementary_filter",
+        r"\[tau without a bias\] correct: within (\S+) s",
+        "07",
+        "Q6",
+        lambda v: (_f(np.ptp(v["window_s"]) / 2, "g"),),
+    ),
 ]
 
 
@@ -644,10 +811,14 @@ def test_the_key_of_lesson_08_agrees_with_its_phone_export(tmp_path):
     assert "NOT AVAILABLE" in assess.format_key("08", key) and "ground-truth" in key["Q3"].missing
 
 
-def _broad_like(path, n=900, fs=100.0):
-    """A small file in BROAD's structure: rest, a slow roll and yaw (ENU), rest; a few rows without reference."""
+def _broad_like(path, n=900, fs=100.0, rest=300, move=300, gyr_noise=0.0):
+    """A small file in BROAD's structure: rest, a slow roll and yaw (ENU), rest; a few rows without reference.
+
+    ``rest`` samples at rest, ``move`` samples of motion, then rest to the end (``n`` samples in all);
+    ``gyr_noise``: white noise on the gyro (rad/s per sample).
+    """
     k = np.arange(n)
-    s = np.clip((k - 300) / 300, 0, 1)
+    s = np.clip((k - rest) / move, 0, 1)
     phi, psi = np.radians(25) * np.sin(np.pi * s), np.radians(90) * s
     q_enu = euler_to_quat(phi, np.zeros(n), psi)
     body = lambda v: quat_rotate(q_enu * [1, -1, -1, -1], v)  # noqa: E731  (world -> body)
@@ -655,8 +826,9 @@ def _broad_like(path, n=900, fs=100.0):
     acc = body(np.array([0.0, 0.0, G])) + rng.normal(0, 0.02, (n, 3))
     mag = body(np.array([0.0, 18.0, -45.0])) + rng.normal(0, 0.2, (n, 3))  # north 18 uT, 45 uT down (ENU)
     gyr = np.gradient(np.column_stack([phi, np.zeros(n), psi]), 1 / fs, axis=0) + 0.01
+    gyr += rng.normal(0, gyr_noise, (n, 3)) if gyr_noise else 0.0
     q = q_enu.copy()
-    q[400:405] = np.nan
+    q[rest + 100 : rest + 105] = np.nan
     scipy.io.savemat(
         path,
         {
@@ -665,7 +837,7 @@ def _broad_like(path, n=900, fs=100.0):
             "imu_mag": mag,
             "opt_quat": q,
             "sampling_rate": np.array([[fs]]),
-            "movement": ((k >= 300) & (k < 600))[:, None],
+            "movement": ((k >= rest) & (k < rest + move))[:, None],
             "info": np.array(["Trial: 99_fixture\nslow roll and yaw\n"]),
         },
     )
@@ -676,17 +848,55 @@ def test_the_keys_run_on_broads_structure_and_say_what_is_missing(tmp_path):
     rec = datasets.read_broad_mat(_broad_like(tmp_path / "99_fixture.mat"))
     assert set(rec.segments) == {"rest", "movement", "rest_end"}
     keys = {lid: assess.key(lid, rec) for lid in assess.KEYS}
+    # as the lessons do (lessons.choose): 'movement' stands in, the reference's gap is filled, rates are derived
     q4 = keys["01"]["Q4"]
-    assert not q4.available and "'accelerating'" in q4.missing and "rest, movement, rest_end" in q4.missing
-    assert not keys["04"]["Q3"].available and "true body rate" in keys["04"]["Q3"].missing
+    assert q4.available and "'accelerating' segment; the key used 'movement'" in " ".join(q4.notes)
+    assert "no true linear acceleration" in " ".join(q4.notes)  # this file has no reference position
     assert keys["01"]["Q3"].available and "'movement' in its place" in " ".join(keys["01"]["Q3"].notes)
     assert keys["06"]["Q1"].available and any("longest stretch" in n for n in keys["06"]["Q1"].notes)
+    assert keys["06"]["Q1"].values["n"] == 300  # every sample of the movement: the 5-row gap is filled by slerp
     check = keys["08"]["Q3"].values
     np.testing.assert_allclose(check["gravity"], [0.0, 0.0, G], atol=0.02)  # ENU -> NWU: gravity up ...
     assert abs(check["heading_deg"]) < 1.0  # ... and the field's horizontal part north
     np.testing.assert_allclose(keys["02"]["Q1"].values["bias_dps"], np.degrees(0.01), atol=0.01)
+    q4 = keys["02"]["Q4"]  # the lesson's stand-in for the bias stretch: the rest, where the yaw stays put
+    assert q4.available and any("rest segment" in n for n in q4.notes)
+    np.testing.assert_allclose(q4.values["bias_end_dps"], np.degrees(0.01), atol=0.01)
+    assert "3.0 s" in keys["04"]["Q1"].missing  # lesson 04 needs a longer rest than this file's 3 s
+    k7 = keys["07"]
+    assert [a.available for a in k7.values()] == [True, True, False, True, True, True]
+    assert "ellipsoid fit" in k7["Q3"].missing  # a slow roll and yaw do not cover the sphere: the lesson stops
+    assert any("calibration failed" in n for n in k7["Q4"].notes) and "heading_5_deg" not in k7["Q4"].values
+    assert k7["Q2"].values["leak_deg"] is None and "n/a" in k7["Q2"].lines[2]
+    assert k7["Q4"].values["best_tau_rest_s"] in assess.TAUS_07  # roll and pitch need no magnetometer
     for lid, key in keys.items():
         assert "Q1" in assess.format_key(lid, key, rec)
+    longer = _broad_like(tmp_path / "98_fixture.mat", n=1500, rest=600, move=500, gyr_noise=0.002)
+    longer = assess.key_04(datasets.read_broad_mat(longer))
+    q3 = longer["Q3"]  # the true rate derived from the reference: the best cut-off against the truth
+    assert q3.available and any("derived from the reference attitude" in n for n in q3.notes)
+    assert 10 <= q3.values["best_wn"] <= 200 and q3.values["rms_raw"] > 0
+
+
+def test_the_key_of_lesson_07_on_a_recording_without_a_truth():
+    course = imu_lab.course_recording()
+    phone = dataclasses.replace(course, ref_quat=None, extras={}, name="no truth", check_units=False)
+    key = assess.key_07(phone)
+    assert [q for q, a in key.items() if a.available] == ["Q1", "Q2", "Q5"]
+    for q in ("Q3", "Q4", "Q6"):
+        assert "ground-truth" in key[q].missing
+    full = assess.key_07(course)
+    for name in ("crossover_rad_s", "lp_db", "hp_phase_deg"):
+        np.testing.assert_array_equal(key["Q1"].values[name], full["Q1"].values[name])
+    assert key["Q2"].values["leak_deg"] is None and "the acceleration leak is left out" in " ".join(key["Q2"].notes)
+    np.testing.assert_array_equal(key["Q2"].values["bias_error_deg"], full["Q2"].values["bias_error_deg"])
+    np.testing.assert_allclose(key["Q5"].values["rest_bias_dps"], full["Q5"].values["rest_bias_dps"])
+    np.testing.assert_allclose(key["Q5"].values["learned_bias_dps"], full["Q5"].values["learned_bias_dps"])
+    assert "study_2_kept_deg" not in key["Q5"].values and "left out" in " ".join(key["Q5"].notes)
+    # the key's numbers are theory where theory has them: the crossover, -3 dB there, b tau
+    assert full["Q1"].values["crossover_rad_s"] == 1 / imu_lab.fusion.TAU
+    np.testing.assert_allclose(full["Q1"].values["lp_db"][1], -10 * np.log10(2), atol=1e-9)
+    np.testing.assert_allclose(full["Q2"].values["bias_error_deg"], 0.3 * np.array([0.5, 1, 2, 5, 10]))
 
 
 def test_the_key_command(capsys, tmp_path):
@@ -698,8 +908,8 @@ def test_the_key_command(capsys, tmp_path):
     path = imu_lab.course_recording().between(0.0, 40.0).save(tmp_path / "short.npz")
     assert classroom.main(["key", "01", "--recording", str(path), "--segment", "accelerating=20:30"]) == 0
     assert "NOT AVAILABLE" not in capsys.readouterr().out
-    assert classroom.main(["key", "07"]) == 2
-    assert "no answer key for lesson '07'" in capsys.readouterr().err
+    assert classroom.main(["key", "09"]) == 2
+    assert "no answer key for lesson '09'" in capsys.readouterr().err
     assert classroom.main(["key", "01", "--segment", "tilts=5"]) == 2
     with pytest.raises(IMULabError, match="no answer key"):
         assess.lesson_id("99")
