@@ -606,7 +606,7 @@ def key_04(rec: Recording) -> dict[str, Answer]:
         lines = [f"RMS error against the truth while moving: raw difference {s80['rms_raw']:.3f} rad/s^2, s H(s) "
                  f"with wn 80 {s80['rms_filtered']:.3f} rad/s^2",
                  f"best wn on 10, 15, ..., 200 rad/s: {grid['wn'][k]:.0f} rad/s, RMS error {grid['rms'][k]:.3f} "
-                 f"rad/s^2, {improvement:.1f} times smaller than the raw difference's"]
+                 f"rad/s^2; the raw difference's error is {improvement:.1f} times that"]
         return lines, {"rms_raw": s80["rms_raw"], "rms_filtered_80": s80["rms_filtered"],
                        "best_wn": float(grid["wn"][k]), "best_rms": float(grid["rms"][k]), "improvement": improvement}
 

@@ -519,7 +519,7 @@ AGREE = [
     ),
     (
         "04_angular_acceleration",
-        r"best wn (\S+) rad/s: RMS error (\S+) rad/s\^2, (\S+) times",
+        r"best wn (\S+) rad/s: RMS error (\S+) rad/s\^2; the raw difference's \S+ rad/s\^2 is (\S+) times that",
         "04",
         "Q3",
         lambda v: (_f(v["best_wn"], ".0f"), _f(v["best_rms"], ".3f"), _f(v["improvement"], ".1f")),
