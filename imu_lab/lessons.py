@@ -321,11 +321,11 @@ def field_strength(rec: Recording, m=None) -> float:
 def true_distortion(rec: Recording, m, F: float) -> tuple[np.ndarray, np.ndarray]:
     """The true hard iron h (uT) and soft-iron correction S of the magnetometer.
 
-    The simulator's (``ICM20948.mag``; ``S = D^-1``) for a simulated recording; otherwise the
+    The simulator's (``S = D^-1`` from its distortion ``ICM20948.mag.D``) for a simulated recording; otherwise the
     ellipsoid fit of the readings ``m`` stands in (printed), so the fit's own errors read 0.
     """
     if rec.simulated:
-        return ICM20948.mag.h, np.linalg.inv(ICM20948.mag.S)
+        return ICM20948.mag.h, np.linalg.inv(ICM20948.mag.D)
     fit = calibrate_ellipsoid(m, field_uT=F, check="off")
     print("true distortion: not known for this recording; the ellipsoid fit of the whole sweep stands in "
           "(its own errors read 0)")
@@ -339,7 +339,7 @@ def simulator_calibration(rec: Recording, cal: Calibration) -> Calibration:
         return cal
     print("the simulated session below uses the course's simulated board, not this recording's: "
           "it is calibrated with the simulator's own distortion")
-    return Calibration(h=ICM20948.mag.h, S=np.linalg.inv(ICM20948.mag.S), method="the simulator's distortion")
+    return Calibration(h=ICM20948.mag.h, S=np.linalg.inv(ICM20948.mag.D), method="the simulator's distortion")
 
 
 def tilt_at(rec: Recording, idx=None) -> tuple[np.ndarray, np.ndarray]:

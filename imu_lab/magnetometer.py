@@ -93,6 +93,9 @@ COVERAGE_LIMITS = {
     "ellipsoid": {"warn": 0.40, "raise": 0.10, "thickness": 0.10},
 }
 
+#: uT: readings that spread less than this along every direction come from a sensor that was not turned.
+MIN_SPREAD_UT = 5.0
+
 _POLES = {"+x": (1, 0, 0), "-x": (-1, 0, 0), "+y": (0, 1, 0), "-y": (0, -1, 0), "+z": (0, 0, 1), "-z": (0, 0, -1)}
 
 
@@ -136,7 +139,10 @@ class Coverage:
     the faces with fewer than half their bins hit; ``center`` (uT): the point the
     directions are seen from; ``thickness``: the smallest over the largest standard
     deviation of the readings along their principal axes (about 1 for a full sphere,
-    0.5 for a hemisphere, near 0 for readings on one plane).
+    0.5 for a hemisphere, near 0 for readings on one plane); ``spread_uT``: the largest of
+    those standard deviations (a sweep of the Earth's field, 25 to 65 uT, spreads over tens of
+    uT; a sensor that was not turned, over its noise). Below :data:`MIN_SPREAD_UT` the
+    directions mean nothing: they are the noise seen from its own centre.
     """
 
     fraction: float
@@ -147,9 +153,13 @@ class Coverage:
     missing: tuple
     center: np.ndarray
     thickness: float
+    spread_uT: float
 
     def summary(self) -> str:
         """One line: the fraction covered and the regions missed."""
+        if self.spread_uT < MIN_SPREAD_UT:
+            return (f"the readings hardly change (spread {self.spread_uT:.2g} uT): the sensor was not turned, "
+                    "so they cover no directions")
         miss = ", ".join(self.missing) if self.missing else "none"
         return (f"{100 * self.fraction:.0f}% of {self.n_bins} direction bins ({self.bin_deg:g} deg) covered; "
                 f"regions missing: {miss}")
@@ -475,7 +485,8 @@ def coverage(m, center=None, bin_deg: float = 20.0) -> Coverage:
     missing = tuple(nm for nm in names if regions[nm] < 0.5)
     sv = np.linalg.svd(a - a.mean(axis=0), compute_uv=False)
     return Coverage(fraction=float(hit.mean()), n_bins=int(hit.size), bin_deg=float(bin_deg), regions=regions,
-                    pole_gap_deg=gaps, missing=missing, center=c, thickness=float(sv[-1] / sv[0]) if sv[0] else 0.0)
+                    pole_gap_deg=gaps, missing=missing, center=c, thickness=float(sv[-1] / sv[0]) if sv[0] else 0.0,
+                    spread_uT=float(sv[0] / np.sqrt(a.shape[0])))
 
 
 def coverage_problem(cov: Coverage, method: str) -> str:
@@ -487,6 +498,11 @@ def coverage_problem(cov: Coverage, method: str) -> str:
     if method not in COVERAGE_LIMITS:
         raise IMULabError(f"method must be one of {sorted(COVERAGE_LIMITS)}; got {method!r}")
     lim = COVERAGE_LIMITS[method]
+    label = {"minmax": "min/max", "ellipsoid": "ellipsoid fit"}[method]
+    if cov.spread_uT < MIN_SPREAD_UT:
+        return (f"magnetometer calibration ({label}): the readings hardly change (they spread over "
+                f"{cov.spread_uT:.2g} uT, where a sweep of the Earth's field spreads over tens of uT): the sensor was "
+                "not turned. Is this the rest segment? Calibrate on the figure-8 sweep (turn the sensor every way)")
     problems = []
     if cov.fraction < lim["warn"]:
         problems.append(f"below the {100 * lim['warn']:.0f}% this method needs")
@@ -499,7 +515,6 @@ def coverage_problem(cov: Coverage, method: str) -> str:
             problems.append("min/max needs readings near all six axis directions; they miss " + ", ".join(far))
     if not problems:
         return ""
-    label = {"minmax": "min/max", "ellipsoid": "ellipsoid fit"}[method]
     return (f"magnetometer calibration ({label}): the readings cover {100 * cov.fraction:.0f}% of the sphere of "
             f"directions ({cov.bin_deg:g}-deg bins), " + "; ".join(problems)
             + f"; regions missing: {', '.join(cov.missing) or 'none'}. Record a figure-8 sweep while turning "
@@ -524,7 +539,8 @@ def check_coverage(m, method: str, center=None, action: str = "warn", bin_deg: f
     if not msg:
         return cov
     lim = COVERAGE_LIMITS[method]
-    if action == "raise" or cov.fraction < lim["raise"] or cov.thickness < lim.get("thickness", 0.0):
+    hopeless = cov.fraction < lim["raise"] or cov.thickness < lim.get("thickness", 0.0) or cov.spread_uT < MIN_SPREAD_UT
+    if action == "raise" or hopeless:
         raise IMULabError(msg)
     warnings.warn(msg, CoverageWarning, stacklevel=3)
     return cov

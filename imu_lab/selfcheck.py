@@ -43,6 +43,12 @@ def check(name: str, answer, expected, tol: float, unit: str = "", hint: str = "
     verdict(name, answer, expected, tol, unit, hint)
 
 
+def _values(shape) -> str:
+    """'one number' or 'N values (shape S)', for messages."""
+    n = int(np.prod(shape)) if shape else 1
+    return "one number" if shape == () else f"{n} value{'s' if n != 1 else ''} (shape {tuple(shape)})"
+
+
 def check_function(name: str, func, reference, inputs, tol: float, hint: str = "") -> None:
     """Run the student's function against the reference on each input; print the verdict.
 
@@ -64,14 +70,25 @@ def verdict(name: str, answer, expected, tol: float, unit: str = "", hint: str =
     try:
         a = np.asarray(answer, dtype=float)
         e = np.asarray(expected, dtype=float)
-        a_b, e_b = np.broadcast_arrays(a, e)
     except (TypeError, ValueError):
-        return _say(name, FAIL, f"expected a number or an array of shape {np.shape(expected)}; got {answer!r}")
+        return _say(name, FAIL, f"expected {_values(np.shape(expected))}; got {answer!r}")
+    if a.shape != e.shape:
+        if a.size != e.size:
+            return _say(name, FAIL, f"expected {_values(e.shape)}; your answer has {_values(a.shape)}"
+                        + (f"; hint: {hint}" if hint else ""))
+        a = a.reshape(e.shape)  # a row for a column, a list for an array: the same numbers
+    a_b, e_b = a, e
     if not np.all(np.isfinite(a_b)):
         return _say(name, FAIL, "your answer contains NaN or inf" + (f"; hint: {hint}" if hint else ""))
     diff = a_b - e_b
     if np.all(np.abs(diff) <= tol):
         return _say(name, PASS, f"within {tol:g} {unit}".rstrip())
+    for factor, what in ((100.0, "a percentage where a fraction is expected: divide by 100"),
+                         (0.01, "a fraction where a percentage is expected: multiply by 100"),
+                         (180 / np.pi, "in degrees where radians are expected: use np.radians"),
+                         (np.pi / 180, "in radians where degrees are expected: use np.degrees")):
+        if np.any(e_b != 0) and np.all(np.abs(a_b - factor * e_b) <= abs(factor) * tol):
+            return _say(name, FAIL, f"your answer looks {what}")
     worst = diff.flat[int(np.argmax(np.abs(diff)))]
     direction = "too large" if worst > 0 else "too small"
     where = "" if a_b.ndim == 0 else f" (at {int(np.sum(np.abs(diff) > tol))} of {diff.size} entries)"

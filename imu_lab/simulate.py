@@ -44,9 +44,10 @@ full-scale range and ``sat`` clips to the 16-bit codes (:func:`digitize`).
 
 Magnetometer (:func:`magnetometer`), in the SENSOR frame::
 
-    m_raw = sat( quant( S @ (R^T m_world) + h + n ) )
+    m_raw = sat( quant( D @ (R^T m_world) + h + n ) )
 
-sampled at its own rate (100 Hz) and held between its samples on the IMU timeline.
+with D the soft-iron distortion (lesson 05's D; its calibration is S = D^-1), sampled at its own
+rate (100 Hz) and held between its samples on the IMU timeline.
 
 Motion and truth
 ----------------
@@ -210,8 +211,8 @@ class MagSpec:
     - ``hard_iron`` h (uT, sensor frame): an additive offset from the board, a few tens of uT.
       Assumed; the datasheet allows the chip's own zero-field offset to reach +/-2000 LSB
       (+/-300 uT) before calibration.
-    - ``soft_iron`` S: a symmetric 3x3 matrix near identity (assumed), the multiplicative
-      distortion. ``S = I`` and ``h = 0`` give an ideal magnetometer.
+    - ``soft_iron`` D: a symmetric 3x3 matrix near identity (assumed), the multiplicative
+      distortion (its calibration is S = D^-1). ``D = I`` and ``h = 0`` give an ideal magnetometer.
     """
 
     lsb: float = 0.15
@@ -233,8 +234,8 @@ class MagSpec:
             raise IMULabError("magnetometer rate and lsb must be positive and noise_std non-negative")
 
     @property
-    def S(self) -> np.ndarray:
-        """The soft-iron matrix as an array."""
+    def D(self) -> np.ndarray:
+        """The soft-iron distortion D as an array (the calibration that undoes it is S = D^-1)."""
         return np.asarray(self.soft_iron, dtype=float)
 
     @property
@@ -361,15 +362,15 @@ def magnetometer(true_mag: np.ndarray, spec: MagSpec, fs: float, rng: np.random.
 
     At each of its own samples::
 
-        m_raw = sat(quant(S @ m_B + h + n)),   n ~ N(0, noise_std^2) per axis
+        m_raw = sat(quant(D @ m_B + h + n)),   n ~ N(0, noise_std^2) per axis
 
-    with S the soft-iron matrix and h the hard-iron offset, both in the SENSOR frame;
+    with D the soft-iron distortion and h the hard-iron offset, both in the SENSOR frame;
     between samples the last reading is held.
     """
     true_mag = np.asarray(true_mag, dtype=float)
     src = hold_indices(true_mag.shape[0], fs, spec.rate)
     reads, back = np.unique(src, return_inverse=True)
-    m = true_mag[reads] @ spec.S.T + spec.h
+    m = true_mag[reads] @ spec.D.T + spec.h
     m = m + rng.standard_normal(m.shape) * spec.noise_std
     m = digitize(m, spec.lsb, -spec.code_limit, spec.code_limit)
     return m[back.ravel()]

@@ -265,7 +265,7 @@ def test_peak_speed_and_the_simulator_calibration(course, phone_file, capsys):
     real = imu_lab.Recording(t=course.t, acc=course.acc, gyr=course.gyr, mag=course.mag, name="real")
     exact = lessons.simulator_calibration(real, cal)
     np.testing.assert_allclose(exact.h, ICM20948.mag.h)
-    np.testing.assert_allclose(exact.S @ ICM20948.mag.S, np.eye(3), atol=1e-12)
+    np.testing.assert_allclose(exact.S @ ICM20948.mag.D, np.eye(3), atol=1e-12)
 
 
 def test_choose_refuses_what_is_not_a_recording():

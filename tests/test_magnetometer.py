@@ -12,7 +12,7 @@ from imu_lab.simulate import BERLIN, ICM20948, hold_indices, sphere_coverage
 
 SPEC = ICM20948.mag  # the distortion the course recording was made with (simulate_course defaults)
 F = BERLIN.total_uT
-S_TRUE = np.linalg.inv(SPEC.S)  # the correction that undoes it: m_cal = S (m_raw - h)
+S_TRUE = np.linalg.inv(SPEC.D)  # the correction that undoes it: m_cal = S (m_raw - h)
 
 
 def fibonacci_sphere(n, radius=1.0):
@@ -65,7 +65,7 @@ def test_recording_holds_each_reading_twice_and_distinct_samples_drop_the_copies
 
 def test_recording_is_the_simulators_distortion_of_the_true_field(sweep):
     f8, idx, m = sweep
-    resid = m - (f8.extras["true_mag"][idx] @ SPEC.S.T + SPEC.h)
+    resid = m - (f8.extras["true_mag"][idx] @ SPEC.D.T + SPEC.h)
     # what is left is the sensor noise (0.4 uT) and the 0.15 uT quantisation
     assert 0.35 < resid.std() < 0.45
     assert abs(resid.mean()) < 0.05
@@ -133,7 +133,7 @@ def test_minmax_recovers_the_offset_with_good_coverage(sweep):
     assert mg.offset_error(cal.h, SPEC.h, F) < 0.05
     # on readings that reach all six axis directions it does better still
     rng = np.random.default_rng(5)
-    full = mg.distort(fibonacci_sphere(4000, F), SPEC.h, SPEC.S) + rng.normal(0, SPEC.noise_std, (4000, 3))
+    full = mg.distort(fibonacci_sphere(4000, F), SPEC.h, SPEC.D) + rng.normal(0, SPEC.noise_std, (4000, 3))
     assert mg.offset_error(mg.calibrate_minmax(full).h, SPEC.h, F) < 0.02
 
 
@@ -213,7 +213,7 @@ def test_coverage_check_warns_raises_or_stays_quiet(hemisphere):
         mg.check_coverage(hemisphere, "minmax", action="off")
     with pytest.raises(IMULabError, match="min/max"):
         mg.check_coverage(hemisphere, "minmax", action="raise")
-    assert mg.coverage_problem(mg.coverage(fibonacci_sphere(5000)), "minmax") == ""
+    assert mg.coverage_problem(mg.coverage(fibonacci_sphere(5000, F)), "minmax") == ""
 
 
 def test_a_level_turn_is_too_little_for_either_method(rec):
@@ -263,3 +263,15 @@ def test_distortion_demo_defaults():
     assert d["spread_minmax"] < 1e-3 < d["spread_raw"]
     sheared = mg.distortion_demo(shear_xy=0.2)
     assert sheared["spread_minmax"] > 0.05  # per-axis scaling cannot undo a shear
+
+
+def test_a_sensor_that_was_not_turned_is_refused_not_counted_as_covered(rec):
+    # at rest the readings are the noise around one point; seen from their own centre they point every way
+    _, _, still = mg.distinct_samples(rec.segment("rest"))
+    cov = mg.coverage(still)
+    assert cov.spread_uT < 1.0 and cov.fraction > 0.9  # the binning alone would call it covered
+    assert "hardly change" in cov.summary() and "%" not in cov.summary()
+    for calibrate in (mg.calibrate_minmax, mg.calibrate_ellipsoid):
+        with pytest.raises(IMULabError, match=r"hardly change .*not turned. Is this the rest segment"):
+            calibrate(still, field_uT=F)
+    assert mg.coverage(fibonacci_sphere(2000, 25.0)).spread_uT > 5.0  # the weakest Earth field, swept

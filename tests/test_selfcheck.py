@@ -74,3 +74,23 @@ def test_function_feedback_names_the_mistake(capsys):
 def test_text_answer_is_refused(capsys):
     assert check("a", "9.81", 9.81, tol=0.1) == "not yet"
     assert "text" in capsys.readouterr().out
+
+
+def test_wrong_shapes_units_and_scales_are_named(capsys):
+    assert check("wn", [10.0, 20.0, 30.0], 95.0, tol=10.0) == "not yet"
+    assert check("h", 2.0, [1.0, 2.0, 3.0], tol=0.01) == "not yet"
+    assert check("h", [[1.0], [2.0], [3.0]], [1.0, 2.0, 3.0], tol=0.01) == "correct"  # a column is the same numbers
+    assert check("spread", 1.66, 0.0166, tol=1e-4) == "not yet"
+    assert check("spread %", 0.0166, 1.66, tol=0.01) == "not yet"
+    assert check("angle", 30.0, np.radians(30.0), tol=1e-3) == "not yet"
+    assert check("angle deg", np.radians(30.0), 30.0, tol=0.1) == "not yet"
+    assert check("far off", 7.0, 3.0, tol=0.1) == "not yet"
+    out = capsys.readouterr().out.splitlines()
+    assert "expected one number; your answer has 3 values (shape (3,))" in out[0]
+    assert "expected 3 values (shape (3,)); your answer has one number" in out[1]
+    assert "correct" in out[2]
+    assert "a percentage where a fraction is expected" in out[3]
+    assert "a fraction where a percentage is expected" in out[4]
+    assert "in degrees where radians are expected" in out[5]
+    assert "in radians where degrees are expected" in out[6]
+    assert "too large" in out[7] and "looks" not in out[7]

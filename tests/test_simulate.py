@@ -189,7 +189,7 @@ def test_true_field_has_the_configured_magnitude(course):
 def test_hard_iron_offset_sits_in_the_sensor_frame(course):
     spec = sim.MagSpec()
     rest = course.segment("rest")
-    offset = (rest.mag - rest.extras["true_mag"] @ spec.S.T).mean(axis=0)
+    offset = (rest.mag - rest.extras["true_mag"] @ spec.D.T).mean(axis=0)
     np.testing.assert_allclose(offset, spec.h, atol=0.2)
     fig = course.segment("figure8").mag
     np.testing.assert_allclose((fig.max(axis=0) + fig.min(axis=0)) / 2, spec.h, atol=4.0)
