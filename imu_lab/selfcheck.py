@@ -49,12 +49,13 @@ def _values(shape) -> str:
     return "one number" if shape == () else f"{n} value{'s' if n != 1 else ''} (shape {tuple(shape)})"
 
 
-def check_function(name: str, func, reference, inputs, tol: float, hint: str = "") -> None:
+def check_function(name: str, func, reference, inputs, tol: float, hint: str = "", unit: str = "",
+                   angle: bool = False) -> None:
     """Run the student's function against the reference on each input; print the verdict.
 
     See :func:`function_verdict`.
     """
-    function_verdict(name, func, reference, inputs, tol, hint)
+    function_verdict(name, func, reference, inputs, tol, hint, unit, angle)
 
 
 def verdict(name: str, answer, expected, tol: float, unit: str = "", hint: str = "") -> str:
@@ -103,8 +104,14 @@ def function_verdict(
     inputs: Iterable,
     tol: float,
     hint: str = "",
+    unit: str = "",
+    angle: bool = False,
 ) -> str:
     """Call the student's ``func`` and the ``reference`` on each input; compare the results.
+
+    ``unit`` is named in the messages; ``angle=True`` (results in radians) also recognises
+    an answer that is the right angle plus or minus full turns (not wrapped into (-pi, pi])
+    or off by exactly half a turn.
 
     A ``func`` that is ``...``/``None`` or still returns ``...`` (the stub's
     ``return ...``) gives "not done yet"; one that returns ``None`` is reminded of
@@ -127,18 +134,31 @@ def function_verdict(
             return _say(name, FAIL, "your function returns None: did you forget the return statement?")
         want = reference(*args)
         try:
-            g, w = np.broadcast_arrays(np.asarray(got, dtype=float), np.asarray(want, dtype=float))
+            g, w = np.asarray(got, dtype=float), np.asarray(want, dtype=float)
         except (TypeError, ValueError):
-            return _say(name, FAIL, f"test {k + 1}: expected a result shaped like {np.shape(want)}; got {got!r}")
+            return _say(name, FAIL, f"test {k + 1}: expected {_values(np.shape(want))}; got {got!r}")
+        if g.shape != w.shape:
+            if g.size != w.size:
+                return _say(name, FAIL, f"test {k + 1}: your function returns {_values(g.shape)}; "
+                            f"expected {_values(w.shape)}" + (f"; hint: {hint}" if hint else ""))
+            g = g.reshape(w.shape)
         diff = g - w
         if np.all(np.abs(diff) <= tol):
             continue
-        return _say(name, FAIL, f"test {k + 1} of {len(inputs)}: {_describe(g, w, diff)}"
+        if angle:
+            turns = np.round(diff / (2 * np.pi))
+            if np.all(np.abs(diff - 2 * np.pi * turns) <= tol):
+                return _say(name, FAIL, f"test {k + 1} of {len(inputs)}: the right angle plus or minus a full turn: "
+                            "give it in (-pi, pi], for example with imu_lab.wrap_angle")
+            if np.all(np.abs(np.abs(diff - 2 * np.pi * turns) - np.pi) <= tol):
+                return _say(name, FAIL, f"test {k + 1} of {len(inputs)}: off by exactly half a turn (180 deg): "
+                            "is the sign of an axis flipped?" + (f"; hint: {hint}" if hint else ""))
+        return _say(name, FAIL, f"test {k + 1} of {len(inputs)}: {_describe(g, w, diff, unit)}"
                     + (f"; hint: {hint}" if hint else ""))
     return _say(name, PASS, f"all {len(inputs)} tests agree to within {tol:g}")
 
 
-def _describe(got: np.ndarray, want: np.ndarray, diff: np.ndarray) -> str:
+def _describe(got: np.ndarray, want: np.ndarray, diff: np.ndarray, unit: str = "") -> str:
     """Say how a wrong result is off, without giving the right one away."""
     i = int(np.argmax(np.abs(diff)))
     part = "the result" if got.ndim == 0 else f"output {i + 1} of {got.size}"
@@ -149,4 +169,5 @@ def _describe(got: np.ndarray, want: np.ndarray, diff: np.ndarray) -> str:
         return f"{part} has the wrong sign"
     if got.size > 1 and np.allclose(np.sort(got.ravel()), np.sort(want.ravel())):
         return "the right numbers in the wrong order"
-    return f"{part} is {'too large' if diff.flat[i] > 0 else 'too small'} by {abs(float(diff.flat[i])):.3g}"
+    by = f"{abs(float(diff.flat[i])):.3g} {unit}".rstrip()
+    return f"{part} is {'too large' if diff.flat[i] > 0 else 'too small'} by {by}"

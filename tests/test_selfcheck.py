@@ -94,3 +94,20 @@ def test_wrong_shapes_units_and_scales_are_named(capsys):
     assert "in degrees where radians are expected" in out[5]
     assert "in radians where degrees are expected" in out[6]
     assert "too large" in out[7] and "looks" not in out[7]
+
+
+def test_function_checks_of_angles_name_a_missing_wrap_a_half_turn_and_a_wrong_shape(capsys):
+    def ref(x):
+        return np.arctan2(-x[1], x[0])
+
+    tests = [np.array([1.0, 1.0]), np.array([-1.0, -0.2])]
+    assert check_function("h", lambda x: ref(x) % (2 * np.pi), ref, tests, tol=1e-9, angle=True) == "not yet"
+    assert check_function("h", lambda x: np.arctan2(x[1], -x[0]), ref, tests, tol=1e-9, angle=True) == "not yet"
+    assert check_function("h", lambda x: np.array([x[0], x[1], 0.0]), ref, tests, tol=1e-9) == "not yet"
+    assert check_function("h", lambda x: ref(x) + 0.01, ref, tests, tol=1e-9, unit="rad") == "not yet"
+    assert check_function("h", ref, ref, tests, tol=1e-9, angle=True) == "correct"
+    out = capsys.readouterr().out.splitlines()
+    assert "plus or minus a full turn" in out[0] and "wrap_angle" in out[0]
+    assert "half a turn" in out[1]
+    assert "returns 3 values (shape (3,)); expected one number" in out[2]
+    assert "too large by 0.01 rad" in out[3]
