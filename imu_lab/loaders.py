@@ -66,9 +66,11 @@ slower, is held between its samples (sample-and-hold, like the course recording)
 own median rate is ``mag_rate``. A gap longer than ``max_gap`` in any sensor stops the load
 rather than being interpolated across.
 
-Segments: give ``segments={"rest": (0, 10), ...}`` (s, in the recording's time); without
-them the loaders look for an opening stationary part (smoothed |w| below 0.1 rad/s for at
-least 1 s, starting in the first 10 s) and call it ``"rest"``.
+Segments: give ``segments={"rest": (0, 10), ...}`` (s, in the recording's time); unless
+they name a ``"rest"``, the loaders look for an opening stationary part (smoothed |w| below
+0.1 rad/s for at least 1 s, starting in the first 10 s) and call it ``"rest"``. A segment
+may overrun the recording's ends by up to ``SEGMENT_SLACK_S`` (it is cut there); more is
+an error, since it usually means a time typed wrong.
 """
 
 from __future__ import annotations
@@ -489,12 +491,12 @@ def detect_rest(
     return None
 
 
+SEGMENT_SLACK_S = 1.0  # s: how far a segment given by hand may overrun the recording's ends
+
+
 def _segments(t, gyr, segments) -> dict[str, tuple[float, float]]:
-    if segments is None:
-        rest = detect_rest(t, gyr)
-        return {"rest": rest} if rest else {}
     out = {}
-    for k, span in dict(segments).items():
+    for k, span in dict(segments or {}).items():
         try:
             a, b = (float(v) for v in span)
         except (TypeError, ValueError):
@@ -503,7 +505,16 @@ def _segments(t, gyr, segments) -> dict[str, tuple[float, float]]:
             raise IMULabError(
                 f"segment {k!r} = ({a:g}, {b:g}) s is empty or outside the recording ({t[0]:.3f} to {t[-1]:.3f} s)"
             )
-        out[k] = (a, b)
+        if a < t[0] - SEGMENT_SLACK_S or b > t[-1] + SEGMENT_SLACK_S:
+            raise IMULabError(
+                f"segment {k!r} = ({a:g}, {b:g}) s runs past the recording, which lasts from {t[0]:.2f} to "
+                f"{t[-1]:.2f} s: check the times you wrote down (seconds from the start of the recording)"
+            )
+        out[k] = (max(a, float(t[0])), min(b, float(t[-1])))
+    if "rest" not in out:
+        rest = detect_rest(t, gyr)
+        if rest:
+            out = {"rest": rest, **out}
     return out
 
 
@@ -687,6 +698,17 @@ def _device(meta: dict[str, str]) -> dict[str, str]:
     return out
 
 
+def common_span(series: dict) -> tuple[float, float]:
+    """The span ``(t0, t1)`` (s) in which every sensor of ``series`` ({name: Series}) has samples.
+
+    ``t0 = max_i t_i,first`` and ``t1 = min_i t_i,last``: the latest first time stamp and the
+    earliest last one. :func:`load_phyphox` resamples over this span.
+    """
+    if not series:
+        raise IMULabError("no sensors given: pass the dict that read_phyphox returns")
+    return max(float(s.t[0]) for s in series.values()), min(float(s.t[-1]) for s in series.values())
+
+
 def load_phyphox(
     path,
     fs: float | None = None,
@@ -725,8 +747,7 @@ def load_phyphox(
     for k, s in used.items():
         s.t, _ = convert_units(s.t, "t", s.t_unit, check=check_units)
         conv[k], _ = convert_units(s.values, k, s.unit, check=check_units)
-    t0 = max(s.t[0] for s in used.values())
-    t1 = min(s.t[-1] for s in used.values())
+    t0, t1 = common_span(used)
     if t_span is not None:
         try:
             a, b = (float(v) for v in t_span)
@@ -759,10 +780,11 @@ def load_phyphox(
         acc=acc,
         gyr=gyr,
         mag=mag,
-        name=name or device.get("sourceName") or f"phyphox {path.stem}",
+        name=name or f"phyphox {path.stem}",
         provenance=(
             ("SIMULATED data written in phyphox's format; " if simulated else "")
-            + (f"written from: {device['sourceProvenance']}; " if "sourceProvenance" in device else "")
+            + (f"written from {device.get('sourceName', 'a recording')}: {device['sourceProvenance']}; "
+               if "sourceProvenance" in device else "")
             + f"phyphox export {path.name} from {phone}" + (f", phyphox {version}" if version else "")
             + f": {rate_text}; resampled to {fs:.1f} Hz over experiment time {t0:.3f} to {t1:.3f} s "
             "(t = 0 at its start), accelerometer and gyroscope linearly, magnetometer held. "
@@ -818,7 +840,7 @@ def write_phyphox_export(
     held. ``sep`` and ``decimal`` choose one of phyphox's variants. ``meta/device.csv`` names
     imu-lab as the source (and says "simulated" for a simulated recording), and
     ``meta/imu-lab-source.csv`` holds the recording's name and provenance (with a published
-    dataset's credit and licence), so that :func:`load_phyphox` keeps the label and the credit.
+    dataset's credit and licence), so that :func:`load_phyphox` keeps the simulated label and the credit.
     """
     path = Path(path)
     if (sep, decimal) not in {(",", "."), ("\t", "."), (";", "."), ("\t", ","), (";", ",")}:

@@ -438,6 +438,32 @@ def test_an_export_keeps_the_name_and_credit_of_its_source(tmp_path):
     credit = "BROAD trial 02 (Laidig et al. 2021), CC BY 4.0;\\n resampled"
     rec = Recording(t=t, acc=acc, gyr=gyr, name="BROAD 02", provenance=credit.replace("\\n", "\n"))
     back = loaders.load_phyphox(loaders.write_phyphox_export(rec, tmp_path / "e.zip"))
-    assert back.name == "BROAD 02"
-    assert "written from: BROAD trial 02 (Laidig et al. 2021), CC BY 4.0; resampled" in back.provenance
+    assert back.name == "phyphox e"  # named as the export it is
+    assert "written from BROAD 02: BROAD trial 02 (Laidig et al. 2021), CC BY 4.0; resampled" in back.provenance
     assert loaders.load_phyphox(tmp_path / "e.zip", name="mine").name == "mine"
+
+
+def test_segments_by_hand_keep_the_found_rest_and_may_not_overrun_the_recording(tmp_path):
+    t = np.arange(0, 30, 0.01)
+    gyr = np.zeros((t.size, 3))
+    gyr[t > 8.0, 2] = 1.0  # still for 8 s, then turning
+    acc = np.tile([0.0, 0.0, G], (t.size, 1))
+    path = loaders.write_phyphox_export(Recording(t=t, acc=acc, gyr=gyr, name="turns"), tmp_path / "e.zip")
+    rec = loaders.load_phyphox(path, segments={"turning": (9.0, 30.5)})  # half a second past the end: cut
+    assert set(rec.segments) == {"rest", "turning"}
+    assert rec.segments["rest"][1] == pytest.approx(7.9, abs=0.15)
+    assert rec.segments["turning"] == (9.0, pytest.approx(rec.t[-1]))
+    mine = loaders.load_phyphox(path, segments={"rest": (1.0, 5.0)})
+    assert mine.segments == {"rest": (1.0, 5.0)}  # a rest given by hand is kept as given
+    with pytest.raises(IMULabError, match=r"runs past the recording, which lasts from 0.00 to 29.9\d s"):
+        loaders.load_phyphox(path, segments={"rest": (0.0, 200.0)})
+
+
+def test_common_span_is_the_latest_start_to_the_earliest_end(tmp_path):
+    series = loaders.read_phyphox(write_folder(tmp_path, export_files()))
+    t0, t1 = loaders.common_span(series)
+    assert t0 == max(s.t[0] for s in series.values()) and t1 == min(s.t[-1] for s in series.values())
+    rec = loaders.load_phyphox(tmp_path)
+    assert t1 - t0 - rec.duration == pytest.approx(0.0, abs=1 / rec.fs)
+    with pytest.raises(IMULabError, match="no sensors"):
+        loaders.common_span({})
