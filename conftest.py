@@ -1,6 +1,11 @@
-"""Suite-wide guard: a run that executed no notebook or no unit test fails.
+"""Suite-wide rules: how the tests share the two workers, and a guard against empty runs.
 
-pytest counts every passed cell of every notebook (nbval) and every unit test; if
+Workers: under pytest-xdist's ``--dist loadgroup`` (pyproject.toml) every test file is
+one group and runs on one worker, as nbval needs (a notebook's cells share one kernel),
+except the browser tests, the longest file, which are split into two groups so that
+each worker takes half.
+
+Guard: pytest counts every passed cell of every notebook (nbval) and every unit test; if
 either count is zero, for example because the notebooks were not collected, the
 run is not a pass. Runs that select tests on purpose (``-k``, a file or node id
 on the command line) are exempt.
@@ -9,6 +14,16 @@ on the command line) are exempt.
 import pytest
 
 _passed = {"notebook": 0, "unit": 0}
+_SPLIT = "tests/test_browser.py"
+
+
+def pytest_collection_modifyitems(config, items):
+    split = 0
+    for item in items:
+        group = item.nodeid.split("::")[0]
+        if group == _SPLIT:
+            group, split = f"{group}-{split % 2}", split + 1
+        item.add_marker(pytest.mark.xdist_group(group))
 
 
 def _kind(nodeid: str) -> str:

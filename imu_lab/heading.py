@@ -51,13 +51,45 @@ Angles in rad; fields in uT.
 
 from __future__ import annotations
 
+import os
+import sys
+import warnings
+
 import numpy as np
 
 from .conventions import wrap_angle
 from .magnetometer import Calibration, apply_calibration, distinct_samples, hard_iron_minmax, soft_iron_course
 from .rotations import Rx, Ry, quat_to_euler
 from .tilt import tilt_exact
-from .validate import IMULabError, finite, numbers, per_reading, positive, vectors
+from .validate import IMULabError, UnitWarning, finite, numbers, per_reading, positive, vectors
+
+_HERE = os.path.dirname(os.path.abspath(__file__))
+
+
+def _outside_level() -> int:
+    # the stacklevel of the first caller outside the package, so that a warning names the user's line
+    frame, level = sys._getframe(1), 1
+    while frame is not None and os.path.dirname(os.path.abspath(frame.f_code.co_filename)) == _HERE:
+        frame, level = frame.f_back, level + 1
+    return level
+
+
+def _radians(x, name: str, limit: float = 2 * np.pi, what: str = "2 pi rad (a full turn)") -> None:
+    """Warn (:class:`UnitWarning`) when angles ``x`` look like degrees: some ``|x|`` above ``limit`` rad."""
+    a = np.abs(np.asarray(x, dtype=float))
+    a = a[np.isfinite(a)]
+    if a.size and a.max() > limit:
+        big = float(a.max())
+        warnings.warn(
+            f"{name} looks like degrees, not rad: |{name}| reaches {big:.4g}, more than {what}. "
+            f"Angles are in rad: pass np.radians({name}) (if these really are radians, ignore "
+            "imu_lab.validate.UnitWarning)",
+            UnitWarning, stacklevel=_outside_level(),
+        )
+
+
+def _dip(dip) -> None:
+    _radians(dip, "dip", np.pi / 2, "pi/2 rad (a field straight down)")
 
 
 def _tilt_matrix(phi, theta) -> np.ndarray:
@@ -73,8 +105,14 @@ def tilt_correct(m, phi, theta) -> np.ndarray:
     a, single = vectors(m, "mag")
     finite(a, "mag")
     phi, theta = per_reading(None if single else a.shape[0], phi=phi, theta=theta)
+    _radians(phi, "phi")
+    _radians(theta, "theta")
     # one reading keeps its shape (3,), so that it broadcasts against (N,) angles too
-    return np.einsum("...ij,...j->...i", _tilt_matrix(phi, theta), a[0] if single else a)
+    return _turn(a[0] if single else a, phi, theta)
+
+
+def _turn(a, phi, theta) -> np.ndarray:
+    return np.einsum("...ij,...j->...i", _tilt_matrix(phi, theta), a)
 
 
 def heading(m_H) -> np.ndarray | float:
@@ -117,15 +155,18 @@ def rms(err) -> float:
     return float(np.sqrt(np.mean(e**2)))
 
 
-def circular_mean(angles) -> float:
+def circular_mean(angles, name: str = "angles") -> float:
     """Mean direction of angles (rad), ``atan2(mean sin, mean cos)``, in (-pi, pi].
 
-    Refuses angles that cancel out (no mean direction, e.g. 0 and pi).
+    Refuses angles that cancel out (no mean direction, e.g. 0 and pi); warns
+    (:class:`~imu_lab.validate.UnitWarning`) when some exceed 2 pi, which looks like degrees.
+    ``name`` names the angles in messages.
     """
-    a = np.asarray(angles, float).ravel()
+    a = numbers(angles, name).ravel()
     if a.size == 0:
         raise IMULabError("circular_mean of no angles")
-    finite(a, "angles")
+    finite(a, name)
+    _radians(a, name)
     s, c = np.mean(np.sin(a)), np.mean(np.cos(a))
     if np.hypot(s, c) < 1e-9:
         raise IMULabError("the angles cancel out (their unit vectors sum to zero): there is no mean direction")
@@ -142,7 +183,7 @@ def initial_heading(t, psi, seconds: float = 2.0) -> float:
         raise IMULabError("no samples to take the initial heading from (t and psi are empty)")
     finite(t, "t")
     sel = t <= t[0] + positive(seconds, "seconds", "s")
-    return circular_mean(psi[sel])
+    return circular_mean(psi[sel], "psi")
 
 
 def relative_heading(t, psi, seconds: float = 2.0) -> np.ndarray:
@@ -182,6 +223,8 @@ def heading_course_order(m_raw, phi, theta, cal: Calibration) -> np.ndarray | fl
 # --------------------------------------------------------------------------------------
 def tilt_angle(phi, theta) -> np.ndarray:
     """Total tilt (rad): the angle between the body's z axis and the vertical, ``acos(cos phi cos theta)``."""
+    _radians(phi, "phi")
+    _radians(theta, "theta")
     return np.arccos(np.clip(np.cos(phi) * np.cos(theta), -1.0, 1.0))
 
 
@@ -240,6 +283,33 @@ def recording_heading(rec, cal: Calibration, tilt: str = "true", order: str = "s
             "theta": theta_t, "tilt": tilt_angle(phi_t, theta_t)}
 
 
+def recording_heading_estimate(rec, cal: Calibration, tilt: str = "accelerometer") -> dict:
+    """Heading from a recording's magnetometer at its distinct samples, without a ground truth.
+
+    For a recording without a reference (a phone's): ``cal`` a sensor-frame calibration;
+    ``tilt`` "accelerometer" (:func:`imu_lab.tilt.tilt_exact` at those samples), "none"
+    (read as level) or "true" (the reference's, which then must exist). Returns a dict of
+    arrays: ``t`` (s), ``psi`` (rad, in (-pi, pi]) and the roll and pitch used, ``phi``,
+    ``theta`` (rad). :func:`heading_plot` draws it (without a truth curve).
+    """
+    if cal.frame != "sensor":
+        raise IMULabError(f"recording_heading_estimate needs a sensor-frame calibration; this one is for the "
+                          f"{cal.frame} frame: use heading_course_order for the course's order")
+    idx, t, m = distinct_samples(rec)
+    if tilt == "accelerometer":
+        phi, theta = tilt_exact(rec.acc[idx])
+    elif tilt == "none":
+        phi, theta = np.zeros_like(t), np.zeros_like(t)
+    elif tilt == "true":
+        if rec.ref_quat is None:
+            raise IMULabError(f"recording {rec.name!r} has no ground truth (ref_quat) for the true tilt; "
+                              "use tilt='accelerometer'")
+        phi, theta, _ = quat_to_euler(rec.ref_quat[idx])
+    else:
+        raise IMULabError(f"tilt must be 'accelerometer', 'none' or 'true'; got {tilt!r}")
+    return {"t": t, "psi": heading_from_body(apply_calibration(m, cal), phi, theta), "phi": phi, "theta": theta}
+
+
 def relative_result(result: dict, seconds: float = 2.0, mean: str = "circular") -> dict:
     """A :func:`recording_heading` result made relative to the start: ``psi - psi_0`` and ``psi_true - psi_true_0``.
 
@@ -263,7 +333,11 @@ def relative_result(result: dict, seconds: float = 2.0, mean: str = "circular") 
 # Theory: what skipping tilt compensation, or a wrong tilt, does
 # --------------------------------------------------------------------------------------
 def field_world(dip, F: float = 1.0) -> np.ndarray:
-    """The world field (NWU) of intensity F and dip (rad, positive down): ``F [cos dip, 0, -sin dip]``."""
+    """The world field (NWU) of intensity F and dip (rad, positive down): ``F [cos dip, 0, -sin dip]``.
+
+    A dip beyond +/-pi/2 (90 deg) warns (:class:`~imu_lab.validate.UnitWarning`): it looks like degrees.
+    """
+    _dip(dip)
     return F * np.array([np.cos(dip), 0.0, -np.sin(dip)])
 
 
@@ -276,12 +350,19 @@ def heading_error_model(phi, theta, psi, dip, tilt_error=(0.0, 0.0)) -> dict:
     d_theta) rad (``"compensated"``, zero for exact tilt). Inputs broadcast.
     """
     phi, theta, psi = np.broadcast_arrays(*(np.asarray(x, float) for x in (phi, theta, psi)))
+    for name, x in (("phi", phi), ("theta", theta), ("psi", psi), ("tilt_error", tilt_error)):
+        _radians(x, name)
+    return _error_model(phi, theta, psi, field_world(dip), tilt_error)
+
+
+def _error_model(phi, theta, psi, m_world, tilt_error=(0.0, 0.0)) -> dict:
+    # heading_error_model for broadcast angles and a world field, without the checks of units
     shape = psi.shape
-    m_h = _rz_t(psi, field_world(dip)).reshape(-1, 3)
+    m_h = _rz_t(psi, m_world).reshape(-1, 3)
     phi, theta = phi.ravel(), theta.ravel()
     m_b = np.einsum("nji,nj->ni", _tilt_matrix(phi, theta), m_h)  # R_tilt^T m_H
     unc = heading(m_b)
-    comp = heading(tilt_correct(m_b, phi + tilt_error[0], theta + tilt_error[1]))
+    comp = heading(_turn(m_b, phi + tilt_error[0], theta + tilt_error[1]))
     return {"uncompensated": heading_error(unc, psi.ravel()).reshape(shape),
             "compensated": heading_error(comp, psi.ravel()).reshape(shape)}
 
@@ -306,11 +387,12 @@ def uncompensated_error_curve(tilts, dip, axis: str = "pitch", n_yaw: int = 360,
         raise IMULabError(f"axis must be 'roll' or 'pitch'; got {axis!r}")
     if stat not in ("max", "rms"):
         raise IMULabError(f"stat must be 'max' or 'rms'; got {stat!r}")
-    tilts = np.atleast_1d(np.asarray(tilts, float))
+    tilts = np.atleast_1d(numbers(tilts, "tilts"))
+    _radians(tilts, "tilts")  # and the dip in field_world
     psi = np.linspace(-np.pi, np.pi, n_yaw, endpoint=False)
     T, P = np.meshgrid(tilts, psi, indexing="ij")
     phi, theta = (T, np.zeros_like(T)) if axis == "roll" else (np.zeros_like(T), T)
-    err = heading_error_model(phi, theta, P, dip)["uncompensated"]
+    err = _error_model(phi, theta, P, field_world(dip))["uncompensated"]
     return np.max(np.abs(err), axis=1) if stat == "max" else np.sqrt(np.mean(err**2, axis=1))
 
 
@@ -350,13 +432,37 @@ def tilt_compensation_demo(roll_deg: float = 15.0, pitch_deg: float = 0.0, dip_d
             "worst_compensated": float(np.max(np.abs(e["compensated"])))}
 
 
+def uncompensated_error_where(roll_deg: float = 15.0, pitch_deg: float = 0.0, dip_deg: float = 68.0,
+                              n_yaw: int = 3600) -> dict:
+    """Where, over a full turn, the heading error without tilt compensation is largest and where it is zero.
+
+    The body of :func:`tilt_compensation_demo` (roll, pitch, dip in deg) on a grid of
+    ``n_yaw`` yaws. Returns ``worst`` (rad, the largest ``|error|``), ``psi_worst`` (rad,
+    the yaws where it is reached, to the grid's step), ``psi_zero`` (rad, the yaws where
+    the error changes sign, interpolated; a jump through +/-180 deg is not a zero) and
+    ``at_north`` (rad, the error at yaw 0).
+    """
+    psi = np.linspace(-np.pi, np.pi, int(n_yaw), endpoint=False)
+    e = heading_error_model(np.radians(roll_deg), np.radians(pitch_deg), psi, np.radians(dip_deg))["uncompensated"]
+    a = np.abs(e)
+    worst = float(a.max())
+    peak = (a >= np.roll(a, 1)) & (a > np.roll(a, -1)) & (a >= worst - 1e-4)
+    e_next = np.roll(e, -1)
+    cross = ((e == 0) | (e * e_next < 0)) & (np.abs(e - e_next) < np.pi / 2)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        frac = np.where(e == 0, 0.0, e / (e - e_next))
+    zeros = wrap_angle(psi[cross] + frac[cross] * (2 * np.pi / n_yaw))
+    return {"worst": worst, "psi_worst": wrap_angle(psi[peak]), "psi_zero": np.unique(np.round(zeros, 6)),
+            "at_north": float(e[np.argmin(np.abs(psi))])}
+
+
 def show_tilt_compensation(roll_deg: float = 15.0, pitch_deg: float = 0.0, dip_deg: float = 68.0,
                            tilt_error_deg: float = 0.0):
     """Draw :func:`tilt_compensation_demo`: heading error against the true yaw, with and without compensation."""
     import matplotlib.pyplot as plt
 
     d = tilt_compensation_demo(roll_deg, pitch_deg, dip_deg, tilt_error_deg)
-    fig, ax = plt.subplots(figsize=(8, 3.8))
+    fig, ax = plt.subplots(figsize=(8, 4.4))
     x = np.degrees(d["psi"])
     ax.plot(x, np.degrees(d["uncompensated"]), color="tab:red", lw=1.5,
             label=f"no tilt compensation (worst {np.degrees(d['worst_uncompensated']):.1f} deg)")
@@ -365,14 +471,18 @@ def show_tilt_compensation(roll_deg: float = 15.0, pitch_deg: float = 0.0, dip_d
                   f"{np.degrees(d['worst_compensated']):.1f} deg)")
     ax.axhline(0, color="k", lw=0.5)
     ax.set_xlim(-180, 180)
-    ax.set_ylim(-60, 60)
+    # the y axis follows the data (up to the 180 deg of a compass pointing backwards), so no curve is clipped
+    worst = np.degrees(max(d["worst_uncompensated"], d["worst_compensated"]))
+    lim = next(v for v in (2, 5, 10, 15, 30, 45, 60, 90, 135, 180) if v >= min(1.1 * worst, 180))
+    ax.set_ylim(-1.04 * lim, 1.04 * lim)
     ax.set_xticks((-180, -90, 0, 90, 180))
-    ax.set_yticks((-60, -30, 0, 30, 60))
+    ax.set_yticks(np.linspace(-lim, lim, 5))
     ax.set_xlabel("true yaw psi (deg)")
     ax.set_ylabel("heading error (deg)")
-    ax.legend(fontsize=8, loc="upper left")
+    # below the axes, where it covers no part of the curves
+    ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2, frameon=False)
     ax.set_title(f"roll {roll_deg:g} deg, pitch {pitch_deg:g} deg, dip {dip_deg:g} deg", fontsize=10)
-    fig.subplots_adjust(left=0.1, right=0.98, bottom=0.14, top=0.9)
+    fig.subplots_adjust(left=0.1, right=0.98, bottom=0.24, top=0.92)
     return fig
 
 
@@ -393,25 +503,38 @@ def tilt_compensation_explorer():
 # Figures on a recording
 # --------------------------------------------------------------------------------------
 def heading_plot(results: dict, title: str = ""):
-    """Headings (deg) of several :func:`recording_heading` results against the truth, and their errors."""
+    """Headings (deg) of several results over time, against the truth and with their errors if they have one.
+
+    ``results`` maps a label to a :func:`recording_heading` result (with ``psi_true`` and
+    ``error``: the truth is drawn on top of the estimates, dashed, and a lower panel shows the
+    errors) or to a :func:`recording_heading_estimate` one (no truth: the headings alone).
+    """
     import matplotlib.pyplot as plt
 
-    fig, (ax, axe) = plt.subplots(2, 1, figsize=(11, 5.5), sharex=True, height_ratios=(2, 1))
     first = next(iter(results.values()))
-    truth = np.degrees(first["psi_true"])
-    truth = np.where(np.r_[False, np.abs(np.diff(truth)) > 180], np.nan, truth)  # no line across the +/-180 cut
-    ax.plot(first["t"], truth, "k", lw=2, label="ground truth")
+    truth = "psi_true" in first
+    if truth:
+        fig, (ax, axe) = plt.subplots(2, 1, figsize=(11, 5.5), sharex=True, height_ratios=(2, 1))
+    else:
+        fig, ax = plt.subplots(figsize=(11, 3.8))
     for label, r in results.items():
         ax.plot(r["t"], np.degrees(r["psi"]), ".", ms=1.5, label=label)
-        axe.plot(r["t"], np.degrees(r["error"]), lw=0.7, label=f"{label}: RMS {np.degrees(rms(r['error'])):.2f} deg")
+        if truth:
+            axe.plot(r["t"], np.degrees(r["error"]), lw=0.7,
+                     label=f"{label}: RMS {np.degrees(rms(r['error'])):.2f} deg")
+    if truth:
+        ref = np.degrees(first["psi_true"])
+        ref = np.where(np.r_[False, np.abs(np.diff(ref)) > 180], np.nan, ref)  # no line across the +/-180 cut
+        ax.plot(first["t"], ref, color="k", lw=1.2, ls=(0, (5, 3)), zorder=5, label="ground truth")
     ax.set_ylabel("yaw psi (deg)")
     ax.set_yticks((-180, -90, 0, 90, 180))
     ax.legend(fontsize=8, loc="lower left", markerscale=6)
     ax.set_title(title, fontsize=10)
-    axe.axhline(0, color="k", lw=0.5)
-    axe.set_ylabel("error (deg)")
-    axe.set_xlabel("time (s)")
-    axe.legend(fontsize=8, loc="best")
+    if truth:
+        axe.axhline(0, color="k", lw=0.5)
+        axe.set_ylabel("error (deg)")
+        axe.legend(fontsize=8, loc="best")
+    (axe if truth else ax).set_xlabel("time (s)")
     fig.tight_layout()
     return fig
 
@@ -432,12 +555,15 @@ def tilt_error_plot(results: dict, dip: float, centres_deg=(0.0, 15.0, 30.0), ti
             label="theory, no compensation: worst over a turn")
     ax.plot(np.degrees(tilts), np.degrees(uncompensated_error_curve(tilts, dip, stat="rms")), "k-", lw=1,
             label="theory, no compensation: RMS over a turn")
-    for (label, r), col in zip(results.items(), ("tab:blue", "tab:red", "tab:green", "tab:orange"), strict=False):
-        tilt = np.degrees(r["tilt"])
+    # each result's markers smaller than the one before and drawn over it: equal errors (level) stay visible
+    for j, ((label, r), col) in enumerate(zip(results.items(), ("tab:blue", "tab:red", "tab:green", "tab:orange"),
+                                              strict=False)):
+        tilt, ms = np.degrees(r["tilt"]), max(10.0 - 3.5 * j, 3.0)
         for k, c in enumerate(centres_deg):
             e = np.abs(np.degrees(r["error"][np.abs(tilt - c) <= 1.0]))
-            ax.plot(c, np.sqrt(np.mean(e**2)), "o", color=col, ms=7, label=f"{label}: RMS" if k == 0 else None)
-            ax.plot(c, e.max(), "^", color=col, ms=7, label=f"{label}: worst" if k == 0 else None)
+            ax.plot(c, np.sqrt(np.mean(e**2)), "o", color=col, ms=ms, zorder=3 + j,
+                    label=f"{label}: RMS" if k == 0 else None)
+            ax.plot(c, e.max(), "^", color=col, ms=ms, zorder=3 + j, label=f"{label}: worst" if k == 0 else None)
     ax.set_yscale("log")
     ax.set_ylim(0.1, 400)
     ax.set_xlabel("true tilt (deg)")

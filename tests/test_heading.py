@@ -1,3 +1,9 @@
+import dataclasses
+import warnings
+
+import matplotlib
+
+matplotlib.use("Agg")
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
@@ -6,6 +12,7 @@ import imu_lab
 from imu_lab import IMULabError
 from imu_lab import heading as hd
 from imu_lab import magnetometer as mg
+from imu_lab.conventions import wrap_angle
 from imu_lab.rotations import euler_to_matrix, quat_to_euler
 from imu_lab.simulate import BERLIN
 
@@ -199,3 +206,153 @@ def test_bad_input():
                              mg.Calibration(h=np.zeros(3), S=np.eye(3), method="none"), tilt="gyro")
     with pytest.raises(IMULabError, match="one length"):
         hd.initial_heading(np.arange(5.0), np.zeros(4))
+
+
+# --- degrees passed for radians ------------------------------------------------------------------
+@pytest.mark.parametrize(("call", "name", "value"), [
+    (lambda: hd.heading_from_body(M_WORLD, 15, 0), "phi", "15"),
+    (lambda: hd.heading_from_body(M_WORLD, 0.1, -20.0), "theta", "20"),
+    (lambda: hd.field_world(68, 50), "dip", "68"),
+    (lambda: hd.circular_mean(np.array([170, -170])), "angles", "170"),
+    (lambda: hd.uncompensated_error_curve([2, 5], 68), "dip", "68"),
+    (lambda: hd.uncompensated_error_curve([20, 30], DIP), "tilts", "30"),
+    (lambda: hd.initial_heading(np.arange(3.0), np.array([178.0, 179.0, -179.0])), "psi", "179"),
+    (lambda: hd.tilt_angle(np.array([10.0, 20.0]), 0.0), "phi", "20"),
+    (lambda: hd.heading_error_model(0.1, 0.0, 90.0, DIP), "psi", "90"),
+])
+def test_degrees_for_radians_warn_naming_the_argument_and_the_fix(call, name, value):
+    with pytest.warns(imu_lab.UnitWarning) as caught:
+        call()
+    assert len(caught) == 1  # one warning per mistake, not one per function it passes through
+    msg = str(caught[0].message)
+    assert msg.startswith(f"{name} looks like degrees, not rad: |{name}| reaches {value}")
+    assert f"pass np.radians({name})" in msg
+    assert caught[0].filename == __file__  # it points at the caller's line, not inside the package
+
+
+def test_a_dip_past_90_degrees_warns_and_radians_stay_quiet():
+    with pytest.warns(imu_lab.UnitWarning, match=r"dip looks like degrees.*more than pi/2 rad"):
+        hd.field_world(2.0)  # 115 deg: no field dips past straight down
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        hd.field_world(D(-68), F)
+        hd.heading_from_body(body_field(D(40), D(-35), D(170)), D(40), D(-35))
+        hd.circular_mean(D(np.array([170.0, -170.0])))
+        hd.uncompensated_error_curve(D(np.array([2.0, 30.0])), DIP)
+        hd.tilt_compensation_demo(45.0, -45.0, -80.0, 5.0)  # its arguments are in deg by name
+        # unwrapped angles up to a full turn are radians too
+        assert hd.circular_mean([6.2, 6.28]) == pytest.approx(wrap_angle(6.24), abs=1e-3)
+
+
+# --- where the uncompensated error is largest and zero -------------------------------------------
+def test_where_the_uncompensated_error_is_largest_and_zero():
+    roll = hd.uncompensated_error_where(15.0, 0.0, 68.0)
+    # facing north, rolled by phi, the heading reads atan(sin phi tan dip) (uncompensated_error_curve's docstring)
+    assert roll["at_north"] == pytest.approx(np.arctan(np.sin(D(15)) * np.tan(DIP)), abs=1e-12)
+    assert np.degrees(roll["at_north"]) == pytest.approx(32.64, abs=0.01)
+    # facing west or east the roll turns the reading about the x axis, which reads 0: no error
+    np.testing.assert_allclose(np.degrees(roll["psi_zero"]), [-90.0, 90.0], atol=1e-3)
+    np.testing.assert_allclose(np.degrees(hd.heading_error_model(D(15), 0.0, D([-90.0, 90.0]), DIP)["uncompensated"]),
+                               0.0, atol=1e-9)
+    # the worst: the same as the curve's, not at heading 0, and where a fine optimiser finds it
+    assert roll["worst"] == pytest.approx(hd.uncompensated_error_curve(D(15), DIP, "roll", n_yaw=3600)[0])
+    assert roll["worst"] > roll["at_north"] + D(8)
+    from scipy.optimize import minimize_scalar
+
+    def neg(p):
+        return -abs(float(hd.heading_error_model(D(15), 0.0, p, DIP)["uncompensated"]))
+
+    for p in roll["psi_worst"]:
+        best = minimize_scalar(neg, bounds=(p - D(1), p + D(1)), method="bounded", options={"xatol": 1e-10})
+        assert abs(best.x - p) < D(0.1) and -best.fun == pytest.approx(roll["worst"], abs=1e-6)
+    np.testing.assert_allclose(np.degrees(roll["psi_worst"]), [-136.3, -43.7], atol=0.06)
+    # a pitch gives the roll's curve moved by 90 deg: zero facing north and south
+    pitch = hd.uncompensated_error_where(0.0, 15.0, 68.0)
+    np.testing.assert_allclose(np.degrees(pitch["psi_zero"]), [0.0, 180.0], atol=1e-3)
+    np.testing.assert_allclose(np.sort(pitch["psi_worst"]), np.sort(wrap_angle(roll["psi_worst"] - np.pi / 2)),
+                               atol=1e-9)
+    assert pitch["at_north"] == pytest.approx(0.0, abs=1e-12)
+    # past 90 deg - dip the compass points backwards: a jump through 180 deg is not a zero
+    flip = hd.uncompensated_error_where(30.0, 0.0, 68.0)
+    assert np.degrees(flip["worst"]) == pytest.approx(180.0, abs=0.1)
+    np.testing.assert_allclose(np.degrees(flip["psi_zero"]), [90.0], atol=1e-3)
+
+
+def test_the_southern_curve_is_the_northern_one_moved_by_half_a_turn():
+    # the southern field [F_h, 0, F_v] is minus the northern one turned by 180 deg about the vertical; minus a
+    # field turns every heading by 180 deg alike, so e_south(psi) = e_north(psi + 180 deg) at any tilt
+    psi = D(np.arange(-180.0, 180.0, 3.0))
+    for phi, theta in ((D(15), 0.0), (0.0, D(20)), (D(10), D(-12))):
+        south = hd.heading_error_model(phi, theta, psi, -DIP)["uncompensated"]
+        north = hd.heading_error_model(phi, theta, psi + np.pi, DIP)["uncompensated"]
+        np.testing.assert_allclose(hd.heading_error(south, north), 0.0, atol=1e-12)
+    # for a pure roll that is also the mirror image -e_north(-psi), and not the plain sign flip -e_north(psi)
+    south = hd.heading_error_model(D(15), 0.0, psi, -DIP)["uncompensated"]
+    np.testing.assert_allclose(south, -hd.heading_error_model(D(15), 0.0, -psi, DIP)["uncompensated"], atol=1e-12)
+    assert np.degrees(np.max(np.abs(south + hd.heading_error_model(D(15), 0.0, psi, DIP)["uncompensated"]))) > 20.0
+    # for a pitch the mirror image is not the southern curve
+    pitch_s = hd.heading_error_model(0.0, D(15), psi, -DIP)["uncompensated"]
+    pitch_mirror = -hd.heading_error_model(0.0, D(15), -psi, DIP)["uncompensated"]
+    assert np.degrees(np.max(np.abs(hd.heading_error(pitch_s, pitch_mirror)))) > 20.0
+
+
+# --- the heading without a ground truth, and the figures ------------------------------------------
+def test_heading_estimate_needs_no_ground_truth(turns, cal):
+    for tilt in ("true", "accelerometer", "none"):
+        est, res = hd.recording_heading_estimate(turns, cal, tilt=tilt), hd.recording_heading(turns, cal, tilt=tilt)
+        np.testing.assert_array_equal(est["t"], res["t"])
+        np.testing.assert_allclose(est["psi"], res["psi"], atol=1e-12)
+    blind = dataclasses.replace(turns, ref_quat=None, check_units=False)
+    est = hd.recording_heading_estimate(blind, cal)
+    assert np.degrees(hd.rms(hd.heading_error(est["psi"], hd.recording_heading(turns, cal)["psi_true"]))) < 2.5
+    with pytest.raises(IMULabError, match=r"no ground truth \(ref_quat\) for the true tilt; use tilt='accelerometer'"):
+        hd.recording_heading_estimate(blind, cal, tilt="true")
+    with pytest.raises(IMULabError, match="needs a sensor-frame calibration"):
+        hd.recording_heading_estimate(blind, hd.calibrate_course_order(*hd.samples_with_true_tilt(turns)))
+    with pytest.raises(IMULabError, match="tilt must be"):
+        hd.recording_heading_estimate(blind, cal, tilt="gyro")
+
+
+def test_heading_plot_with_and_without_truth(turns, cal):
+    import matplotlib.pyplot as plt
+
+    res = hd.recording_heading(turns, cal)
+    fig = hd.heading_plot({"a": res, "b": hd.recording_heading(turns, cal, tilt="none")})
+    ax = fig.axes[0]
+    truth = next(line for line in ax.lines if line.get_label() == "ground truth")
+    dots = [line for line in ax.lines if line.get_label() in ("a", "b")]
+    assert len(fig.axes) == 2 and all(truth.get_zorder() > d.get_zorder() for d in dots)  # truth drawn on top
+    assert truth.get_linestyle() != dots[0].get_linestyle()
+    plt.close(fig)
+    fig = hd.heading_plot({"estimate": hd.recording_heading_estimate(turns, cal)})
+    assert len(fig.axes) == 1 and [line.get_label() for line in fig.axes[0].lines] == ["estimate"]
+    assert fig.axes[0].get_xlabel() == "time (s)"
+    plt.close(fig)
+
+
+@pytest.mark.parametrize(("roll", "pitch", "dip"), [(15, 0, 68), (0, 15, 68), (25, 0, 68), (45, 45, 80), (5, 0, 0)])
+def test_explorer_axis_holds_the_curves_and_the_legend_covers_none(roll, pitch, dip):
+    import matplotlib.pyplot as plt
+
+    fig = hd.show_tilt_compensation(roll, pitch, dip, 2.0)
+    ax = fig.axes[0]
+    d = hd.tilt_compensation_demo(roll, pitch, dip, 2.0)
+    worst = np.degrees(max(d["worst_uncompensated"], d["worst_compensated"]))
+    lo, hi = ax.get_ylim()
+    assert -lo >= worst and hi >= worst and hi <= max(2.5 * worst, 2.1)  # nothing clipped, no wasted range
+    fig.canvas.draw()
+    leg, box = ax.get_legend().get_window_extent(), ax.get_window_extent()
+    assert leg.y1 <= box.y0  # the legend sits below the axes
+    plt.close(fig)
+
+
+def test_tilt_error_plot_keeps_equal_markers_visible(turns, cal):
+    import matplotlib.pyplot as plt
+
+    results = {"a": hd.recording_heading(turns, cal), "b": hd.recording_heading(turns, cal, tilt="none")}
+    fig = hd.tilt_error_plot(results, DIP)
+    marks = [line for line in fig.axes[0].lines if line.get_marker() == "o"]
+    first, second = marks[0], marks[len(marks) // 2]  # the first result's level marker, the second's
+    assert first.get_color() != second.get_color()
+    assert second.get_markersize() < first.get_markersize() and second.get_zorder() > first.get_zorder()
+    plt.close(fig)
