@@ -778,7 +778,10 @@ def key_06(rec: Recording) -> dict[str, Answer]:
 TAUS_07 = np.geomspace(0.1, 30.0, 14)
 TAUS_07_FINE = np.geomspace(1.0, 4.0, 13)
 #: The exercise's limits on the roll RMS error without the bias removed (deg), per group of segments.
-LIMITS_07 = {"accelerating": 1.0, "quiet": 1.2}
+LIMITS_07 = fusion.CROSSOVER_LIMITS_DEG
+#: How long each move of the course session's accelerating segment lasts (s, simulate.course_script):
+#: the acceleration leak v / (g tau) assumes a longer tau.
+MOVE_07_S = 1.0
 #: The gyro bias of the lesson's first-order table (deg/s: the y axis of the simulated session's gyro).
 BIAS_07_DPS = 0.3
 
@@ -860,14 +863,15 @@ def key_07(rec: Recording) -> dict[str, Answer]:
         bias = np.array([fusion.bias_error(BIAS_07_DPS, t) for t in taus])  # deg/s times s: deg
         left = _deg([fusion.noise_left(sigma, r.fs, t) for t in taus])
         walk = _deg([fusion.random_walk_cap(n_gyr, t) for t in taus])
-        leak = _deg([fusion.acceleration_leak(v, t) for t in taus]) if v is not None else None
+        leak = (_deg([fusion.acceleration_leak(v, t) if t >= MOVE_07_S else np.nan for t in taus])
+                if v is not None else None)  # n/a where tau is shorter than the move
         lines = [(f"peak speed of the moves v = {v:.2f} m/s; " if v is not None else "")
                  + f"accelerometer tilt noise {_deg(sigma):.2f} deg per sample",
                  f"tau (s) | bias {BIAS_07_DPS:g} deg/s: b tau | tilt noise left | random walk cap | "
                  "acceleration leak v/(g tau)"]
         for i, t in enumerate(taus):
             lines.append(f"{t:7.1f} | {bias[i]:14.2f} deg | {left[i]:11.3f} deg | {walk[i]:11.3f} deg | "
-                         + (f"{leak[i]:10.2f} deg" if leak is not None else "       n/a"))
+                         + (f"{leak[i]:10.2f} deg" if leak is not None and np.isfinite(leak[i]) else "       n/a"))
         values = {"tau_s": taus, "speed_m_s": v, "tilt_noise_deg": float(_deg(sigma)), "bias_error_deg": bias,
                   "noise_left_deg": left, "random_walk_deg": walk, "leak_deg": leak}
         if v is not None:
@@ -915,7 +919,13 @@ def key_07(rec: Recording) -> dict[str, Answer]:
                            f"accelerating_{key}_deg": _deg(cv["accelerating"][k]),
                            f"worst_{key}_curve_deg": _deg(worst)})
         rest, k = values["worst_rest_curve_deg"], int(np.argmin(np.abs(TAUS_07 - fusion.TAU)))
-        lines += [f"left of the best tau the acceleration leak dominates (it falls as 1/tau), right of it the gyro "
+        cv = curves(notes)["bias from the opening rest removed"]
+        tau_err = cv["tau"] * _deg(cv["accelerating"][:, 1])  # constant if the error fell as 1/tau
+        values["tau_times_pitch_error_deg_s"] = tau_err
+        lines += ["bias removed, accelerating pitch: tau times the RMS error (deg s) "
+                  + ", ".join(f"{tau_err[k]:.2f} at {cv['tau'][k]:.2f} s" for k in (0, 5, 7, 9)),
+                  f"left of the best tau the acceleration leak dominates (it falls as tau grows, though more slowly "
+                  f"than the 1/tau of first-order theory: tau times it grows), right of it the gyro "
                   f"bias (b tau): with the raw gyro they balance at {values['best_tau_raw_s']:.2f} s",
                   f"with the bias removed: worst error {rest[k]:.2f} deg at {TAUS_07[k]:.2f} s, {rest[-1]:.2f} deg at "
                   f"{TAUS_07[-1]:g} s; " + ("the curve flattens, but a bias the rest missed, or one that wanders, "
@@ -939,25 +949,27 @@ def key_07(rec: Recording) -> dict[str, Answer]:
                  f"tau {fusion.TAU:g} s (and b t without end in the gyro alone)"]
         values: dict[str, object] = {"rest_bias_dps": b}
         cal = calibration(notes, required=False)
-        learned = fusion.on_recording(r, cal, bias=None, tau_bias=4 * fusion.TAU)
+        after = r.between(r.segments[part.rest][1], r.t[-1])  # as if there had been no rest at the start
+        learned = fusion.on_recording(after, cal, bias=None, tau_bias=4 * fusion.TAU)
         values["learned_bias_dps"] = lb = _deg(learned.bias[-1])
-        lines.append(f"learned without a rest (tau_bias = 4 tau = {4 * fusion.TAU:g} s), at the end: "
+        lines.append(f"learned without a rest (raw gyro from the end of the opening rest, {after.t[0]:.0f} s; "
+                     f"tau_bias = 4 tau = {4 * fusion.TAU:g} s), at the end: "
                      f"{_fmt3(np.round(lb, 2), '+.2f')} deg/s (from the rest: {_fmt3(np.round(b, 2), '+.2f')})")
         if not part.truth:
             notes.append("no ground truth: the errors with and without the bias are left out")
             return lines, values
-        data = fusion.prepare(r, part.tilts, part.accelerating)
+        data = fusion.prepare(r, part.groups)
         for t_, unbiased in ((0.1, True), (2.0, True), (5.0, True), (20.0, True), (2.0, False), (20.0, False)):
             res = fusion.crossover_study(data, t_, unbiased)
-            rq, rm = _deg(res["rms_quiet"]), _deg(res["rms_moving"])
+            rq, rm = _deg(res["rms"]["quiet"]), _deg(res["rms"]["accelerating"])
             how = "removed" if unbiased else "not removed"
-            lines.append(f"tau {t_:4.1f} s, bias {how}: RMS roll / pitch tilting {rq[0]:.2f} / {rq[1]:.2f} deg, "
+            lines.append(f"tau {t_:4.1f} s, bias {how}: RMS roll / pitch quiet {rq[0]:.2f} / {rq[1]:.2f} deg, "
                          f"accelerating {rm[0]:.2f} / {rm[1]:.2f} deg")
             values[f"study_{t_:g}_{'removed' if unbiased else 'kept'}_deg"] = np.concatenate([rq, rm])
         end = {"rest_end": (part.rest_end,)} if part.rest_end else {}
-        row = fusion.rms_table([learned], r, end)[learned.name]
+        row = fusion.rms_table([learned], after, end)[learned.name]
         lines.append(f"raw gyro, bias learned: RMS roll / pitch / heading {row['all'][0]:.2f} / {row['all'][1]:.2f} / "
-                     f"{row['all'][2]:.2f} deg over the recording"
+                     f"{row['all'][2]:.2f} deg from the end of the rest on"
                      + (f", {row['rest_end'][0]:.2f} / {row['rest_end'][1]:.2f} / {row['rest_end'][2]:.2f} deg at the "
                         "closing rest" if end else ""))
         lines.append("removing the bias measured at rest lets tau grow without the bias pulling the estimate off; "
@@ -967,28 +979,29 @@ def key_07(rec: Recording) -> dict[str, Answer]:
 
     def q6(notes):
         r, part = get(notes)
-        raw = curves(notes)["raw gyro"]
+        _needs_reference(r)
         limits = {g: np.radians(lim) for g, lim in LIMITS_07.items()}
-        lines, values = [], {}
-        try:
-            window = fusion.tau_window(raw, limits)
-            lines.append(f"on the lesson's grid, roll stays under {LIMITS_07['accelerating']:g} deg accelerating and "
-                         f"{LIMITS_07['quiet']:g} deg quiet for tau from {window[0]:.2f} to {window[1]:.2f} s (the "
-                         "self-check accepts that range)")
-            values["window_s"] = window
-        except IMULabError:
-            lines.append("on the lesson's grid no tau keeps both limits on this recording")
         fine = fusion.tradeoff(r, TAUS_07_FINE, bias=None, groups=part.groups)
         ratio = np.maximum(fine["accelerating"][:, 0] / limits["accelerating"], fine["quiet"][:, 0] / limits["quiet"])
         i = int(np.argmin(ratio))
+        tau = float(fine["tau"][i])
         acc, quiet = _deg(fine["accelerating"][i, 0]), _deg(fine["quiet"][i, 0])
-        lines += [f"the worked solution's tau (the finer sweep, smallest error as a share of its limit): "
-                  f"tau = {fine['tau'][i]:.2f} s: roll RMS {acc:.2f} deg accelerating, {quiet:.2f} deg in quiet motion"
-                  + ("" if ratio[i] < 1 else " (above a limit: no tau meets both here)"),
-                  "too short lets the accelerations in, too long lets the bias drift in (b tau): the answer is the "
-                  "window between the two"]
-        values.update(tau_s=float(fine["tau"][i]), roll_accelerating_deg=float(acc), roll_quiet_deg=float(quiet),
-                      meets=bool(ratio[i] < 1))
+        # the notebook's self-check on that tau: the filter run at it, against the limits
+        verdict, detail = fusion.crossover_verdict(r, tau, LIMITS_07, part.groups)
+        lines = [f"the worked solution's tau (the finer sweep, smallest error as a share of its limit): "
+                 f"tau = {tau:.2f} s: roll RMS {acc:.2f} deg accelerating, {quiet:.2f} deg in quiet motion"
+                 + ("" if ratio[i] < 1 else " (above a limit: no tau meets both here)"),
+                 f"the self-check on it: [tau without a bias] {verdict}: {detail}",
+                 f"any tau that keeps roll under {LIMITS_07['accelerating']:g} deg accelerating and "
+                 f"{LIMITS_07['quiet']:g} deg quiet passes (the check runs the filter at the student's tau); too short "
+                 "lets the accelerations in, too long lets the bias drift in (b tau): the answer is the window between "
+                 "the two"]
+        ok = ratio < 1
+        if ok.any():
+            lines.append(f"on the finer grid, tau from {fine['tau'][ok].min():.2f} to {fine['tau'][ok].max():.2f} s "
+                         "meets both")
+        values = {"tau_s": tau, "roll_accelerating_deg": float(acc), "roll_quiet_deg": float(quiet),
+                  "meets": bool(ratio[i] < 1), "check_verdict": verdict, "check_detail": detail}
         return lines, values
 
     return {"Q1": _answer("The crossover of the lesson's tau", q1),

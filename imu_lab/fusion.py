@@ -81,6 +81,7 @@ estimate minus truth, roll and heading wrapped to (-pi, pi].
 from __future__ import annotations
 
 import math
+import warnings
 from typing import TYPE_CHECKING, NamedTuple
 
 import control as ct
@@ -94,8 +95,9 @@ from .gyro import detect_stationary, estimate_bias, integrate_quat
 from .magnetometer import Calibration, apply_calibration, distinct_indices
 from .recording import Recording
 from .rotations import euler_to_quat, quat_to_euler
+from .selfcheck import FAIL, NOT_DONE, PASS, _is_todo, _say
 from .tilt import tilt_exact
-from .validate import IMULabError, finite, nonnegative, numbers, positive, rad_per_s, vectors
+from .validate import IMULabError, UnitWarning, finite, nonnegative, numbers, positive, rad_per_s, vectors
 
 if TYPE_CHECKING:
     import ipywidgets as widgets
@@ -107,6 +109,12 @@ TAU_HEADING = 5.0
 
 #: Segments of the course recording, grouped as the lesson's table groups them.
 GROUPS = {"quiet": ("tilts", "yaw_turns"), "accelerating": ("accelerating",)}
+
+#: The lesson's exercise: the largest RMS roll error (deg) allowed in each group, with the raw gyro.
+CROSSOVER_LIMITS_DEG = {"accelerating": 1.0, "quiet": 1.2}
+
+#: A constant gyro bias larger than this (rad/s, about 29 deg/s) is taken for one given in deg/s.
+MAX_BIAS = 0.5
 
 _METHODS = ("tustin", "zoh")
 _TWO_PI = 2.0 * math.pi
@@ -339,11 +347,19 @@ class Estimate(NamedTuple):
     name: str = ""
 
 
-def _bias3(bias) -> np.ndarray:
+def _bias3(bias, warn: bool = True) -> np.ndarray:
     b = np.asarray(bias, dtype=float)
     if b.shape not in ((), (3,)):
         raise IMULabError(f"bias must be one number or 3 values (rad/s, x y z); got shape {b.shape}")
-    return finite(np.broadcast_to(b, (3,)).copy(), "bias")
+    b = finite(np.broadcast_to(b, (3,)).copy(), "bias")
+    big = float(np.max(np.abs(b)))
+    if warn and big > MAX_BIAS:
+        warnings.warn(
+            f"bias looks like deg/s, not rad/s: its largest component is {big:.3g}, and a MEMS gyro's bias stays "
+            f"within a few deg/s (the ICM-20948's zero-rate tolerance is +/-5 deg/s = 0.087 rad/s), far below "
+            f"{MAX_BIAS:g} rad/s. Convert with np.radians(bias) first (if the bias really is this large, ignore "
+            "imu_lab.validate.UnitWarning)", UnitWarning, stacklevel=4)
+    return b
 
 
 def rest_bias(gyr, acc, t) -> np.ndarray:
@@ -453,8 +469,7 @@ def recursive(acc, gyr, fs: float, tau: float, mag=None, mag_new=None, tau_headi
         r = 0.5 * (gp[2] + gk[2]) - bz
         gp = gk
         if c_t < 1e-3:  # |theta| within 0.06 deg of 90 deg, or past it
-            raise IMULabError(f"pitch reached +/-90 deg at sample {k} (gimbal lock): Euler angles fail there; "
-                              "use a quaternion filter (vqf) for such motion")
+            raise IMULabError(_gimbal_lock(k, w - b0))
         u = q * sf + r * cf
         phi += dt * (p + u * st / c_t)
         theta += dt * (q * cf - r * sf)
@@ -489,6 +504,22 @@ def recursive(acc, gyr, fs: float, tau: float, mag=None, mag_new=None, tau_headi
     return Estimate(t, wrap_angle(phi_o), theta_o, wrap_angle(psi_o), b, "complementary")
 
 
+#: Body rates (rad/s, 99th percentile of |w|) above which the gimbal-lock error asks about the unit.
+FAST_RATE = 10.0
+
+
+def _gimbal_lock(k: int, w: np.ndarray) -> str:
+    """The gimbal-lock message; it asks whether the rates are in rad/s when they are this large."""
+    msg = f"pitch reached +/-90 deg at sample {k} (gimbal lock): Euler angles fail there"
+    p99 = float(np.percentile(np.linalg.norm(w, axis=1), 99))
+    if p99 > FAST_RATE:
+        return (msg + f". But first: is gyr in rad/s? Its 99th-percentile |w| is {p99:.3g} rad/s "
+                f"({np.degrees(p99):.3g} deg/s), faster than hand motion; rates in deg/s turn the estimate "
+                "57 times too fast. Convert with np.radians(gyr) (and the bias too); if the rates are right, use "
+                "a quaternion filter (vqf) for such motion")
+    return msg + "; use a quaternion filter (vqf) for such motion"
+
+
 # --------------------------------------------------------------------------------------
 # On a recording
 # --------------------------------------------------------------------------------------
@@ -499,7 +530,8 @@ def _window(rec: Recording, t0: float | None, t1: float | None) -> Recording:
     return rec.between(rec.t[0] if t0 is None else t0, rec.t[-1] if t1 is None else t1)
 
 
-def _resolve_bias(rec: Recording, bias):
+def _resolve_bias(rec: Recording, bias, warn: bool = True):
+    # warn=False where the bias goes on to recursive or tilt_linear, which warn of a bias in deg/s themselves
     _recording(rec)
     if bias is None:
         return None
@@ -507,7 +539,7 @@ def _resolve_bias(rec: Recording, bias):
         if bias != "rest":
             raise IMULabError(f"bias must be None, 'rest' or 3 values (rad/s); got {bias!r}")
         return rest_bias(rec.gyr, rec.acc, rec.t)
-    return _bias3(bias)
+    return _bias3(bias, warn)
 
 
 def _calibrated(rec: Recording, cal: Calibration | None):
@@ -537,7 +569,7 @@ def on_recording(rec: Recording, cal: Calibration | None = None, tau: float = TA
     segment of the *whole* recording) or 3 values (rad/s). ``tau_heading`` defaults to
     :data:`TAU_HEADING` when there is a calibration. The estimate's ``t`` is the recording's.
     """
-    b = _resolve_bias(rec, bias)
+    b = _resolve_bias(rec, bias, warn=False)
     part = _window(rec, t0, t1)
     m, new = _calibrated(part, cal)
     if tau_heading is None and cal is not None:
@@ -555,7 +587,7 @@ def linear_on_recording(rec: Recording, cal: Calibration | None = None, tau: flo
 
     Right near level only: the body rates are not the Euler-angle rates once the body tilts.
     """
-    b = _resolve_bias(rec, bias)
+    b = _resolve_bias(rec, bias, warn=False)
     phi, theta = tilt_linear(rec.acc, rec.gyr, rec.fs, tau, b)
     psi = None
     if cal is not None:
@@ -782,9 +814,10 @@ def pair_response(tau: float, omega) -> dict:
 
 def plot_estimates(rec: Recording, estimates, t0: float | None = None, t1: float | None = None,
                    heading: bool = True) -> Figure:
-    """Roll, pitch (and heading) of several Estimates against the truth (deg), over ``t0 .. t1`` (s)."""
+    """Roll, pitch (and heading) of several Estimates (deg) over ``t0 .. t1`` (s), against the truth if
+    the recording has one (a phone's recording has none: the estimates alone, compared with each other)."""
     _recording(rec)
-    phi_t, theta_t, psi_t = truth(rec)
+    true = truth(rec) if rec.ref_quat is not None else (None, None, None)
     sel = np.ones(len(rec), bool)
     if t0 is not None:
         sel &= rec.t >= t0
@@ -794,8 +827,9 @@ def plot_estimates(rec: Recording, estimates, t0: float | None = None, t1: float
     fig, axs = plt.subplots(rows, 1, figsize=(11, 2.2 * rows + 0.6), sharex=True)
     t = rec.t[sel]
     names = ("roll phi", "pitch theta", "heading psi")
-    for i, (ax, true) in enumerate(zip(axs, (phi_t, theta_t, psi_t), strict=False)):
-        ax.plot(t, np.degrees(_gapped(true[sel], i != 1)), "k", lw=1.6, label="ground truth")
+    for i, ax in enumerate(axs):
+        if true[i] is not None:
+            ax.plot(t, np.degrees(_gapped(true[i][sel], i != 1)), "k", lw=1.6, label="ground truth")
         for est in estimates:
             x = (est.phi, est.theta, est.psi)[i]
             if x is not None:
@@ -803,7 +837,8 @@ def plot_estimates(rec: Recording, estimates, t0: float | None = None, t1: float
         ax.set_ylabel(f"{names[i]} (deg)")
         ax.grid(True, lw=0.3)
     axs[0].legend(fontsize=8, loc="upper right", ncol=2)
-    axs[0].set_title(rec.label, fontsize=10)
+    axs[0].set_title(rec.label + ("" if true[0] is not None else ": no ground truth, the estimates alone"),
+                     fontsize=10)
     axs[-1].set_xlabel("time (s)")
     fig.tight_layout()
     return fig
@@ -817,56 +852,78 @@ def _gapped(x, wraps: bool) -> np.ndarray:
 
 
 class SliderData(NamedTuple):
-    """What the crossover slider needs, computed once (nothing here depends on the slider)."""
+    """What the crossover slider needs, computed once (nothing here depends on the slider).
 
-    label: str
+    The filter runs from the recording's start (as :func:`on_recording` and :func:`tradeoff`
+    run it), so the slider's RMS errors are the same numbers as theirs and as
+    :func:`check_crossover`'s; the figure shows ``shown`` (s), the span of the groups' segments.
+    """
+
+    label: str  # the recording's label
     fs: float
-    t: np.ndarray  # (n,) s, the stretch shown
+    t: np.ndarray  # (n,) s, from the recording's start to the end of the groups' last segment
     acc: np.ndarray  # (n, 3)
     gyr: np.ndarray  # (n, 3) raw readings
     bias: np.ndarray  # (3,) rad/s, from the opening rest of the whole recording
-    true_phi: np.ndarray
-    true_theta: np.ndarray
+    true_phi: np.ndarray | None  # None: the recording has no ground truth
+    true_theta: np.ndarray | None
     acc_theta: np.ndarray  # the accelerometer's pitch, rad
-    quiet: np.ndarray  # (n,) bool
-    moving: np.ndarray  # (n,) bool: the accelerating segment
+    masks: dict  # group -> (n,) bool, the samples of its segments
+    moving: str  # the group shaded in the figure (the accelerating moves)
+    spans: tuple  # ((t0, t1), ...) s: the moving group's segments
+    shown: tuple  # (t0, t1) s: the stretch drawn
     omega: np.ndarray  # Bode frequency grid, rad/s
 
 
-def prepare(rec: Recording, quiet: str = "tilts", moving: str = "accelerating") -> SliderData:
-    """Take the stretch from segment ``quiet`` through ``moving`` of ``rec`` for the slider."""
+def prepare(rec: Recording, groups: dict | None = None, moving: str = "accelerating") -> SliderData:
+    """The slider's data: ``rec`` from its start to the end of the last segment of ``groups``.
+
+    ``groups``: label -> segment names, as :func:`rms_table` and :func:`check_crossover` take
+    them (default :data:`GROUPS`; ``lessons.choose`` gives ``part.groups``); ``moving``: the
+    group shaded in the figure. A recording without ground truth works too (no RMS errors).
+    """
     _recording(rec)
-    t0 = rec.segments[quiet][0] if quiet in rec.segments else None
-    t1 = rec.segments[moving][1] if moving in rec.segments else None
-    if t0 is None or t1 is None:
-        raise IMULabError(f"recording {rec.name!r} needs segments {quiet!r} and {moving!r}; it has: "
-                          + ", ".join(rec.segments))
+    groups = dict(GROUPS if groups is None else groups)
+    if moving not in groups:
+        raise IMULabError(f"moving must be one of the groups ({', '.join(groups)}); got {moving!r}")
+    for names in groups.values():
+        segment_mask(rec, names)  # names a missing segment
+    spans = [rec.segments[s] for names in groups.values() for s in names]
+    t0, t1 = min(a for a, _ in spans), max(b for _, b in spans)
     bias = rest_bias(rec.gyr, rec.acc, rec.t)
-    part = rec.between(t0, t1)
-    phi_t, theta_t, _ = truth(part)
+    part = rec.between(rec.t[0], t1)
+    phi_t, theta_t = truth(part)[:2] if part.ref_quat is not None else (None, None)
     _, theta_a = tilt_exact(part.acc)
-    return SliderData(part.label, part.fs, part.t, part.acc, part.gyr, bias, phi_t, theta_t, theta_a,
-                      segment_mask(part, (quiet,)), segment_mask(part, (moving,)), np.geomspace(1e-3, 30.0, 200))
+    masks = {g: segment_mask(part, names) for g, names in groups.items()}
+    return SliderData(rec.label, part.fs, part.t, part.acc, part.gyr, bias, phi_t, theta_t, theta_a, masks, moving,
+                      tuple(rec.segments[s] for s in groups[moving]), (float(t0), float(t1)),
+                      np.geomspace(1e-3, 30.0, 200))
 
 
 def crossover_study(data: SliderData, tau: float = TAU, remove_bias: bool = True) -> dict:
     """The numbers behind the slider: the filter (tilt only) on the stretch, and its RMS errors (rad).
 
-    Keys: ``theta`` (estimate, rad), ``rms_quiet`` and ``rms_moving`` ((roll, pitch), rad),
-    ``rms_acc_moving`` (the accelerometer alone while accelerating, pitch), and the pair's
-    frequency response (``lp``, ``hp``, ``sum``, magnitudes).
+    Keys: ``theta`` (estimate, rad), ``rms`` (group -> (roll, pitch) RMS error, rad; NaN
+    without ground truth), ``rms_acc`` (the accelerometer alone, pitch RMS in the ``moving``
+    group), and the pair's frequency response (``lp``, ``hp``, ``sum``, magnitudes).
     """
     est = recursive(data.acc, data.gyr, data.fs, tau, bias=data.bias if remove_bias else None)
-    e = np.column_stack([wrap_angle(est.phi - data.true_phi), est.theta - data.true_theta])
     resp = pair_response(tau, data.omega)
-    return {"tau": float(tau), "theta": est.theta, "rms_quiet": rms_errors(e, data.quiet),
-            "rms_moving": rms_errors(e, data.moving),
-            "rms_acc_moving": float(np.sqrt(np.mean((data.acc_theta - data.true_theta)[data.moving] ** 2))),
+    if data.true_theta is None:
+        rms = {g: np.full(2, np.nan) for g in data.masks}
+        rms_acc = math.nan
+    else:
+        e = np.column_stack([wrap_angle(est.phi - data.true_phi), est.theta - data.true_theta])
+        rms = {g: rms_errors(e, m) for g, m in data.masks.items()}
+        m = data.masks[data.moving]
+        rms_acc = float(np.sqrt(np.mean((data.acc_theta - data.true_theta)[m] ** 2)))
+    return {"tau": float(tau), "theta": est.theta, "rms": rms, "rms_acc": rms_acc,
             "lp": resp["lp"], "hp": resp["hp"], "sum": resp["sum"]}
 
 
 def show_crossover(data: SliderData, tau: float = TAU, remove_bias: bool = True) -> Figure:
-    """The slider's figure: the pair's magnitude with the crossover, and pitch against the truth."""
+    """The slider's figure: the pair's magnitude with the crossover (and 2 pi rad/s, a one-second move),
+    and pitch against the truth (the accelerometer's and the filter's alone without one)."""
     res = crossover_study(data, tau, remove_bias)
     fig = plt.figure(figsize=(11, 3.9))
     gs = fig.add_gridspec(1, 2, width_ratios=(1, 2.4), left=0.065, right=0.99, bottom=0.13, top=0.8, wspace=0.16)
@@ -876,32 +933,41 @@ def show_crossover(data: SliderData, tau: float = TAU, remove_bias: bool = True)
     axb.semilogx(w, 20 * np.log10(res["hp"]), color="tab:orange")
     axb.semilogx(w, 20 * np.log10(res["sum"]), color="k", lw=1.2)
     axb.axvline(1.0 / tau, color="tab:red", lw=0.8)
+    axb.axvline(_TWO_PI, color="0.5", lw=0.8, ls="--")
     axb.set_ylim(-40, 5)
     axb.set_yticks([-40, -20, -3, 0])
     axb.set_xlabel("frequency (rad/s)")
     axb.set_ylabel("magnitude (dB)")
-    axb.xaxis.set_major_locator(plt.FixedLocator([1e-3, 1e-1, 10]))
-    axb.xaxis.set_major_formatter(_PLAIN)
+    axb.xaxis.set_major_locator(plt.FixedLocator([1e-3, 1e-2, 1e-1, 1, _TWO_PI]))
+    axb.xaxis.set_major_formatter(plt.FuncFormatter(lambda v, _: "2π" if abs(v - _TWO_PI) < 1e-9 else f"{v:g}"))
     axb.xaxis.set_minor_locator(plt.NullLocator())
-    axb.set_title(f"LP (blue), HP (orange), sum (black)\ncrossover 1/tau = {1 / tau:.3g} rad/s (red)", fontsize=9)
+    axb.grid(True, axis="x", lw=0.3)
+    axb.set_title(f"LP (blue), HP (orange), sum (black); 2π rad/s dashed\ncrossover 1/tau = {1 / tau:.3g} rad/s "
+                  "(red)", fontsize=9)
     k = slice(None, None, 4)  # 50 points a second are plenty on screen, and draw four times faster
-    t = data.t[k]
-    axt.plot(t, np.degrees(data.acc_theta[k]), color="0.65", lw=0.6)
-    axt.plot(t, np.degrees(data.true_theta[k]), "k", lw=1.4)
-    axt.plot(t, np.degrees(res["theta"][k]), color="tab:orange", lw=1.0)
-    m0 = data.t[data.moving][0]
-    axt.axvspan(m0, data.t[-1], color="0.93", zorder=0)
+    shown = (data.t >= data.shown[0]) & (data.t <= data.shown[1])
+    t = data.t[shown][k]
+    axt.plot(t, np.degrees(data.acc_theta[shown][k]), color="0.65", lw=0.6)
+    if data.true_theta is not None:
+        axt.plot(t, np.degrees(data.true_theta[shown][k]), "k", lw=1.4)
+    axt.plot(t, np.degrees(res["theta"][shown][k]), color="tab:orange", lw=1.0)
+    for a, b in data.spans:
+        axt.axvspan(a, b, color="0.93", zorder=0)
     axt.set_ylim(-45, 45)
     axt.set_yticks([-40, -20, 0, 20, 40])
-    axt.xaxis.set_major_locator(plt.MaxNLocator(5))
+    axt.xaxis.set_major_locator(plt.MaxNLocator(6))
     axt.set_xlabel("time (s)")
     axt.set_ylabel("pitch (deg)")
-    rq, rm = np.degrees(res["rms_quiet"]), np.degrees(res["rms_moving"])
-    axt.set_title(f"tau = {tau:g} s, gyro bias {'removed' if remove_bias else 'NOT removed'}. RMS roll / pitch: "
-                  f"tilting {rq[0]:.2f} / {rq[1]:.2f}, accelerating {rm[0]:.2f} / {rm[1]:.2f} deg\n"
-                  f"pitch: truth (black), filter (orange), accelerometer (grey, "
-                  f"{np.degrees(res['rms_acc_moving']):.1f} deg RMS in the shaded moves)", fontsize=9)
-    fig.text(0.01, 0.97, data.label, fontsize=9, va="top")
+    how = f"tau = {tau:g} s, gyro bias {'removed' if remove_bias else 'NOT removed'}"
+    if data.true_theta is None:
+        axt.set_title(f"{how}; no ground truth in this recording\npitch: filter (orange), accelerometer (grey; "
+                      f"{data.moving} shaded)", fontsize=9)
+    else:
+        rms = "; ".join(f"{g} {np.degrees(r[0]):.2f} / {np.degrees(r[1]):.2f}" for g, r in res["rms"].items())
+        axt.set_title(f"{how}. RMS roll / pitch (deg): {rms}\npitch: truth (black), filter (orange), accelerometer "
+                      f"(grey, {np.degrees(res['rms_acc']):.1f} deg RMS in the shaded {data.moving} moves)",
+                      fontsize=9)
+    fig.text(0.01, 0.97, f"{data.label}, {data.shown[0]:g} to {data.shown[1]:g} s", fontsize=9, va="top")
     return fig
 
 
@@ -914,6 +980,99 @@ def crossover_explorer(data: SliderData) -> widgets.interactive:
     return explorer(lambda tau, remove_bias: show_crossover(data, tau, remove_bias),
                     tau=slider(TAU, 0.1, 20.0, 0.1, "crossover time constant tau", "s"),
                     remove_bias=ipw.Checkbox(value=True, description="remove the gyro bias measured at rest"))
+
+
+# --------------------------------------------------------------------------------------
+# The exercise's check: the filter at the student's tau, against the limits
+# --------------------------------------------------------------------------------------
+def crossover_errors(rec: Recording, tau: float, groups: dict | None = None, bias=None) -> dict[str, np.ndarray]:
+    """RMS (roll, pitch) error (rad) of the filter at ``tau`` (s) in each group of segments.
+
+    The filter as :func:`on_recording` runs it (tilt only, from the recording's start;
+    ``bias`` None: the raw gyro), so these are the numbers of :func:`rms_table` on its
+    estimate. ``groups`` default :data:`GROUPS`.
+    """
+    res = tradeoff(rec, [time_constant(tau)], bias=bias, groups=groups)
+    return {g: v[0] for g, v in res.items() if g != "tau"}
+
+
+def crossover_roll_deg(rec: Recording, tau, groups: dict | None = None, limits_deg: dict | None = None,
+                       bias=None) -> np.ndarray:
+    """RMS roll error (deg) at ``tau`` in each group of ``limits_deg`` (default :data:`CROSSOVER_LIMITS_DEG`:
+    accelerating, then quiet), the raw gyro unless ``bias``: the exercise's second answer.
+
+    NaN for a ``tau`` that is not yet a positive number (``...`` in the exercise cell), so a
+    self-check can be built before the student has answered.
+    """
+    _recording(rec)
+    limits = CROSSOVER_LIMITS_DEG if limits_deg is None else limits_deg
+    try:
+        value = float(np.asarray(tau, dtype=float).reshape(-1)[0]) if np.size(tau) == 1 else math.nan
+    except (TypeError, ValueError):
+        value = math.nan
+    if not (math.isfinite(value) and value > 0 and 1.0 / value < math.pi * rec.fs):
+        return np.full(len(limits), np.nan)
+    rms = crossover_errors(rec, value, groups, bias)
+    return np.array([np.degrees(rms[g][0]) for g in limits])
+
+
+def _deg_text(value: float, limit: float) -> str:
+    """``value`` (deg) at 2 decimals, or 3 where 2 would read as the limit itself."""
+    return f"{value:.3f}" if f"{value:.2f}" == f"{limit:.2f}" else f"{value:.2f}"
+
+
+def crossover_verdict(rec: Recording, tau, limits_deg: dict | None = None, groups: dict | None = None,
+                      bias=None, column: int = 0) -> tuple[str, str]:
+    """The verdict of :func:`check_crossover` and its detail, without printing: ``(verdict, detail)``.
+
+    ``verdict`` is one of :data:`imu_lab.selfcheck.PASS`, ``FAIL``, ``NOT_DONE``.
+    """
+    if _is_todo(tau):
+        return NOT_DONE, "replace the ... in the exercise cell with your tau (s), then run this check again"
+    if isinstance(tau, (str, bytes)):
+        return FAIL, f"your tau is text ({tau!r}); give a number of seconds, without quotes"
+    if np.size(tau) != 1:
+        return FAIL, f"give one tau (a number of seconds); got {np.size(tau)} values"
+    try:
+        value = float(np.asarray(tau, dtype=float).reshape(-1)[0])
+    except (TypeError, ValueError):
+        return FAIL, f"give tau as a number of seconds; got {tau!r}"
+    if not math.isfinite(value) or value <= 0:
+        return FAIL, f"tau must be a positive number of seconds; got {value:g}"
+    if 1.0 / value >= math.pi * rec.fs:
+        return FAIL, f"tau = {value:g} s is shorter than a sample allows (1/tau above Nyquist); tau is in seconds"
+    limits = dict(CROSSOVER_LIMITS_DEG if limits_deg is None else limits_deg)
+    rms = crossover_errors(rec, value, groups, bias)
+    angle = ("roll", "pitch")[column]
+    missing = [g for g in limits if g not in rms]
+    if missing:
+        raise IMULabError(f"no group {missing[0]!r} in groups; they are: {', '.join(rms)}")
+    got = {g: float(np.degrees(rms[g][column])) for g in limits}
+    bad = [g for g in limits if not got[g] < limits[g]]
+    if not bad:
+        return PASS, f"at tau = {value:g} s {angle} RMS is " + " and ".join(
+            f"{_deg_text(got[g], limits[g])} deg {g} (< {limits[g]:g} deg)" for g in limits)
+    # which way to move: the filter once more at a slightly longer tau says whether the broken errors fall
+    longer = crossover_errors(rec, 1.2 * value, groups, bias)
+    falls = [np.degrees(longer[g][column]) < got[g] for g in bad]
+    it = "them" if len(bad) > 1 else "it"
+    why = (f"a longer tau lowers {it}: a short tau lets the accelerations in" if all(falls) else
+           f"a shorter tau lowers {it}: a long tau lets the gyro bias drift in (b tau)" if not any(falls) else
+           "a longer tau lowers one and raises the other: no tau near this one meets both")
+    return FAIL, f"at tau = {value:g} s " + " and ".join(
+        f"{g} {angle} is {_deg_text(got[g], limits[g])} deg > {limits[g]:g} deg" for g in bad) + f"; {why}"
+
+
+def check_crossover(name: str, rec: Recording, tau, limits_deg: dict | None = None, groups: dict | None = None,
+                    bias=None, column: int = 0) -> None:
+    """Run the filter at the student's ``tau`` (s) and print one verdict, as :mod:`imu_lab.selfcheck` does.
+
+    Correct when the RMS roll error (``column`` 1: pitch) of every group is under its limit
+    (``limits_deg``: group -> deg, default :data:`CROSSOVER_LIMITS_DEG`), with the raw gyro
+    (``bias=None``) unless a bias is given; otherwise the verdict names each limit broken and
+    what that says about tau. :func:`crossover_verdict` gives the verdict without printing it.
+    """
+    _say(name, *crossover_verdict(rec, tau, limits_deg, groups, bias, column))
 
 
 def tradeoff(rec: Recording, taus, bias="rest", groups: dict | None = None) -> dict:
@@ -933,7 +1092,7 @@ def tradeoff(rec: Recording, taus, bias="rest", groups: dict | None = None) -> d
     taus = numbers(taus, "taus")
     if taus.ndim != 1 or taus.size == 0:
         raise IMULabError(f"taus must be a 1-D list of time constants (s); got shape {taus.shape}")
-    b = _resolve_bias(rec, bias)
+    b = _resolve_bias(rec, bias, warn=False)
     part = rec.between(rec.t[0], end)
     phi_t, theta_t, _ = truth(part)
     masks = {g: segment_mask(part, names) for g, names in groups.items()}

@@ -650,14 +650,14 @@ AGREE = [
     *[
         (
             "07_complementary_filter",
-            rf"\n\s*{tau:.1f} \|\s+(\S+) deg \|\s+(\S+) deg \|\s+(\S+) deg \|\s+(\S+) deg",
+            rf"\n\s*{tau:.1f} \|\s+(\S+) deg \|\s+(\S+) deg \|\s+(\S+) deg \|\s+(\S+)",
             "07",
             "Q2",
             lambda v, i=i: (
                 _f(v["bias_error_deg"][i], ".2f"),
                 _f(v["noise_left_deg"][i], ".3f"),
                 _f(v["random_walk_deg"][i], ".3f"),
-                _f(v["leak_deg"][i], ".2f"),
+                _f(v["leak_deg"][i], ".2f") if np.isfinite(v["leak_deg"][i]) else "n/a",  # tau shorter than a move
             ),
         )
         for i, tau in enumerate((0.5, 1.0, 2.0, 5.0, 10.0))
@@ -716,7 +716,7 @@ AGREE = [
     *[
         (
             "07_complementary_filter",
-            rf"tau {t_:4.1f} s, bias {'removed' if kept == 'removed' else 'not removed'}: RMS roll / pitch tilting "
+            rf"tau {t_:4.1f} s, bias {'removed' if kept == 'removed' else 'not removed'}: RMS roll / pitch quiet "
             r"(\S+) / (\S+) deg, accelerating (\S+) / (\S+) deg",
             "07",
             "Q5",
@@ -733,8 +733,8 @@ AGREE = [
     ],
     (
         "07_complementary_filter",
-        r"bias learned \(tau_bias = 4 tau = 20 s\): RMS roll / pitch / heading (\S+) / (\S+) / (\S+) deg over the "
-        r"recording, (\S+) / (\S+) / (\S+) deg at the closing rest",
+        r"bias learned \(tau_bias = 4 tau = 20 s\): RMS roll / pitch / heading (\S+) / (\S+) / (\S+) deg from there "
+        r"on, (\S+) / (\S+) / (\S+) deg at the closing rest",
         "07",
         "Q5",
         lambda v: tuple(_f(x, ".2f") for g in ("all", "rest_end") for x in v["learned_deg"][g]),
@@ -755,10 +755,18 @@ AGREE = [
     ),
     (
         "07_complementary_filter",
-        r"\[tau without a bias\] correct: within (\S+) s",
+        r"\[tau without a bias\] (correct): (.*)",
         "07",
         "Q6",
-        lambda v: (_f(np.ptp(v["window_s"]) / 2, "g"),),
+        lambda v: (v["check_verdict"], v["check_detail"]),  # the key runs the notebook's check on the solution's tau
+    ),
+    (
+        "07_complementary_filter",
+        r"bias removed, accelerating pitch: tau times the RMS error \(deg s\) (.*)",
+        "07",
+        "Q4",
+        lambda v: (", ".join(f"{v['tau_times_pitch_error_deg_s'][k]:.2f} at {assess.TAUS_07[k]:.2f} s"
+                             for k in (0, 5, 7, 9)),),
     ),
 ]
 

@@ -298,3 +298,84 @@ def test_vqf_gives_sane_numbers_on_the_course(rec, cal, lesson):
     np.testing.assert_allclose(np.degrees(v.bias[-1]), [-0.09, 0.30, 2.11], atol=0.1)
     # the lesson's filter is in the same league
     assert np.all(t[lesson.name]["all"] < 2 * t[v.name]["all"] + 0.3)
+
+
+# --- the exercise's check and the slider: one filter, one set of groups --------------------------
+def test_the_crossover_check_runs_the_filter_at_the_students_tau(rec, capsys):
+    # tau = 1.6 s: roll 0.99 deg accelerating and 0.95 deg quiet (both limits hold) although the old check's
+    # window, interpolated from a 14-point grid, started at 1.67 s
+    verdict, detail = fu.crossover_verdict(rec, 1.6)
+    assert verdict == imu_lab.selfcheck.PASS and "0.99 deg accelerating" in detail and "0.95 deg quiet" in detail
+    direct = fu.rms_table([fu.on_recording(rec, tau=1.6, bias=None)], rec)
+    np.testing.assert_allclose(fu.crossover_roll_deg(rec, 1.6), [direct[k]["accelerating"][0] for k in direct]
+                               + [direct[k]["quiet"][0] for k in direct], atol=1e-9)
+    fu.check_crossover("tau", rec, 5.0)
+    out = capsys.readouterr().out
+    assert out.startswith("[tau] not yet: at tau = 5 s") and "quiet roll is 1.50 deg > 1.2 deg" in out
+    assert "a shorter tau lowers them" in out
+    fu.check_crossover("tau", rec, 0.5)
+    out = capsys.readouterr().out
+    assert "accelerating roll is 2.27 deg > 1 deg; a longer tau lowers it" in out and "quiet" not in out
+    fu.check_crossover("tau", rec, ...)
+    assert capsys.readouterr().out.startswith("[tau] not done yet")
+    for bad, said in (("2", "text"), (-1.0, "positive"), ([1.0, 2.0], "one tau"), (1e-4, "Nyquist")):
+        assert fu.crossover_verdict(rec, bad)[0] == imu_lab.selfcheck.FAIL
+        assert said in fu.crossover_verdict(rec, bad)[1]
+    assert np.all(np.isnan(fu.crossover_roll_deg(rec, ...)))
+    with pytest.raises(IMULabError, match="no group 'moving'"):
+        fu.crossover_verdict(rec, 2.0, limits_deg={"moving": 1.0})
+
+
+def test_the_slider_gives_the_checks_numbers_and_works_without_a_truth(rec):
+    data = fu.prepare(rec)
+    assert data.shown == (10.0, 108.0) and set(data.masks) == {"quiet", "accelerating"}
+    res = fu.crossover_study(data, 2.0, remove_bias=False)
+    np.testing.assert_allclose(np.degrees([res["rms"]["accelerating"][0], res["rms"]["quiet"][0]]),
+                               fu.crossover_roll_deg(rec, 2.0), atol=1e-9)
+    import dataclasses
+
+    phone = dataclasses.replace(rec, ref_quat=None, check_units=False)
+    blind = fu.crossover_study(fu.prepare(phone), 2.0)
+    assert np.all(np.isnan(blind["rms"]["quiet"])) and np.isnan(blind["rms_acc"])
+    np.testing.assert_allclose(blind["theta"], fu.crossover_study(data, 2.0)["theta"])
+    fig = fu.show_crossover(fu.prepare(phone), 2.0)
+    assert "no ground truth" in fig.axes[1].get_title() and "10 to 108 s" in fig.texts[0].get_text()
+    assert "2π" in [t.get_text() for t in fig.axes[0].get_xticklabels()]
+    fig = fu.plot_estimates(phone, [fu.accelerometer_only(phone)], t0=40, t1=60, heading=False)
+    assert "no ground truth" in fig.axes[0].get_title() and len(fig.axes[0].lines) == 1
+    import matplotlib.pyplot as plt
+
+    plt.close("all")
+
+
+# --- units: degrees where radians are expected ------------------------------------------------------
+def test_a_bias_in_deg_per_s_warns_once_and_names_the_fix(rec):
+    import warnings
+
+    b = fu.rest_bias(rec.gyr, rec.acc, rec.t)
+    part = rec.between(0.0, 5.0)
+    with pytest.warns(imu_lab.validate.UnitWarning, match=r"bias looks like deg/s, not rad/s: its largest component "
+                                                          r"is 2\.1\d.*Convert with np\.radians\(bias\)") as got:
+        fu.on_recording(part, bias=np.degrees(b))
+    assert len([w for w in got if issubclass(w.category, imu_lab.validate.UnitWarning)]) == 1
+    with pytest.warns(imu_lab.validate.UnitWarning, match="bias looks like deg/s"):
+        fu.gyro_only(part, bias=np.degrees(b))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        fu.on_recording(part, bias=b)  # the same bias in rad/s: not a word
+        fu.recursive(part.acc, part.gyr, part.fs, 1.0, bias=[0.0, 0.0, fu.MAX_BIAS])
+
+
+def test_gimbal_lock_with_rates_in_deg_per_s_asks_about_the_unit(rec):
+    seg = rec.segment("figure8")
+    with pytest.warns(imu_lab.validate.UnitWarning), pytest.raises(
+            IMULabError, match=r"gimbal lock\): Euler angles fail there\. But first: is gyr in rad/s\? Its "
+                               r"99th-percentile \|w\| is .* Convert with np\.radians\(gyr\)"):
+        fu.recursive(seg.acc, np.degrees(seg.gyr), seg.fs, 5.0)
+    n = 400  # a real pitch-up to 90 deg in rad/s: the plain message
+    theta = np.linspace(0, D(90), n)
+    acc = np.column_stack([-np.sin(theta), np.zeros(n), np.cos(theta)]) * G
+    gyr = np.column_stack([np.zeros(n), np.full(n, D(90) * FS / (n - 1)) * 1.05, np.zeros(n)])
+    with pytest.raises(IMULabError, match=r"gimbal lock\): Euler angles fail there; use a quaternion") as err:
+        fu.recursive(acc, gyr, FS, 100.0)
+    assert "rad/s" not in str(err.value)
