@@ -34,14 +34,15 @@ The course's min/max (:func:`calibrate_minmax`)
     sensor's axes (a diagonal S), it reads each axis from two single samples (so one
     outlier moves it), and it needs readings near all six axis directions.
 Least-squares ellipsoid fit (:func:`calibrate_ellipsoid`)
-    Fits the quadric ``x^T A x + 2 b^T x + d = 0`` to all readings under the
-    constraint ``4 J - I^2 = 1`` (``I = tr A``, ``J`` the sum of A's principal 2x2
-    minors), which guarantees an ellipsoid for the near-spherical shapes of real
-    sensors. That is the direct ellipsoid-specific fit of Q. Li and J. G. Griffiths,
-    "Least squares ellipsoid specific fitting", Proc. Geometric Modeling and
-    Processing 2004, IEEE, pp. 335-340, solved as their generalised eigenproblem.
-    From the quadric: ``h = -A^-1 b``, ``(m - h)^T M (m - h) = 1`` with
-    ``M = A / (h^T A h - d)``, and ``S = F M^(1/2)``, the symmetric square root,
+    Fits the quadric ``x^T A x + 2 u^T x + u_0 = 0`` (``A = [a_ij]`` symmetric, ``u``
+    (3,) and ``u_0`` its other coefficients) to all readings under the constraint
+    ``4 J - I^2 = 1`` (``I = tr A``, ``J`` the sum of A's principal 2x2 minors), which
+    guarantees an ellipsoid for the near-spherical shapes of real sensors. That is the
+    direct ellipsoid-specific fit of Q. Li and J. G. Griffiths, "Least squares ellipsoid
+    specific fitting", Proc. Geometric Modeling and Processing 2004, IEEE, pp. 335-340,
+    solved as their generalised eigenproblem.
+    From the quadric: ``h = -A^-1 u``, ``(m - h)^T M (m - h) = 1`` with
+    ``M = A / (h^T A h - u_0)``, and ``S = F M^(1/2)``, the symmetric square root,
     scaled to a stated field magnitude F (``field_uT``). S is a full symmetric
     matrix: it undoes stretching along any directions. (A rotation of the frame cannot
     be seen from field magnitudes alone; the symmetric S is the choice that adds none.)
@@ -70,7 +71,11 @@ statistics that overstate the evidence); and a held value belongs to the instant
 was read, so comparing it with the attitude of a later tick adds a time lag of up to
 one magnetometer period.
 
-Units: uT in, uT out (any unit works if used throughout); angles in rad.
+Units: uT in, uT out; angles in rad. The calibrations warn
+(:class:`~imu_lab.validate.UnitWarning`) when the mean ``|m|`` is outside about 10 to
+200 uT (:data:`PLAUSIBLE_UT`), naming the unit or the sensor the readings look like
+(gauss, m/s^2 from the accelerometer, rad/s from the gyro); :func:`dip_angle` warns
+when an angle beyond 2 pi looks like degrees.
 """
 
 from __future__ import annotations
@@ -81,7 +86,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .rotations import Rx, Ry
-from .validate import IMULabError, finite, numbers, per_reading, positive, vectors
+from .validate import IMULabError, UnitWarning, finite, numbers, per_reading, positive, vectors
 
 #: Coverage limits per method: below ``warn`` a warning, below ``raise`` an error.
 #: ``pole_gap_deg``: min/max also warns when any of the six axis directions is farther
@@ -175,6 +180,47 @@ def _mag(m, name="mag", min_rows=1, what="this") -> np.ndarray:
         raise IMULabError(f"{what} needs at least {min_rows} readings ({name}, N x 3); got {a.shape[0]}. "
                           "Record a sweep that turns the sensor every way")
     return a
+
+
+#: uT: the range of a magnetometer's mean |m| (the Earth's 25 to 65 uT, plus a board's hard iron) outside which
+#: the calibrations warn that the readings look like another unit or another sensor.
+PLAUSIBLE_UT = (10.0, 200.0)
+
+
+def _likely_unit(mean: float) -> str:
+    if 8.0 <= mean <= 12.0:
+        return ("accelerometer data in m/s^2 (|a| is about g = 9.81): pass the magnetometer channel, rec.mag, "
+                "not rec.acc")
+    if 0.15 <= mean <= 1.0:
+        return ("gauss (the Earth's field is 0.25 to 0.65 G; 1 G = 100 uT): multiply by 100. Or gyro data in rad/s "
+                "or an accelerometer in g: pass rec.mag")
+    if mean < PLAUSIBLE_UT[0]:
+        return ("gyro data (rad/s) or an accelerometer in g, not a magnetometer in uT: pass the magnetometer "
+                "channel, rec.mag")
+    if 250.0 <= mean <= 7000.0:
+        return "milligauss (1 mG = 0.1 uT): divide by 10"
+    if mean >= 2e4:
+        return "nanotesla (1 nT = 0.001 uT): divide by 1000"
+    return "another unit than uT: convert the readings to uT"
+
+
+def _unit_check(a: np.ndarray, name: str = "m") -> None:
+    """Warn (:class:`~imu_lab.validate.UnitWarning`) when readings do not look like a magnetometer in uT.
+
+    The mean ``|m|`` of a magnetometer in uT lies in :data:`PLAUSIBLE_UT`. Above it, a large
+    hard iron is told apart from another unit by the radius of the sphere fitted through the
+    readings (the field's own strength), which must be above the range too.
+    """
+    mean = float(np.mean(np.linalg.norm(a, axis=1)))
+    lo, hi = PLAUSIBLE_UT
+    if mean == 0 or lo <= mean <= hi or (mean > hi and a.shape[0] >= 4 and sphere_fit(a)[1] <= hi):
+        return  # (all zeros are refused later, with their own message)
+    warnings.warn(
+        f"{name} does not look like a magnetometer in uT: its mean |m| is {mean:.3g}, where the Earth's field is "
+        f"25 to 65 uT and a sensor on a board reads about {lo:g} to {hi:g} uT. It looks like {_likely_unit(mean)} "
+        "(if these really are uT, ignore imu_lab.validate.UnitWarning)",
+        UnitWarning, stacklevel=3,
+    )
 
 
 def _field(field_uT) -> float | None:
@@ -291,6 +337,7 @@ def calibrate_minmax(m, soft: bool = True, field_uT: float | None = None, check:
     "raise" or "off"; see :data:`COVERAGE_LIMITS`).
     """
     a = _mag(m, min_rows=6, what="calibrate_minmax")
+    _unit_check(a)
     field_uT = _field(field_uT)
     cov = check_coverage(a, "minmax", action=check)
     h = hard_iron_minmax(a)
@@ -302,7 +349,7 @@ def calibrate_minmax(m, soft: bool = True, field_uT: float | None = None, check:
 # --------------------------------------------------------------------------------------
 # Ellipsoid fit (Li & Griffiths 2004)
 # --------------------------------------------------------------------------------------
-# The constraint 4J - I^2 = v1^T C1 v1 for v1 = [a, b, c, f, g, h] (k = 4 in Li & Griffiths).
+# The constraint 4J - I^2 = v1^T C1 v1 for v1 = [a11, a22, a33, a23, a13, a12] (k = 4 in Li & Griffiths).
 _C1 = np.array([
     [-1.0, 1.0, 1.0, 0.0, 0.0, 0.0],
     [1.0, -1.0, 1.0, 0.0, 0.0, 0.0],
@@ -318,9 +365,15 @@ def fit_ellipsoid(m) -> tuple[np.ndarray, np.ndarray]:
 
     The fitted surface is ``(m - h)^T M (m - h) = 1`` with M symmetric positive definite.
     Li & Griffiths (2004): the quadric
-    ``a x^2 + b y^2 + c z^2 + 2f yz + 2g xz + 2h xy + 2p x + 2q y + 2r z + d = 0``
-    minimising the algebraic residual ``|D v|^2`` subject to ``4J - I^2 = 1``, which
-    is the eigenvector of the largest eigenvalue of ``C1^-1 (S11 - S12 S22^-1 S21)``.
+    ``a11 x^2 + a22 y^2 + a33 z^2 + 2 a23 yz + 2 a13 xz + 2 a12 xy + 2 u1 x + 2 u2 y + 2 u3 z + u0 = 0``,
+    that is ``x^T A x + 2 u^T x + u0 = 0``, whose coefficient vector
+    ``v = [a11, a22, a33, a23, a13, a12, u1, u2, u3, u0]`` minimises the algebraic residual
+    ``|X v|^2`` (``X`` the design matrix, one row per reading) subject to ``4J - I^2 = 1``
+    (``I = a11 + a22 + a33``, ``J = a11 a22 + a22 a33 + a33 a11 - a23^2 - a13^2 - a12^2``).
+    Its first six are the eigenvector of the largest eigenvalue of
+    ``C1^-1 (T11 - T12 T22^-1 T21)``, with the scatter matrix ``T = X^T X`` in 6 + 4 blocks
+    (``s11``, ``s12``, ``s22`` in the code); the last four follow as ``-T22^-1 T21`` times them.
+    (The letters differ from the calibration's: ``h`` is the centre, ``D`` the soft iron.)
     The points are centred and scaled first, for conditioning. Needs at least 10
     points that are not on one plane or conic.
     """
@@ -341,15 +394,14 @@ def fit_ellipsoid(m) -> tuple[np.ndarray, np.ndarray]:
     eigval = np.real(eigval)
     v1 = np.real(eigvec[:, int(np.argmax(eigval))])
     v2 = t @ v1
-    qa, qb, qc, qf, qg, qh = v1
-    A = np.array([[qa, qh, qg], [qh, qb, qf], [qg, qf, qc]])
-    b = v2[:3]
-    d = v2[3]
+    a11, a22, a33, a23, a13, a12 = v1
+    A = np.array([[a11, a12, a13], [a12, a22, a23], [a13, a23, a33]])
+    u, u0 = v2[:3], v2[3]
     try:
-        c = -np.linalg.solve(A, b)
+        c = -np.linalg.solve(A, u)
     except np.linalg.LinAlgError:
         raise IMULabError("the fitted quadric has no centre; the readings do not outline an ellipsoid") from None
-    k = float(c @ A @ c - d)
+    k = float(c @ A @ c - u0)
     M = A / k if k != 0 else A * np.nan
     lam = np.linalg.eigvalsh(M) if np.all(np.isfinite(M)) else np.array([np.nan])
     if not np.all(lam > 0):
@@ -388,6 +440,7 @@ def calibrate_ellipsoid(
     ``check``: what to do when :func:`coverage` is too poor for a fit.
     """
     a = _mag(m, min_rows=10, what="calibrate_ellipsoid")
+    _unit_check(a)
     field_uT = _field(field_uT)
     n_sigma = positive(n_sigma, "n_sigma", "robust standard deviations")
     cov = check_coverage(a, "ellipsoid", action=check)
@@ -564,10 +617,17 @@ def dip_angle(m_cal, phi, theta) -> np.ndarray:
     The readings are turned into the horizon frame, ``m_H = Ry(theta) Rx(phi) m_cal``
     (z up), and ``dip = atan2(-m_Hz, sqrt(m_Hx^2 + m_Hy^2))``: positive when the field
     points down (the northern hemisphere). A good calibration gives the same dip in
-    every attitude. ``phi``, ``theta`` (rad) of shape () or (N,).
+    every attitude. ``phi``, ``theta`` (rad) of shape () or (N,); an angle beyond 2 pi
+    (more than a turn) looks like degrees and gives a :class:`~imu_lab.validate.UnitWarning`.
     """
     a, single = vectors(m_cal, "m_cal")
     phi, theta = per_reading(None if single else a.shape[0], phi=phi, theta=theta)
+    for name, x in (("phi", phi), ("theta", theta)):
+        if x.size and float(np.max(np.abs(x))) > 2 * np.pi:
+            warnings.warn(
+                f"{name} looks like degrees, not rad: it reaches {float(np.max(np.abs(x))):.4g}, more than a whole "
+                f"turn (2 pi = 6.28 rad). Pass np.radians({name}) (if the angles really are in rad, ignore "
+                "imu_lab.validate.UnitWarning)", UnitWarning, stacklevel=2)
     R = Ry(theta) @ Rx(phi)
     mh = np.einsum("...ij,...j->...i", R, a[0] if single else a)
     dip = np.arctan2(-mh[..., 2], np.hypot(mh[..., 0], mh[..., 1]))
@@ -645,6 +705,26 @@ def distortion_demo(hx: float = 20.0, hy: float = -10.0, hz: float = 0.0, scale_
     fixed = (raw - cal.h) @ cal.S.T
     return {"true": true, "raw": raw, "minmax": fixed, "h": h, "D": D, "calibration": cal,
             "spread_raw": magnitude_spread(flat), "spread_minmax": magnitude_spread(fixed.reshape(-1, 3))}
+
+
+def circle_shapes(circles) -> dict:
+    """Where each of :func:`distortion_demo`'s three curves lies in its own plane, and how wide it is.
+
+    ``circles`` (3, n, 3), uT: the turns about x, y and z (``d["raw"]``, ``d["minmax"]`` or
+    ``d["true"]``). Returns ``{"x-y": ..., "y-z": ..., "z-x": ...}``, each with ``centre``
+    (2,) (the middle of the curve's extent) and ``half_width`` (2,) (half its extent along
+    the plane's two axes), uT: equal half-widths for a circle, unequal for an ellipse along
+    the axes.
+    """
+    c = numbers(circles, "circles")
+    if c.ndim != 3 or c.shape[0] != 3 or c.shape[2] != 3:
+        raise IMULabError(f"circles must have shape (3, n, 3), one curve per turn axis; got {c.shape}")
+    out = {}
+    for (i, j), k in zip(_PAIRS, (2, 0, 1), strict=True):  # the turn about axis k lies in the i-j plane
+        p = c[k][:, [i, j]]
+        lo, hi = p.min(axis=0), p.max(axis=0)
+        out[f"{_AXES[i]}-{_AXES[j]}"] = {"centre": (hi + lo) / 2 + 0.0, "half_width": (hi - lo) / 2}
+    return out
 
 
 # --------------------------------------------------------------------------------------
@@ -758,7 +838,7 @@ def show_distortion(hx: float = 20.0, hy: float = -10.0, hz: float = 0.0, scale_
         ax.plot(d["true"][k][:, i], d["true"][k][:, j], "k--", lw=0.8, label="true field")
         ax.plot(d["raw"][k][:, i], d["raw"][k][:, j], color="tab:red", lw=1.5, label="raw")
         ax.plot(d["minmax"][k][:, i], d["minmax"][k][:, j], color="tab:blue", lw=1.5, label="after min/max")
-        ax.plot(*d["h"][[i, j]], "+", color="tab:red", ms=10)
+        ax.plot(*d["h"][[i, j]], "+", color="tab:red", ms=10, label="hard iron h (set)")
         ax.set_xlim(-115, 115)
         ax.set_ylim(-115, 115)
         ax.set_xticks(_TICKS)  # fixed ticks and layout keep a redraw fast (no tick search, no tight_layout)
@@ -773,7 +853,7 @@ def show_distortion(hx: float = 20.0, hy: float = -10.0, hz: float = 0.0, scale_
                  f"[{h_est[0]:.1f}, {h_est[1]:.1f}, {h_est[2]:.1f}] uT; spread of |m| "
                  f"{100 * d['spread_raw']:.1f} % raw, {100 * d['spread_minmax']:.1f} % after (field {F:g} uT)",
                  fontsize=9)
-    fig.subplots_adjust(left=0.06, right=0.99, bottom=0.13, top=0.86, wspace=0.3)
+    fig.subplots_adjust(left=0.085, right=0.99, bottom=0.13, top=0.86, wspace=0.34)  # room for the y labels
     return fig
 
 

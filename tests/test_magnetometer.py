@@ -1,3 +1,4 @@
+import re
 import warnings
 
 import numpy as np
@@ -275,3 +276,60 @@ def test_a_sensor_that_was_not_turned_is_refused_not_counted_as_covered(rec):
         with pytest.raises(IMULabError, match=r"hardly change .*not turned. Is this the rest segment"):
             calibrate(still, field_uT=F)
     assert mg.coverage(fibonacci_sphere(2000, 25.0)).spread_uT > 5.0  # the weakest Earth field, swept
+
+
+@pytest.mark.parametrize(
+    ("make", "shown", "fix"),
+    [
+        (lambda f8, idx, m: f8.gyr[idx], r"mean \|m\| is 1\.68", r"gyro data \(rad/s\).*pass the magnetometer channel"),
+        (lambda f8, idx, m: f8.acc[idx], r"mean \|m\| is 9\.8,", r"accelerometer data in m/s\^2.*not rec\.acc"),
+        (lambda f8, idx, m: m / 100, r"mean \|m\| is 0\.676", r"gauss .*multiply by 100"),
+        (lambda f8, idx, m: m * 1000, r"mean \|m\| is 6\.76e\+04", r"nanotesla .*divide by 1000"),
+    ],
+    ids=["gyro", "accelerometer", "gauss", "nT"],
+)
+def test_readings_in_another_unit_or_from_another_sensor_warn(sweep, make, shown, fix):
+    f8, idx, m = sweep
+    x = make(f8, idx, m)
+    for calibrate in (mg.calibrate_ellipsoid, mg.calibrate_minmax):
+        with pytest.warns(imu_lab.UnitWarning, match=rf"does not look like a magnetometer in uT: its {shown}.*"
+                                                      rf"It looks like {fix}.*ignore imu_lab\.validate\.UnitWarning"):
+            calibrate(x, check="off")
+
+
+def test_readings_in_uT_do_not_warn_even_with_a_large_hard_iron(sweep):
+    m = sweep[2]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for x in (m, m + [300.0, 0.0, 0.0]):  # mean |m| about 300 uT, but a sphere of radius 51 uT: hard iron
+            mg.calibrate_ellipsoid(x, F, check="off")
+            mg.calibrate_minmax(x, check="off")
+
+
+def test_dip_angle_in_degrees_warns_and_names_the_fix(sweep):
+    f8, idx, m = sweep
+    cal = mg.calibrate_ellipsoid(m, F, check="off")
+    phi, theta, _ = quat_to_euler(f8.ref_quat[idx])
+    with pytest.warns(imu_lab.UnitWarning) as caught:
+        wrong = mg.dip_angle(cal.apply(m), np.degrees(phi), np.degrees(theta))
+    for name in ("phi", "theta"):
+        assert any(re.search(rf"{name} looks like degrees, not rad: it reaches .*more than a whole turn.*"
+                             rf"Pass np\.radians\({name}\)", str(w.message)) for w in caught)
+    assert abs(np.degrees(wrong.mean()) - 68.0) > 30  # what it would silently have given
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        right = mg.dip_angle(cal.apply(m), phi, theta)
+    assert np.degrees(right.mean()) == pytest.approx(BERLIN.dip_deg, abs=0.5)
+
+
+def test_circle_shapes_of_the_slider_questions():
+    d = mg.distortion_demo(hx=40.0, hy=-10.0, scale_x=1.3, scale_y=1.0)
+    raw, cal = mg.circle_shapes(d["raw"]), mg.circle_shapes(d["minmax"])
+    # scale x stretches the two curves that have an x axis, along x only; h moves them, the y-z one along y only
+    assert np.allclose(raw["x-y"]["centre"], [40, -10]) and np.allclose(raw["x-y"]["half_width"], [65, 50], atol=0.01)
+    assert np.allclose(raw["z-x"]["centre"], [0, 40]) and np.allclose(raw["z-x"]["half_width"], [50, 65], atol=0.01)
+    assert np.allclose(raw["y-z"]["centre"], [-10, 0]) and np.allclose(raw["y-z"]["half_width"], [50, 50], atol=0.01)
+    for s in cal.values():  # min/max undoes an axis-aligned distortion: circles of 50 uT about the origin
+        assert np.allclose(s["centre"], 0, atol=1e-9) and np.allclose(s["half_width"], 50, atol=0.01)
+    with pytest.raises(IMULabError, match=r"circles must have shape \(3, n, 3\)"):
+        mg.circle_shapes(np.zeros((10, 3)))
