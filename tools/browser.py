@@ -136,12 +136,47 @@ PROGRESS_JS = """() => {
 
 
 def _accept_kernel_dialog(page) -> bool:
-    """Accept JupyterLab's "Select Kernel" dialog (shown when the kernel list arrives late); True if one was open."""
+    """Answer JupyterLab's "Select Kernel" dialog (shown when the kernel list arrives late) with Python 3.
+
+    Returns True if one was open. While the list is still empty the dialog offers only
+    "No Kernel", which must not be accepted: then it is left open for the next look.
+    """
     dialog = page.locator(".jp-Dialog:has-text('Select Kernel')")
-    if dialog.count() and dialog.first.is_visible():
-        dialog.locator(".jp-Dialog-button.jp-mod-accept").first.click()
-        return True
-    return False
+    if not (dialog.count() and dialog.first.is_visible()):
+        return False
+    select = dialog.locator("select").first
+    labels = [t.strip() for t in select.locator("option").all_inner_texts()] if select.count() else []
+    python = [t for t in labels if t.startswith("Python 3")]
+    if not python:
+        return False
+    select.select_option(label=python[0])
+    dialog.locator(".jp-Dialog-button.jp-mod-accept").first.click()
+    return True
+
+
+def start_kernel(base: str, token: str, name: str) -> None:
+    """Start the notebook's kernel on the server (POST /api/sessions) before the page opens it.
+
+    JupyterLab then finds the session and connects to it, instead of choosing a kernel
+    itself while the page is still loading (which, on a loaded machine, can end in the
+    "Select Kernel" dialog).
+    """
+    body = json.dumps({"path": f"notebooks/{name}", "name": name, "type": "notebook",
+                       "kernel": {"name": "python3"}}).encode()
+    req = urllib.request.Request(f"{base}/api/sessions?token={token}", data=body, method="POST",
+                                 headers={"Content-Type": "application/json"})
+    with urllib.request.urlopen(req, timeout=60):
+        pass
+
+
+def stop_kernel(base: str, token: str, name: str) -> None:
+    """Shut down the notebook's session and kernel (DELETE /api/sessions/ID), so kernels do not pile up."""
+    with urllib.request.urlopen(f"{base}/api/sessions?token={token}", timeout=10) as r:
+        sessions = [s for s in json.load(r) if s.get("path", "").endswith(name)]
+    for s in sessions:
+        req = urllib.request.Request(f"{base}/api/sessions/{s['id']}?token={token}", method="DELETE")
+        with urllib.request.urlopen(req, timeout=30):
+            pass
 
 
 def _kernel_state(base: str, token: str, name: str) -> tuple[str, int] | None:
@@ -163,7 +198,11 @@ def _wait_for_kernel(page, base: str, token: str, name: str, timeout: float = 12
         if state is not None and state[0] == "idle" and state[1] >= 1 and page.evaluate(IDLE_JS):
             return
         if time.perf_counter() > deadline:
-            raise RuntimeError(f"{name}: the kernel was not ready after {timeout:.0f} s (server says {state})")
+            shot = Path(tempfile.gettempdir()) / f"imu-lab-browser-{Path(name).stem}-no-kernel.png"
+            page.screenshot(path=str(shot))
+            dialogs = page.locator(".jp-Dialog").all_inner_texts()
+            raise RuntimeError(f"{name}: the kernel was not ready after {timeout:.0f} s (server says {state}; "
+                               f"dialogs: {dialogs or 'none'}; screenshot {shot})")
         time.sleep(0.2)
 
 
@@ -211,6 +250,7 @@ def run_notebook(ctx, base: str, token: str, name: str, screenshot: Path | None 
     page = ctx.new_page()
     try:
         t0 = time.perf_counter()
+        start_kernel(base, token, name)
         # reset: start from an empty workspace, so no earlier notebook's tab is restored
         page.goto(f"{base}/lab/tree/notebooks/{name}?token={token}&reset")
         page.wait_for_selector(f".lm-TabBar-tab.lm-mod-current:has-text('{name}')", timeout=90_000)
@@ -255,3 +295,4 @@ def run_notebook(ctx, base: str, token: str, name: str, screenshot: Path | None 
         return {"name": name, "run_s": run_s, "runs": runs, "errors": errors, "sliders": sliders, "code_cells": n_cells}
     finally:
         page.close(run_before_unload=False)
+        stop_kernel(base, token, name)
