@@ -406,7 +406,7 @@ def key_02(rec: Recording, stretch: tuple[float, float] | None = None) -> dict[s
             key = "raw" if label == "raw gyro" else "corrected"
             values.update({f"{key}_err_10s_deg": at10, f"{key}_err_rest_deg": at_rest, f"{key}_err_end_deg": end})
         out.append("a bias b grows an error b t; after removing it, what is left is its uncertainty times t plus "
-                   "the angle random walk N sqrt(t)")
+                   "the angle random walk N sqrt(t), and the bias's slow wander since the rest (if it wanders)")
         return out, values
 
     def q3(notes):

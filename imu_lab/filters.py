@@ -40,8 +40,9 @@ derivative is the angular acceleration in body axes (the frame's own rotation ad
 
 Discrete time
 -------------
-A recording is sampled at ``fs`` Hz (period ``T = 1/fs``); the filter that runs on it is
-the discretised ``H(z)`` (python-control ``sample_system``):
+A recording is sampled at ``fs`` Hz (period ``T = 1/fs``; an ``fs`` below 1 Hz is refused
+as a period passed for a rate); the filter that runs on it is the discretised ``H(z)``
+(python-control ``sample_system``):
 
 * Tustin (bilinear), ``s <- (2/T) (z - 1) / (z + 1)``: keeps stability and the DC gain and
   maps the whole frequency axis onto 0 .. Nyquist (``pi fs`` rad/s), so frequencies are
@@ -86,8 +87,35 @@ _METHODS = {"tustin": "tustin", "bilinear": "tustin", "zoh": "zoh"}
 # --------------------------------------------------------------------------------------
 # Checks
 # --------------------------------------------------------------------------------------
+def _plain(value):
+    """A numpy scalar as a Python number, so that a message shows ``0.0``, not ``np.float64(0.0)``."""
+    return value.item() if isinstance(value, np.generic | np.ndarray) and np.ndim(value) == 0 else value
+
+
+def _num(x: float) -> str:
+    """A number for a message: whole units from 100 up, three significant digits below (no exponent)."""
+    return f"{x:.0f}" if abs(x) >= 100 else f"{x:.3g}"
+
+
 def _positive(value, name: str, unit: str, fix: str) -> float:
-    return positive(value, name, unit, fix)
+    return positive(_plain(value), name, unit, fix)
+
+
+def _fs(fs) -> float:
+    """A sample rate in Hz; below 1 Hz it is refused, as it looks like a sample period (s)."""
+    fs = _positive(fs, "fs", "Hz", "Pass the recording's sample rate, rec.fs.")
+    if fs < 1.0:
+        raise IMULabError(f"fs = {fs:g} Hz looks like a sample period (s), not a sample rate: an IMU samples at "
+                          f"tens to thousands of Hz. Pass the rate, fs = 1/T = {1.0 / fs:g} Hz (rec.fs)")
+    return fs
+
+
+def _lesson_data(data, caller: str) -> None:
+    if not isinstance(data, LessonData):
+        what = "a Recording" if isinstance(data, Recording) else type(data).__name__
+        raise IMULabError(f"{caller} takes the prepared data of one gyro axis (a LessonData), not {what}: "
+                          "pass filters.prepare(rec, ...), for example data = filters.prepare(rec, motion='figure8', "
+                          f"rest='rest', axis=1), then {caller}(data, ...)")
 
 
 def _wn_zeta(wn, zeta) -> tuple[float, float]:
@@ -157,7 +185,7 @@ def differentiator(wn: float, zeta: float = 1.0) -> ct.TransferFunction:
 
 def backward_difference(fs: float) -> ct.TransferFunction:
     """The raw finite difference ``y[n] = (x[n] - x[n-1]) fs`` as a discrete system, ``(z - 1) / (T z)``."""
-    fs = _positive(fs, "fs", "Hz", "Pass the recording's sample rate, rec.fs.")
+    fs = _fs(fs)
     return ct.tf([fs, -fs], [1.0, 0.0], 1.0 / fs)
 
 
@@ -184,7 +212,7 @@ def discretize(sys, fs: float, method: str = "tustin", prewarp: float | None = N
     _siso(sys)
     if _is_discrete(sys):
         raise IMULabError(f"sys is already discrete (dt = {sys.dt} s); pass the continuous filter")
-    fs = _positive(fs, "fs", "Hz", "Pass the recording's sample rate, rec.fs.")
+    fs = _fs(fs)
     num, den = (np.trim_zeros(np.asarray(c[0][0], dtype=float), "f") for c in ct.tfdata(sys))
     if num.size > den.size:
         raise IMULabError("sys is improper (more zeros than poles, like s alone) and cannot run on samples; "
@@ -197,9 +225,10 @@ def discretize(sys, fs: float, method: str = "tustin", prewarp: float | None = N
     if wn >= nyq:
         raise IMULabError(
             f"the filter's natural frequency {wn:.1f} rad/s is at or above the Nyquist frequency "
-            f"pi*fs = {nyq:.1f} rad/s (fs/2 = {fs / 2:g} Hz) at fs = {fs:g} Hz: a discrete filter cannot have "
-            f"its cutoff there. Lower wn below {nyq:.0f} rad/s (well below, for a faithful response) or sample "
-            f"faster than wn/pi = {wn / np.pi:.0f} Hz"
+            f"pi*fs = {nyq:.1f} rad/s (fs/2 = {fs / 2:g} Hz) at fs = {fs:g} Hz: a filter whose natural "
+            f"frequency lies there cannot be represented faithfully in discrete time. Lower wn below "
+            f"{_num(nyq)} rad/s (well below, for a faithful response) or sample "
+            f"faster than wn/pi = {_num(wn / np.pi)} Hz"
         )
     kwargs = {}
     if prewarp is not None:
@@ -289,7 +318,7 @@ def finite_difference(x, fs: float, kind: str = "backward") -> np.ndarray:
     inside), ACAUSAL, no delay.
     """
     x = _signal(x)
-    fs = _positive(fs, "fs", "Hz", "Pass the recording's sample rate, rec.fs.")
+    fs = _fs(fs)
     if kind == "backward":
         d = np.diff(x, axis=0) * fs
         return np.concatenate([d[:1], d], axis=0)
@@ -451,9 +480,18 @@ def wn_for_delay(delay_s: float, zeta: float = 1.0) -> float:
 
     Exact for the continuous ``H`` and for its Tustin discretisation (ZOH adds about T/2).
     A delay budget is met by any ``wn`` at or above this one; this one filters the most.
+    A delay above 1 s warns (:class:`~imu_lab.validate.UnitWarning`): milliseconds passed for seconds?
     """
+    import warnings
+
+    from .validate import UnitWarning
+
     d = _positive(delay_s, "delay_s", "s", "Pass the delay budget in seconds, for example 0.025.")
     z = _positive(zeta, "zeta", "damping ratio", "Use 1 for the course's critically damped filter.")
+    if d > 1.0:
+        warnings.warn(f"delay_s = {d:g} s is a long delay for a rate filter (it gives wn = {_num(2.0 * z / d)} "
+                      f"rad/s): is it in milliseconds? The delay is in seconds: {d:g} ms is delay_s = {d / 1e3:g}. "
+                      "(If you mean seconds, ignore imu_lab.validate.UnitWarning.)", UnitWarning, stacklevel=2)
     return 2.0 * z / d
 
 
@@ -482,7 +520,7 @@ def noise_gain_theory(wn: float, fs: float, zeta: float = 1.0, derivative: bool 
     ``sqrt(wn / (4 zeta fs))`` for ``H``; ``sqrt(wn^3 / (4 zeta fs))`` (per second) for ``s H``.
     """
     wn, zeta = _wn_zeta(wn, zeta)
-    fs = _positive(fs, "fs", "Hz", "Pass the recording's sample rate, rec.fs.")
+    fs = _fs(fs)
     return float(np.sqrt(wn ** (3 if derivative else 1) / (4.0 * zeta * fs)))
 
 
@@ -490,14 +528,19 @@ def noise_gain_theory(wn: float, fs: float, zeta: float = 1.0, derivative: bool 
 # Numbers from data
 # --------------------------------------------------------------------------------------
 def measured_delay(x, y, fs: float, max_lag_s: float = 1.0) -> float:
-    """How late ``y`` is relative to ``x`` (s), from the peak of their cross-correlation.
+    """How late ``y`` is relative to ``x`` (s): the shift that makes them agree best (least squares).
 
-    Both 1-D, same length, sampled at ``fs`` Hz; means removed; the peak is searched
-    within ``+/- max_lag_s`` and refined between samples with a parabola. On a slow
-    signal this is the filter's low-frequency group delay; on white noise it is the
-    time of the impulse response's peak (``1/wn`` for ``zeta = 1``), not the group delay.
-    Raises :class:`IMULabError` when ``max_lag_s`` is as long as the signal, or when the
-    peak lies at the edge of the search (the true delay may be longer).
+    Both 1-D, same length, sampled at ``fs`` Hz. For each lag ``L`` from ``-m`` to ``m``
+    samples (``m = max_lag_s fs``) the middle of ``x``, ``x[m : n - m]``, is compared with
+    ``y[m + L : n - m + L]``: pieces of the same length for every lag, each with its own mean
+    removed. The lag with the smallest sum of squared differences wins (the peak of the
+    cross-correlation over those equal overlaps, less their energies), refined between samples
+    with a parabola. (The peak of a "full" cross-correlation would weigh short overlaps at
+    large lags less, which pulls it towards 0 on a slow, non-stationary rate.) On a slow
+    signal this is the filter's low-frequency group delay; on white noise it is the time of the
+    impulse response's peak (``1/wn`` for ``zeta = 1``), not the group delay.
+    Raises :class:`IMULabError` when ``max_lag_s`` leaves (almost) nothing to compare, or when
+    the best lag lies at the edge of the search (the true delay may be longer).
     """
     x = numbers(x, "x")
     y = numbers(y, "y")
@@ -505,10 +548,8 @@ def measured_delay(x, y, fs: float, max_lag_s: float = 1.0) -> float:
         raise IMULabError(f"x and y must be 1-D and of the same length; got {x.shape} and {y.shape} (pick one axis)")
     finite(x, "x")
     finite(y, "y")
-    fs = _positive(fs, "fs", "Hz", "Pass the recording's sample rate, rec.fs.")
-    x = x - x.mean()
-    y = y - y.mean()
-    if not np.any(x) or not np.any(y):
+    fs = _fs(fs)
+    if np.ptp(x) == 0 or np.ptp(y) == 0:
         raise IMULabError("x or y is constant; a delay cannot be read from a signal that does not change")
     max_lag_s = _positive(max_lag_s, "max_lag_s", "s", "It is the longest delay searched for, e.g. 0.5")
     m = int(round(max_lag_s * fs))
@@ -518,26 +559,36 @@ def measured_delay(x, y, fs: float, max_lag_s: float = 1.0) -> float:
     if m >= x.size:
         raise IMULabError(
             f"max_lag_s = {max_lag_s:g} s is as long as the signal or longer ({x.size} samples = {x.size / fs:g} s "
-            f"at {fs:g} Hz): lags that long leave no overlap to correlate. Pass a max_lag_s below "
+            f"at {fs:g} Hz): lags that long leave no overlap to compare. Pass a max_lag_s below "
             f"{x.size / (2 * fs):g} s (half the signal) or a longer stretch"
         )
-    c = signal.correlate(y, x, mode="full", method="fft")
-    lags = signal.correlation_lags(y.size, x.size, mode="full")
-    keep = np.abs(lags) <= m
-    c, lags = c[keep], lags[keep]
-    k = int(np.argmax(c))
-    if k == 0 or k == c.size - 1:
+    if x.size - 2 * m < 8:
         raise IMULabError(
-            f"the cross-correlation peaks at the edge of the search (lag {lags[k] / fs:+g} s, max_lag_s = "
-            f"{max_lag_s:g} s): the delay may be longer still. Pass a larger max_lag_s, or check that y is x delayed"
+            f"max_lag_s = {max_lag_s:g} s leaves fewer than 8 samples to compare at each lag (the signal has "
+            f"{x.size} samples = {x.size / fs:g} s at {fs:g} Hz, and 2 max_lag_s of it go to the shifts). Pass a "
+            f"max_lag_s of at most {_num(x.size / (4 * fs))} s (a quarter of the signal) or a longer stretch"
         )
-    shift = 0.0
-    if 0 < k < c.size - 1:
-        c0, c1, c2 = c[k - 1], c[k], c[k + 1]
-        den = c0 - 2 * c1 + c2
-        if den != 0:
-            shift = 0.5 * (c0 - c2) / den
-    return float((lags[k] + shift) / fs)
+    xc = x[m : x.size - m]
+    n = xc.size
+    xc = xc - xc.mean()
+    # sums of y and y^2 over the windows y[j : j + n], j = 0 .. 2m (lag j - m), from running sums
+    c1 = np.concatenate([[0.0], np.cumsum(y)])
+    c2 = np.concatenate([[0.0], np.cumsum(y * y)])
+    j = np.arange(2 * m + 1)
+    sy, syy = c1[j + n] - c1[j], c2[j + n] - c2[j]
+    sxy = signal.correlate(y, xc, mode="valid", method="fft")  # sum of y[j + k] xc[k] over k, for each j
+    sse = (syy - sy**2 / n) + float(xc @ xc) - 2.0 * sxy
+    k = int(np.argmin(sse))
+    if k == 0 or k == sse.size - 1:
+        raise IMULabError(
+            f"the cross-correlation peaks at the edge of the search (lag {(k - m) / fs:+g} s, "
+            f"max_lag_s = {max_lag_s:g} s): the delay may be longer still. Pass a larger max_lag_s, "
+            "or check that y is x delayed"
+        )
+    c0, c1_, c2_ = sse[k - 1], sse[k], sse[k + 1]
+    den = c0 - 2 * c1_ + c2_
+    shift = 0.5 * (c0 - c2_) / den if den > 0 else 0.0
+    return float((k - m + shift) / fs)
 
 
 def spectrum(x, fs: float, nperseg: int = 512) -> tuple[np.ndarray, np.ndarray]:
@@ -547,9 +598,10 @@ def spectrum(x, fs: float, nperseg: int = 512) -> tuple[np.ndarray, np.ndarray]:
     ``x`` (N,) or (N, 3): one column of P per axis.
     """
     x = _signal(x)
-    fs = _positive(fs, "fs", "Hz", "Pass the recording's sample rate, rec.fs.")
+    fs = _fs(fs)
     if isinstance(nperseg, bool) or not isinstance(nperseg, int | np.integer) or nperseg < 8:
-        raise IMULabError(f"nperseg must be a whole number of samples per Welch segment, 8 or more; got {nperseg!r}")
+        raise IMULabError("nperseg must be a whole number of samples per Welch segment, 8 or more; "
+                          f"got {_plain(nperseg)!r}")
     if x.shape[0] < 8:
         raise IMULabError(f"a spectrum needs at least 8 samples; got {x.shape[0]}. Pass a longer stretch")
     n = int(min(nperseg, x.shape[0]))  # a shorter signal makes one segment of itself
@@ -663,7 +715,7 @@ def prepare(rec: Recording, motion: str = "figure8", rest: str = "rest", axis: i
     time plots; ``settle_s`` the start of the rest segment left out of noise figures.
     """
     if axis not in (0, 1, 2):
-        raise IMULabError(f"axis must be 0, 1 or 2 (p, q, r); got {axis!r}")
+        raise IMULabError(f"axis must be 0, 1 or 2 (p, q, r); got {_plain(axis)!r}")
     m0, m1 = _span(rec, motion, "motion")
     r0, r1 = _span(rec, rest, "rest")
     if r1 - r0 < settle_s + 2.0:
@@ -710,11 +762,13 @@ def cutoff_study(data: LessonData, wn: float = 50.0, zeta: float = 1.0, method: 
 
     Numbers: ``bandwidth`` (continuous) and ``bandwidth_discrete`` (rad/s, -3 dB);
     ``delay_theory`` = ``2 zeta / wn``, ``delay_discrete`` (group delay of the discrete
-    filter at 0) and ``delay_measured`` (cross-correlation of measured and filtered over
-    the motion segment), in s; ``noise_raw`` and ``noise_filtered`` (std at rest, rad/s),
+    filter at 0) and ``delay_measured`` (least-squares shift of filtered against measured over
+    the motion segment, :func:`measured_delay`, searched up to 3 times ``2 zeta / wn``), in s;
+    ``noise_raw`` and ``noise_filtered`` (std at rest, rad/s),
     ``noise_ratio`` (their ratio) and ``noise_gain`` (the same from the filter alone);
     ``rms_error`` (filtered against the truth over the motion, rad/s) when there is a truth.
     """
+    _lesson_data(data, "cutoff_study")
     H = lowpass(wn, zeta)
     Hd = discretize(H, data.fs, method)
     y = apply(Hd, data.gyr)
@@ -726,7 +780,7 @@ def cutoff_study(data: LessonData, wn: float = 50.0, zeta: float = 1.0, method: 
         "wn": float(wn), "zeta": float(zeta), "method": method, "H": H, "Hd": Hd,
         "bandwidth": bandwidth(H), "bandwidth_discrete": bw_d, "phase_at_bandwidth": float(np.degrees(phase(Hd, bw_d))),
         "delay_theory": 2.0 * float(zeta) / float(wn), "delay_discrete": group_delay(Hd, 0.0),
-        "delay_measured": measured_delay(data.gyr[data.motion], y[data.motion], data.fs, max_lag_s=0.5),
+        "delay_measured": _delay_on_motion(data, y, wn, zeta),
         "noise_raw": data.noise_std, "noise_filtered": noise_f, "noise_ratio": noise_f / data.noise_std,
         "noise_gain": noise_gain(Hd),
         "omega": data.omega, "mag_c": mag_c, "phase_c": ph_c, "mag_d": mag_d, "phase_d": ph_d,
@@ -736,6 +790,32 @@ def cutoff_study(data: LessonData, wn: float = 50.0, zeta: float = 1.0, method: 
     if data.true_gyr is not None:
         out["rms_error"] = _rms((y - data.true_gyr)[data.motion])
     return out
+
+
+def _delay_on_motion(data: LessonData, y: np.ndarray, wn: float, zeta: float) -> float:
+    """The measured delay of the filtered ``y`` over the motion segment, searched to 3 times ``2 zeta / wn``.
+
+    The search reaches at least 0.5 s and at most a quarter of the motion segment; a delay
+    that does not fit twice into that is refused with advice (raise ``wn``).
+    """
+    x, ym = data.gyr[data.motion], y[data.motion]
+    tau = 2.0 * float(zeta) / float(wn)
+    lag = min(max(0.5, 3.0 * tau), x.size / (4.0 * data.fs))
+    problem = None
+    if lag < 2.0 * tau:
+        problem = f"a quarter of the {_num(x.size / data.fs)} s motion segment, {_num(lag)} s, is too short to search"
+    else:
+        try:
+            return measured_delay(x, ym, data.fs, max_lag_s=lag)
+        except IMULabError as err:
+            if "edge of the search" not in str(err):
+                raise
+            problem = f"the best match lies at the edge of the {_num(lag)} s searched"
+    raise IMULabError(
+        f"the delay of the filtered rate cannot be measured: wn = {_num(float(wn))} rad/s delays it by about "
+        f"2 zeta/wn = {_num(tau)} s, and {problem}. Raise wn (the lab's range is {LAB_WN_RANGE[0]:g} to "
+        f"{LAB_WN_RANGE[1]:g} rad/s) or prepare a longer motion segment"
+    )
 
 
 def _color_key(fig, label: str, entries, y: float = 0.975) -> None:
@@ -764,6 +844,7 @@ def show_cutoff(data: LessonData, wn: float = 50.0, zeta: float = 1.0, method: s
     ``with_phase=False`` leaves out the phase panel (the phase at the bandwidth stays in the
     title): a lighter figure, for the slider.
     """
+    _lesson_data(data, "show_cutoff")
     res = cutoff_study(data, wn, zeta, method)
     fig = plt.figure(figsize=(10, 4.4))
     gs = fig.add_gridspec(2, 2, left=0.07, right=0.985, bottom=0.11, top=0.83, wspace=0.2, hspace=0.12)
@@ -794,7 +875,7 @@ def show_cutoff(data: LessonData, wn: float = 50.0, zeta: float = 1.0, method: s
         axp.set_ylabel("phase (deg)")
     (axp if with_phase else axm).set_xlabel("frequency (rad/s)")
     t, tau = res["t"], res["delay_measured"]
-    axt.plot(t, res["raw"], color="0.6", lw=0.8)
+    axt.plot(t, res["raw"], color="0.72", lw=3.2, solid_capstyle="butt")  # wide, so the truth cannot hide it
     lt = axt.plot(t, res["truth"], "k--", lw=0.9) if res["truth"] is not None else []
     axt.plot(t, res["filtered"], color="tab:orange", lw=1.4)
     c = t.size // 2
@@ -807,7 +888,7 @@ def show_cutoff(data: LessonData, wn: float = 50.0, zeta: float = 1.0, method: s
     axt.set_ylabel(f"{AXES[data.axis]} (rad/s)")
     axt.set_xlabel("time (s)")
     _lean_time_axis(axt)
-    entries = [("── H(s)", "tab:blue"), (f"- - H(z), {method}", "tab:orange"), ("── measured", "0.45"),
+    entries = [("── H(s)", "tab:blue"), (f"- - H(z), {method}", "tab:orange"), ("━━ measured (wide grey)", "0.55"),
                ("- - truth", "k"), ("── filtered", "tab:orange")]
     _color_key(fig, data.label, entries if lt else entries[:3] + entries[4:])
     return fig
@@ -819,6 +900,7 @@ def cutoff_explorer(data: LessonData) -> widgets.interactive:
     The slider's figure leaves out the phase panel (the phase at the -3 dB point stays in
     its title): one panel less keeps a redraw under 100 ms.
     """
+    _lesson_data(data, "cutoff_explorer")
     from .widgets import explorer, slider
 
     return explorer(
@@ -845,8 +927,13 @@ def bode_compare(
     fig, axs = plt.subplots(2, 1, figsize=(7.5, 5.2), sharex=True)
     cplt = ct.bode_plot(systems, omega=omega, dB=True, label=labels, ax=axs[:, None], legend_loc="lower left")
     axs[0].set_ylim(-40, 5)
-    axs[0].axhline(-3.0103, color="tab:red", lw=0.6)
-    cplt.set_plot_title(f"H(s), wn = {wn:g} rad/s, at fs = {fs:g} Hz (Nyquist {np.pi * fs:.0f} rad/s, dashed)")
+    axs[0].axhline(-3.0103, color="0.5", lw=0.6, ls="--")
+    for ax in axs:  # python-control marks Nyquist once per discrete system, in its colour: one black line instead
+        for line in ax.get_lines():
+            if line.get_label().startswith("_nyq"):
+                line.set(color="k", ls=":", lw=0.9)
+    cplt.set_plot_title(f"H(s), wn = {wn:g} rad/s, at fs = {fs:g} Hz (Nyquist {np.pi * fs:.0f} rad/s: black dotted; "
+                        "-3 dB: grey dashed)")
     return cplt
 
 
@@ -857,6 +944,7 @@ def tradeoff(data: LessonData, wn_values, zeta: float = 1.0, method: str = "tust
     ``delay_measured`` (cross-correlation on the motion segment, s); ``noise_gain``
     (:func:`noise_gain`) and ``noise_ratio`` (filtered over raw std at rest).
     """
+    _lesson_data(data, "tradeoff")
     wn_values = np.asarray(wn_values, dtype=float)
     out = {k: np.empty(wn_values.size) for k in ("delay", "delay_measured", "noise_gain", "noise_ratio")}
     for i, wn in enumerate(wn_values):
@@ -902,6 +990,7 @@ def cutoff_from_spectrum(data: LessonData, factor: float = 2.0, nperseg: int = 1
     of ``nperseg`` samples, or of the shorter stretch's length if that is shorter, so that they
     share one frequency grid.
     """
+    _lesson_data(data, "cutoff_from_spectrum")
     moving, still = data.gyr[data.motion], data.gyr[data.rest]
     n = min(nperseg, moving.shape[0], still.shape[0]) if isinstance(nperseg, int | np.integer) else nperseg
     f, pm = spectrum(moving, data.fs, n)
@@ -914,6 +1003,7 @@ def cutoff_from_spectrum(data: LessonData, factor: float = 2.0, nperseg: int = 1
 
 def show_spectra(data: LessonData, factor: float = 2.0, nperseg: int = 1024) -> Figure:
     """The measured rate's PSD while moving and at rest, against frequency in rad/s, with the band edge."""
+    _lesson_data(data, "show_spectra")
     res = cutoff_from_spectrum(data, factor, nperseg)
     w = 2 * np.pi * res["f"]
     fig, ax = plt.subplots(figsize=(7, 4))
@@ -946,6 +1036,7 @@ def derivative_study(data: LessonData, wn: float = 80.0, zeta: float = 1.0, meth
     Curves: gains (dB) of ``s``, the raw difference, ``s H`` continuous and discrete on
     ``omega``; the time series on the window.
     """
+    _lesson_data(data, "derivative_study")
     D = differentiator(wn, zeta)
     Dd = discretize(D, data.fs, method)
     B = backward_difference(data.fs)
@@ -971,6 +1062,7 @@ def derivative_study(data: LessonData, wn: float = 80.0, zeta: float = 1.0, meth
 
 def show_derivative(data: LessonData, wn: float = 80.0, zeta: float = 1.0, method: str = "tustin") -> Figure:
     """Lesson 04's figure: the gains of s, the raw difference and s H(s); the angular acceleration in time."""
+    _lesson_data(data, "show_derivative")
     res = derivative_study(data, wn, zeta, method)
     fig = plt.figure(figsize=(10, 4.2))
     gs = fig.add_gridspec(1, 2, left=0.07, right=0.985, bottom=0.12, top=0.8, wspace=0.2, width_ratios=(1, 1.25))
@@ -1014,6 +1106,7 @@ def show_derivative(data: LessonData, wn: float = 80.0, zeta: float = 1.0, metho
 
 def derivative_explorer(data: LessonData) -> widgets.interactive:
     """Sliders for wn (over the lab's range) and zeta, redrawing :func:`show_derivative`."""
+    _lesson_data(data, "derivative_explorer")
     from .widgets import explorer, slider
 
     return explorer(
@@ -1040,11 +1133,57 @@ def derivative_bode(wn: float = 80.0, fs: float = 200.0, zeta: float = 1.0) -> c
     return cplt
 
 
+def derivative_landmarks(wn: float = 80.0, fs: float = 200.0, zeta: float = 1.0, method: str = "tustin") -> dict:
+    """Where the band-limited differentiator leaves the ideal ``s``, and where its discrete form leaves it.
+
+    On a fine grid from 0.1 rad/s to just below Nyquist (``pi fs``): ``below_s_1db`` and
+    ``below_s_3db`` (rad/s), the first frequencies where the continuous ``|s H(jw)|`` is 1
+    and 3 dB (a factor 1/sqrt(2)) under ``|s| = w`` (for ``zeta = 1`` the 3 dB point is
+    H's bandwidth, ``0.644 wn``); ``peak_gain`` (per s) and ``peak_omega`` (rad/s), the largest
+    ``|s H|`` (``wn / 2`` at ``wn`` for ``zeta = 1``) and ``peak_over_s`` (the largest
+    ``|s H| / w``, above 1 when ``zeta`` is low enough for a resonance); ``discrete_1db``
+    (rad/s), the first frequency where the discrete ``s H(z)`` differs from ``s H(s)`` by
+    1 dB; ``near_nyquist_c_db`` and ``near_nyquist_d_db``, both gains (dB) at
+    0.995 Nyquist (Tustin maps Nyquist to infinite frequency, so its gain goes to 0 there);
+    ``step_overshoot_pct``, how far the low-pass ``H`` overshoots a step (python-control
+    ``step_info``; ``100 exp(-pi zeta / sqrt(1 - zeta^2))`` for ``zeta < 1``, 0 from 1 up).
+    """
+    D = differentiator(wn, zeta)
+    Dd = discretize(D, fs, method)
+    w = np.geomspace(0.1, 0.995 * _nyquist(1.0 / fs), 20000)
+    gc, gd = np.abs(response(D, w)), np.abs(response(Dd, w))
+    rel = 20 * np.log10(gc / w)
+    apart = np.abs(20 * np.log10(np.maximum(gd, 1e-15) / gc))
+
+    def first(f, values) -> float:
+        """The first grid frequency where ``values`` exceeds 0, refined between grid points (brentq on ``f``)."""
+        k = int(np.argmax(values > 0))
+        if not values[k] > 0:
+            return float("nan")
+        return float(optimize.brentq(f, w[k - 1], w[k], xtol=1e-10)) if k else float(w[0])
+
+    def under_s(db):
+        return lambda x: -20 * np.log10(abs(response(D, x)) / x) - db
+
+    def off_discrete(x):
+        return abs(20 * np.log10(max(abs(response(Dd, x)), 1e-15) / abs(response(D, x)))) - 1.0
+
+    k = int(np.argmax(gc))
+    three = 10 * np.log10(2.0)  # 3.01 dB, a factor 1/sqrt(2)
+    return {"wn": float(wn), "zeta": float(zeta), "fs": float(fs),
+            "below_s_1db": first(under_s(1.0), -rel - 1.0), "below_s_3db": first(under_s(three), -rel - three),
+            "peak_gain": float(gc[k]), "peak_omega": float(w[k]), "peak_over_s": float(np.max(gc / w)),
+            "discrete_1db": first(off_discrete, apart - 1.0),
+            "near_nyquist_c_db": float(20 * np.log10(gc[-1])), "near_nyquist_d_db": float(20 * np.log10(gd[-1])),
+            "step_overshoot_pct": float(ct.step_info(lowpass(wn, zeta))["Overshoot"])}
+
+
 def derivative_errors(data: LessonData, wn_values, zeta: float = 1.0, method: str = "tustin") -> dict:
     """RMS error against the truth (motion segment) and noise at rest of ``s H`` over ``wn_values``.
 
     Arrays (rad/s^2): ``wn``, ``rms`` and ``noise``. Needs a recording with a truth.
     """
+    _lesson_data(data, "derivative_errors")
     if data.true_alpha is None:
         raise IMULabError("this recording has no truth (extras['true_gyr']); the error against it cannot be computed")
     wn_values = np.asarray(wn_values, dtype=float)
@@ -1074,6 +1213,7 @@ def plot_derivative_errors(res: dict, rms_raw: float | None = None, label: str =
 
 def show_rest_derivative(data: LessonData, wn: float = 80.0, zeta: float = 1.0, method: str = "tustin") -> Figure:
     """One second at rest: the raw difference of the gyro against ``s H(s)``: noise, amplified or not."""
+    _lesson_data(data, "show_rest_derivative")
     Dd = discretize(differentiator(wn, zeta), data.fs, method)
     fd = finite_difference(data.gyr, data.fs)
     y = apply(Dd, data.gyr)
@@ -1081,7 +1221,7 @@ def show_rest_derivative(data: LessonData, wn: float = 80.0, zeta: float = 1.0, 
     fig, ax = plt.subplots(figsize=(7.5, 3.4))
     ax.plot(data.t[rw], fd[rw], color="0.55", lw=0.8, label=f"raw difference, std {np.std(fd[data.rest]):.2f} rad/s^2")
     ax.plot(data.t[rw], y[rw], color="tab:orange", lw=1.4,
-            label=f"s H(s), wn = {wn:g} rad/s, std {np.std(y[data.rest]):.3f} rad/s^2")
+            label=f"s H(z) run on the data, wn = {wn:g} rad/s, std {np.std(y[data.rest]):.3f} rad/s^2")
     ax.set_xlabel("time (s)")
     ax.set_ylabel(f"d{AXES[data.axis].split()[0]}/dt (rad/s^2)")
     ax.set_title(f"at rest: the derivative of the gyro's noise; {data.label}", fontsize=9)

@@ -66,6 +66,8 @@ Rates whose numbers fit deg/s rather than rad/s (the recording's test, 99th-perc
 from __future__ import annotations
 
 import math
+import os
+import sys
 import warnings
 from functools import lru_cache
 from typing import NamedTuple
@@ -77,7 +79,17 @@ from scipy.ndimage import uniform_filter1d
 
 from .conventions import G
 from .rotations import quat_angle, quat_to_euler
-from .validate import IMULabError, finite, nonnegative, numbers, per_reading, positive, rad_per_s, vectors
+from .validate import (
+    IMULabError,
+    UnitWarning,
+    finite,
+    nonnegative,
+    numbers,
+    per_reading,
+    positive,
+    rad_per_s,
+    vectors,
+)
 
 _DPS = np.pi / 180.0
 _METHODS = ("rectangle", "trapezoid")
@@ -124,6 +136,30 @@ def _seconds(x, name: str, fix: str = "") -> float:
     return positive(x, name, "s", fix)
 
 
+_HERE = os.path.dirname(os.path.abspath(__file__))
+
+
+def _outside_level() -> int:
+    # the stacklevel of the first caller outside the package, so that a warning names the user's line
+    frame, level = sys._getframe(1), 1
+    while frame is not None and os.path.dirname(os.path.abspath(frame.f_code.co_filename)) == _HERE:
+        frame, level = frame.f_back, level + 1
+    return level
+
+
+def _radians(**angles) -> None:
+    """Warn (:class:`UnitWarning`) when an attitude angle exceeds a full turn, 2 pi rad: it looks like degrees."""
+    for name, x in angles.items():
+        a = np.abs(np.asarray(x, dtype=float))
+        if a.size and float(a.max()) > 2 * np.pi:
+            warnings.warn(
+                f"{name} looks like degrees, not rad: |{name}| reaches {float(a.max()):.4g}, more than a full turn "
+                f"(2 pi = 6.283 rad). Angles are in rad: pass np.radians({name}) (if these really are radians, "
+                "ignore imu_lab.validate.UnitWarning)",
+                UnitWarning, stacklevel=_outside_level(),
+            )
+
+
 # --------------------------------------------------------------------------------------
 # Rates
 # --------------------------------------------------------------------------------------
@@ -151,13 +187,15 @@ def euler_rate_matrix(phi, theta) -> np.ndarray:
 
     ``phi``, ``theta`` (rad) are scalars or (N,). ``W = [[1, sin phi tan theta, cos phi tan theta],
     [0, cos phi, -sin phi], [0, sin phi / cos theta, cos phi / cos theta]]``. Pitch must lie within
-    +/-90 deg (+/-pi/2 rad: a larger number is likely degrees). Refuses |theta| within 1e-9 rad of
+    +/-90 deg (+/-pi/2 rad: a larger number is likely degrees); a roll beyond a full turn (2 pi rad)
+    warns (:class:`~imu_lab.validate.UnitWarning`: degrees?). Refuses |theta| within 1e-9 rad of
     90 deg, where yaw and roll rates are undefined (gimbal lock), and warns
     (:class:`GimbalLockWarning`) within :data:`GIMBAL_MARGIN_DEG` of it, where ``tan theta``
     and ``1 / cos theta`` pass 19 and amplify every error.
     """
     phi, theta = per_reading(None, phi=phi, theta=theta)
     phi, theta = np.broadcast_arrays(phi, theta)
+    _radians(phi=phi)
     out = np.abs(theta) > np.pi / 2 + 1e-9
     if out.any():
         k = int(np.argmax(out.ravel()))
@@ -207,9 +245,12 @@ def body_rates(phi, theta, euler_dot) -> np.ndarray:
         p = phi_dot - psi_dot sin theta
         q = theta_dot cos phi + psi_dot sin phi cos theta
         r = -theta_dot sin phi + psi_dot cos phi cos theta
+
+    Angles beyond a full turn (2 pi rad) warn (:class:`~imu_lab.validate.UnitWarning`: degrees?).
     """
     e, single = _gyr(euler_dot, "euler_dot")
     phi, theta = np.broadcast_arrays(*per_reading(e.shape[0], phi=phi, theta=theta))
+    _radians(phi=phi, theta=theta)
     sf, cf, st, ct = np.sin(phi), np.cos(phi), np.sin(theta), np.cos(theta)
     fd, td, pd = e[..., 0], e[..., 1], e[..., 2]
     out = np.stack([fd - pd * st, td * cf + pd * sf * ct, -td * sf + pd * cf * ct], axis=-1)
@@ -384,6 +425,40 @@ def total_drift(t, bias, noise_density) -> np.ndarray:
     return np.hypot(bias_drift(t, bias), random_walk_drift(t, noise_density))
 
 
+def wander_drift(t, std, corr_time, rest_s: float = 0.0) -> np.ndarray:
+    """Rms angle error (rad) after ``t`` s from a bias that wanders, less its mean over the first ``rest_s`` s.
+
+    The wander is a first-order Gauss-Markov process (stationary std ``std`` in rad/s,
+    correlation time ``corr_time`` Tc in s, autocovariance ``std^2 exp(-|dt| / Tc)``), as in
+    the course's simulator. With ``F(a, b)`` the double integral of the autocovariance over
+    ``[0, a] x [0, b]``::
+
+        F(a, a) = 2 std^2 Tc (a - Tc (1 - exp(-a/Tc)))
+        F(a, b) = F(b, b) + std^2 Tc^2 (1 - exp(-b/Tc)) (1 - exp(-(a - b)/Tc))      (a >= b)
+
+    the error ``e(t) = integral_0^t (b(u) - b_rest) du``, with ``b_rest`` the mean over the
+    rest, has the variance ``F(t, t) - 2 (t/R) F(t, R) + (t/R)^2 F(R, R)`` (``R = rest_s``;
+    ``F(t, t)`` alone for ``rest_s = 0``). For ``t >> Tc`` it grows like
+    ``std sqrt(2 Tc t)``, a random walk; for ``t << Tc`` like a constant bias, ``std t``.
+    """
+    t = finite(numbers(t, "t"), "t")
+    if np.any(t < 0):
+        raise IMULabError("wander_drift: times must be >= 0 (s since the integration started)")
+    s2 = nonnegative(std, "std", "rad/s", "It is the wander's standard deviation, in rad/s (not deg/h)") ** 2
+    tc = _seconds(corr_time, "corr_time", "It is the wander's correlation time, e.g. 100")
+    r = nonnegative(rest_s, "rest_s", "s", "It is the length of the rest the bias was estimated on")
+
+    def f_same(a):
+        return 2.0 * s2 * tc * (a - tc * -np.expm1(-a / tc))
+
+    def f(a, b):
+        lo, hi = np.minimum(a, b), np.maximum(a, b)
+        return f_same(lo) + s2 * tc**2 * -np.expm1(-lo / tc) * -np.expm1(-(hi - lo) / tc)
+
+    var = f_same(t) if r == 0 else f_same(t) - 2.0 * (t / r) * f(t, r) + (t / r) ** 2 * f_same(r)
+    return np.sqrt(np.maximum(var, 0.0))
+
+
 def crossover_time(bias, noise_density) -> float:
     """The time (s) after which the bias term outgrows the random walk: ``t* = (N / b)^2``.
 
@@ -508,6 +583,25 @@ def segments_mask(t, segments) -> np.ndarray:
     return m
 
 
+def _argument_order(gyr, acc, t) -> None:
+    """Refuse, naming the order ``(gyr, acc, t)``, arguments that look swapped."""
+    order = "Pass them in the order detect_stationary(gyr, acc, t), e.g. detect_stationary(rec.gyr, rec.acc, rec.t)"
+    shapes = [np.shape(a) for a in (gyr, acc, t)]
+    if len(shapes[2]) != 1:
+        raise IMULabError(f"t must be 1-D, one time (s) per sample; got shapes gyr {shapes[0]}, acc {shapes[1]}, "
+                          f"t {shapes[2]}. {order}")
+    if any(len(sh) != 2 or sh[1] != 3 for sh in shapes[:2]):
+        return  # the shape checks that follow name the problem
+    try:
+        norm_w, norm_a = (float(np.median(np.linalg.norm(np.asarray(a, dtype=float), axis=1))) for a in (gyr, acc))
+    except (TypeError, ValueError):
+        return  # not numbers: the checks that follow say so
+    if abs(norm_w - G) < 0.3 * G and norm_a < 0.3 * G:
+        raise IMULabError(f"gyr and acc look swapped: the 'gyr' readings have a median magnitude of {norm_w:.2f} "
+                          f"(like gravity, {G:.2f} m/s^2) and the 'acc' readings {norm_a:.2f} (like body rates in "
+                          f"rad/s). {order}")
+
+
 class Stationary(NamedTuple):
     """What :func:`detect_stationary` found: the mask (N,), the segments (s) and the first-pass bias (rad/s)."""
 
@@ -529,8 +623,10 @@ def detect_stationary(
        ``min_duration`` s.
 
     See :func:`stationary_mask` for the thresholds. Raises :class:`IMULabError` when no
-    still run is long enough.
+    still run is long enough, and when the arguments look out of order (``t`` not 1-D, or a
+    gyro reading about ``g`` beside an accelerometer reading about 0: acc and gyr swapped).
     """
+    _argument_order(gyr, acc, t)
     w, _ = _gyr(gyr)
     t = _times(t, w.shape[0])
     min_duration = _min_duration(min_duration)
@@ -640,6 +736,7 @@ def show_integration(t, ref_quat, estimates: dict, title: str = ""):
     axs[1].set(xlabel="time (s)", ylabel="attitude error (deg)", yscale="log",
                title="angle between estimate and truth")
     axs[0].legend(fontsize=8, loc="best")
+    axs[1].legend(fontsize=8, loc="best")
     fig.tight_layout()
     return fig
 
@@ -655,12 +752,19 @@ def show_drift(bias_dps: float = 0.005, noise_dps_rthz: float = 0.015, duration:
     for s in (1, -1):
         axs[0].plot(t, np.degrees(d["bias_line"] + s * d["walk"]), "tab:blue", lw=1.2, ls="--",
                     label="b t +/- N sqrt(t)" if s == 1 else None)
-    axs[0].set(xlabel="time (s)", ylabel="angle error (deg)", title="8 runs of an integrated gyro at rest")
+    axs[0].set(xlabel="time (s)", ylabel="angle error (deg)",
+               title="8 simulated runs: a gyro at rest, integrated (y = b + n)")
     axs[0].legend(fontsize=8, loc="upper left")
     k = np.unique(np.geomspace(1, t.size - 1, 400).astype(int))  # log-spaced points suffice on log axes
     ax = axs[1]
-    ax.loglog(t[k], np.degrees(d["rms"][k]), "k", lw=1.8, label="rms over 200 runs (measured)")
-    ax.loglog(t[k], np.degrees(d["total"][k]), "tab:purple", lw=1.0, ls=":", label="prediction sqrt((bt)^2 + N^2 t)")
+    if np.any(d["total"] > 0):
+        ax.loglog(t[k], np.degrees(d["rms"][k]), "k", lw=1.8, label="rms over 200 runs (measured)")
+        ax.loglog(t[k], np.degrees(d["total"][k]), "tab:purple", lw=1.0, ls=":",
+                  label="prediction sqrt((bt)^2 + N^2 t)")
+    else:  # b = 0 and N = 0: every curve is 0, which log axes cannot show (matplotlib would warn)
+        ax.set(xscale="log", yscale="log", xlim=(t[1], t[-1]), ylim=(1e-3, 1.0))
+        ax.text(0.5, 0.5, "b = 0 and N = 0:\nthe error stays 0", transform=ax.transAxes, ha="center",
+                va="center", fontsize=9)
     if bias_dps:
         ax.loglog(t[k], np.degrees(np.abs(d["bias_line"][k])), "tab:red", lw=1.0, label="b t  (slope 1)")
     if noise_dps_rthz:
@@ -670,8 +774,9 @@ def show_drift(bias_dps: float = 0.005, noise_dps_rthz: float = 0.015, duration:
         ax.axvline(tx, color="0.5", lw=0.8)
         ax.text(tx, ax.get_ylim()[0], f" t* = {tx:.3g} s", fontsize=8, va="bottom")
     ax.set(xlabel="time (s)", ylabel="rms angle error (deg)",
-           title=f"b = {bias_dps:g} deg/s, N = {noise_dps_rthz:g} deg/s/sqrt(Hz)")
-    ax.legend(fontsize=8, loc="upper left")
+           title=f"b = {bias_dps:g} deg/s, N = {noise_dps_rthz:g} deg/s/sqrt(Hz) (simulated, 200 runs)")
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=8, loc="upper left")
     ax.minorticks_off()  # hundreds of minor tick artists on log axes cost more than the curves
     # fixed margins: tight_layout would measure every log-axis tick label, doubling the redraw time
     fig.subplots_adjust(left=0.07, right=0.985, bottom=0.14, top=0.91, wspace=0.22)
@@ -679,14 +784,21 @@ def show_drift(bias_dps: float = 0.005, noise_dps_rthz: float = 0.015, duration:
 
 
 def drift_explorer():
-    """Sliders for the bias and the noise density, drawing :func:`show_drift`."""
+    """Sliders for the bias (steps of 0.0001 deg/s) and the noise density (0.001 deg/s/sqrt(Hz)), drawing
+    :func:`show_drift`."""
     from .widgets import explorer, slider
 
     return explorer(
         show_drift,
-        bias_dps=slider(0.005, 0.0, 0.1, 0.001, "bias b", "deg/s"),
-        noise_dps_rthz=slider(0.015, 0.0, 0.1, 0.001, "noise density N", "deg/s/sqrt(Hz)"),
+        bias_dps=_fine(slider(0.005, 0.0, 0.1, 0.0001, "bias b", "deg/s"), ".4f"),
+        noise_dps_rthz=_fine(slider(0.015, 0.0, 0.1, 0.001, "noise density N", "deg/s/sqrt(Hz)"), ".3f"),
     )
+
+
+def _fine(s, fmt: str):
+    """A slider whose readout shows ``fmt`` (the default ".2f" would show 0.005 as 0.01)."""
+    s.readout_format = fmt
+    return s
 
 
 def show_bias_tuning(t, rate, reference, bias_dps: float = 0.0, title: str = ""):
@@ -699,6 +811,9 @@ def show_bias_tuning(t, rate, reference, bias_dps: float = 0.0, title: str = "")
     axs[0].legend(fontsize=8, loc="best")
     axs[1].plot(d["t"], np.degrees(d["error"]), "tab:orange", lw=1.0)
     axs[1].axhline(0, color="k", lw=0.5)
+    # symmetric about 0 and at least +/-1 deg, so that a tenth of a degree of noise does not fill the panel
+    lim = max(1.0, 1.1 * float(np.max(np.abs(np.degrees(d["error"])))))
+    axs[1].set_ylim(-lim, lim)
     end, rms = np.degrees(d["final_error"]), np.degrees(d["rms_error"])
     axs[1].set(xlabel="time (s)", ylabel="error (deg)", title=f"error at the end {end:+.2f} deg, rms {rms:.2f} deg")
     fig.tight_layout()

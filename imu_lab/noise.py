@@ -37,16 +37,19 @@ convention above (per-sample std ``N sqrt(fs)``) reads a flat ``2 N^2``; that is
 ``N`` is a two-sided density and the one-sided amplitude spectrum sits at
 ``sqrt(2) N``. :func:`density_from_psd` undoes the factor.
 
-Units: rates in rad/s, tau and time in s, frequencies in Hz.
+Units: rates in rad/s, tau and time in s, frequencies in Hz. A sample rate below 1 Hz
+warns (:class:`~imu_lab.validate.UnitWarning`): it is more likely a sample period.
 """
 
 from __future__ import annotations
+
+import warnings
 
 import matplotlib.pyplot as plt
 import numpy as np
 from scipy.signal import welch
 
-from .validate import IMULabError, finite, nonnegative, numbers, positive
+from .validate import IMULabError, UnitWarning, finite, nonnegative, numbers, positive
 
 #: The Allan-deviation floor of flicker rate noise per unit bias instability, sqrt(2 ln 2 / pi).
 FLICKER_FLOOR = float(np.sqrt(2.0 * np.log(2.0) / np.pi))
@@ -73,7 +76,16 @@ def _samples(x, name: str = "x") -> tuple[np.ndarray, bool]:
 
 
 def _positive(fs: float) -> float:
-    return positive(fs, "the sample rate fs", "Hz", "Pass the recording's rate, rec.fs")
+    """A sample rate (Hz); below 1 Hz it warns (:class:`UnitWarning`): it looks like a sample period (s)."""
+    fs = positive(fs, "the sample rate fs", "Hz", "Pass the recording's rate, rec.fs")
+    if fs < 1.0:
+        warnings.warn(
+            f"fs = {fs:g} Hz looks like a sample period (s), not a sample rate: an IMU samples at tens to thousands "
+            f"of Hz. If so, pass the rate, fs = 1/T = {1.0 / fs:g} Hz (rec.fs). (A logger that really samples below "
+            "1 Hz can ignore imu_lab.validate.UnitWarning.)",
+            UnitWarning, stacklevel=3,
+        )
+    return fs
 
 
 def _taus(taus) -> np.ndarray:

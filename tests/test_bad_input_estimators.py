@@ -27,6 +27,7 @@ NOISE = RNG.normal(0.0, 0.01, (N, 3))  # a gyro at rest, rad/s
 HAND = np.column_stack([0.5 * np.sin(2 * np.pi * T), 0.3 * np.cos(np.pi * T), 3.0 * np.sin(np.pi * T)])
 HAND_DEG = np.degrees(HAND)
 HD = filters.discretize(filters.lowpass(50.0), FS)
+SLOW = filters.lowpass(0.5)  # below Nyquist even at 1 Hz
 
 
 @contextlib.contextmanager
@@ -82,6 +83,45 @@ def test_a_discrete_cutoff_at_or_above_nyquist_names_nyquist_and_the_largest_wn(
         filters.lowpass_filter(np.zeros(10), fs, wn)
     with quiet():  # just below is allowed (if unwise)
         assert abs(filters.response(filters.discretize(filters.lowpass(0.99 * nyq), fs), 0.0)) == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize(
+    "call",
+    [lambda fs: filters.filtered_derivative(np.zeros(10), fs, 0.5), lambda fs: filters.discretize(SLOW, fs),
+     lambda fs: filters.finite_difference(np.zeros(10), fs), lambda fs: filters.backward_difference(fs),
+     lambda fs: filters.spectrum(np.zeros(64), fs)],
+    ids=["filtered_derivative", "discretize", "finite_difference", "backward_difference", "spectrum"],
+)
+def test_a_sample_period_passed_for_the_rate_is_named(call):
+    with pytest.raises(IMULabError, match=r"fs = 0\.005 Hz looks like a sample period \(s\), not a sample rate.*"
+                                          r"Pass the rate, fs = 1/T = 200 Hz \(rec\.fs\)"):
+        call(0.005)
+    with quiet():
+        call(1.0)  # 1 Hz is slow, but a rate
+
+
+def test_messages_show_numpy_numbers_plainly():
+    for call, shown in [(lambda: filters.lowpass(np.float64(0.0)), "got 0.0."),
+                        (lambda: filters.lowpass(50.0, np.float32(-1.0)), "got -1.0."),
+                        (lambda: filters.backward_difference(np.int64(0)), "got 0."),
+                        (lambda: filters.spectrum(np.zeros(64), FS, np.int64(4)), "8 or more; got 4")]:
+        with pytest.raises(IMULabError) as info:
+            call()
+        assert shown in str(info.value) and "np." not in str(info.value)
+    # a slow rate: Nyquist below 10 rad/s is given to three digits, not rounded to 0 or 6
+    with pytest.raises(IMULabError, match=r"Lower wn below 6\.28 rad/s .*faster than wn/pi = 6\.37 Hz"):
+        filters.discretize(filters.lowpass(20.0), 2.0)
+
+
+def test_a_recording_passed_for_the_prepared_data_names_prepare():
+    rec = imu_lab.Recording(t=T, acc=ACC, gyr=NOISE, name="plain", segments={"rest": (0.0, 2.0)})
+    for call in (lambda d: filters.derivative_study(d, 80), lambda d: filters.cutoff_study(d),
+                 lambda d: filters.derivative_errors(d, [50.0]), lambda d: filters.show_derivative(d)):
+        with pytest.raises(IMULabError, match=r"takes the prepared data of one gyro axis \(a LessonData\), not a "
+                                              r"Recording: pass filters\.prepare\(rec, \.\.\.\)"):
+            call(rec)
+    with pytest.raises(IMULabError, match=r"not dict: pass filters\.prepare"):
+        filters.derivative_study({"gyr": NOISE}, 80)
 
 
 @pytest.mark.parametrize("prewarp", [NYQ, 1.2 * NYQ])

@@ -358,3 +358,124 @@ def test_cutoff_from_spectrum_on_a_rest_shorter_than_a_welch_segment():
     assert spec["f"][1] == pytest.approx(FS / (data.rest.stop - data.rest.start))
     assert spec["floor"] == pytest.approx(2 * 0.004**2 / FS, rel=0.25)
     assert 0.5 < spec["edge_hz"] < 20
+
+
+@pytest.mark.parametrize("wn", [40.0, 80.0])
+def test_derivative_landmarks_against_theory(wn):
+    lm = filters.derivative_landmarks(wn, FS)
+    # |s H| / |s| = |H| = 1 / (1 + u^2) for zeta = 1: 3 dB under s at H's bandwidth, 1 dB under at u^2 = 10^0.05 - 1
+    assert lm["below_s_3db"] == pytest.approx(wn * np.sqrt(np.sqrt(2) - 1), rel=1e-8)
+    assert lm["below_s_1db"] == pytest.approx(wn * np.sqrt(10**0.05 - 1), rel=1e-8)
+    assert lm["peak_gain"] == pytest.approx(wn / 2, rel=1e-6)  # wn u / (1 + u^2), largest at u = 1
+    assert lm["peak_omega"] == pytest.approx(wn, rel=1e-3)
+    assert lm["peak_over_s"] == pytest.approx(1.0, abs=1e-5) and lm["step_overshoot_pct"] == pytest.approx(0.0)
+    w = 0.995 * np.pi * FS
+    assert lm["near_nyquist_c_db"] == pytest.approx(20 * np.log10(wn**2 * w / (w**2 + wn**2)), abs=1e-6)
+    assert lm["near_nyquist_d_db"] < lm["near_nyquist_c_db"] - 20  # Tustin's gain falls to 0 at Nyquist
+    assert wn < lm["discrete_1db"] < np.pi * FS
+    w1 = lm["discrete_1db"]  # the discrete gain is 1 dB off the continuous one there, and less just below
+    gap = [abs(20 * np.log10(abs(filters.response(filters.discretize(filters.differentiator(wn), FS), x))
+                             / abs(filters.response(filters.differentiator(wn), x)))) for x in (w1, 0.99 * w1)]
+    assert gap[0] == pytest.approx(1.0, abs=1e-6) and gap[1] < 1.0
+
+
+def test_derivative_landmarks_of_a_light_damping():
+    z = 0.4
+    lm = filters.derivative_landmarks(50.0, FS, zeta=z)
+    assert lm["peak_over_s"] == pytest.approx(1 / (2 * z * np.sqrt(1 - z**2)), rel=1e-4)  # |H|'s resonance peak
+    assert lm["step_overshoot_pct"] == pytest.approx(100 * np.exp(-np.pi * z / np.sqrt(1 - z**2)), abs=0.1)
+    assert lm["peak_gain"] == pytest.approx(50.0 / (2 * z), rel=1e-4)  # |s H(j wn)| = wn / (2 zeta)
+
+
+# --- lesson 03 fixes: the measured delay on any stretch, messages, figures ---------------------------------------
+@pytest.fixture(scope="module")
+def course_p():
+    import imu_lab
+
+    rec = imu_lab.course_recording()
+    y = filters.apply(filters.discretize(filters.lowpass(50.0), rec.fs), rec.gyr[:, 0])
+    return rec, y
+
+
+@pytest.mark.parametrize("span", [(108.0, 120.0), (0.0, 120.0), (10.0, 49.0), (120.0, 148.0)])
+def test_measured_delay_is_the_filters_delay_on_stretches_other_than_the_full_figure8(course_p, span):
+    # the peak of a "full" cross-correlation gave 0.81 ms on 108-120 s and 1.0 ms on 0-120 s; the filter's is 40 ms
+    rec, y = course_p
+    sel = (rec.t >= span[0]) & (rec.t < span[1])
+    assert filters.measured_delay(rec.gyr[sel, 0], y[sel], rec.fs, 0.5) == pytest.approx(0.040, abs=0.001)
+
+
+def test_measured_delay_of_a_pure_delay_on_a_slow_drifting_signal():
+    rng = np.random.default_rng(3)
+    slow = np.cumsum(np.cumsum(rng.standard_normal(6000))) * 1e-4  # non-stationary, like a slow turn
+    for k in (3, 8, 25):
+        assert filters.measured_delay(slow[:-k], slow[k:], FS) == pytest.approx(-k * T, abs=0.02 * T)
+        assert filters.measured_delay(slow[k:], slow[:-k], FS) == pytest.approx(k * T, abs=0.02 * T)
+
+
+@pytest.mark.parametrize(("wn", "zeta"), [(30.0, 0.7), (80.0, 1.0), (20.0, 1.5)])
+def test_measured_delay_of_a_filtered_slow_signal_is_the_group_delay_2_zeta_over_wn(wn, zeta):
+    rng = np.random.default_rng(4)
+    slow = filters.apply(filters.discretize(filters.lowpass(3.0), FS), np.cumsum(rng.standard_normal(8000)))
+    y = filters.apply(filters.discretize(filters.lowpass(wn, zeta), FS), slow)
+    assert filters.measured_delay(slow[500:], y[500:], FS, 0.5) == pytest.approx(2 * zeta / wn, rel=0.02)
+
+
+def test_measured_delay_refuses_a_window_that_leaves_too_little_to_compare():
+    x = np.sin(np.arange(100) / 7.0)
+    with pytest.raises(IMULabError, match=r"leaves fewer than 8 samples to compare.*at most 0\.125 s \(a quarter"):
+        filters.measured_delay(x, x, FS, max_lag_s=0.48)
+
+
+def test_cutoff_study_searches_long_enough_and_gives_advice_it_can_take(course_p):
+    rec, _ = course_p
+    data = filters.prepare(rec, axis=0)
+    assert filters.cutoff_study(data, 1.0)["delay_measured"] > 1.0  # 2 s: searched beyond the old fixed 0.5 s
+    assert filters.cutoff_study(data, 8.0)["delay_measured"] == pytest.approx(0.25, rel=0.02)
+    with pytest.raises(IMULabError, match=r"wn = 0\.2 rad/s delays it by about 2 zeta/wn = 10 s.*Raise wn") as err:
+        filters.cutoff_study(data, 0.2)
+    assert "max_lag_s" not in str(err.value)  # cutoff_study takes no max_lag_s
+
+
+def test_discretize_refuses_wn_above_nyquist_without_calling_it_a_cutoff():
+    with pytest.raises(IMULabError, match=r"natural frequency 700\.0 rad/s .* cannot be represented faithfully") as err:
+        filters.discretize(filters.lowpass(700.0), FS)
+    assert "cutoff" not in str(err.value) and "cut-off" not in str(err.value)
+    assert filters.bandwidth(filters.lowpass(700.0)) < np.pi * FS  # its -3 dB point is below Nyquist
+
+
+def test_wn_for_delay_warns_about_milliseconds():
+    import warnings
+
+    from imu_lab import UnitWarning
+
+    with pytest.warns(UnitWarning, match=r"delay_s = 25 s .* is it in milliseconds\? .* delay_s = 0\.025"):
+        assert filters.wn_for_delay(25) == pytest.approx(0.08)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert filters.wn_for_delay(0.025) == pytest.approx(80.0)
+        assert filters.wn_for_delay(1.0) == pytest.approx(2.0)
+
+
+def test_bode_compare_draws_nyquist_in_black_not_in_the_zoh_colour():
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import to_rgba
+
+    cplt = filters.bode_compare(200.0, FS)
+    for ax in cplt.axes.ravel():
+        nyq = [ln for ln in ax.get_lines() if ln.get_label().startswith("_nyq")]
+        zoh = [ln for ln in ax.get_lines() if ln.get_label() == "ZOH"]
+        assert nyq and all(to_rgba(ln.get_color()) == to_rgba("k") for ln in nyq)
+        assert zoh and all(to_rgba(ln.get_color()) != to_rgba(zoh[0].get_color()) for ln in nyq)
+    plt.close(cplt.figure)
+
+
+def test_show_cutoff_draws_the_measured_rate_wider_than_the_truth(course_p):
+    import matplotlib.pyplot as plt
+
+    rec, _ = course_p
+    fig = filters.show_cutoff(filters.prepare(rec, axis=0), 50.0, with_phase=False)
+    lines = fig.axes[-1].get_lines()
+    raw, truth = lines[0], lines[1]
+    assert truth.get_linestyle() == "--" and raw.get_linewidth() > 2 * truth.get_linewidth()
+    plt.close(fig)

@@ -262,3 +262,96 @@ def test_figures_and_sliders_build(course):
     w = gyro.bias_tuning_explorer(course.t, course.gyr[:, 2], yaw)
     assert w.children[0].description == "your bias (deg/s)" and w.children[0].max == 5.0
     plt.close("all")
+
+
+# --- lesson 02 fixes: unit and order checks, the bias wander, figures -------------------------------------------------
+def test_euler_rates_and_body_rates_warn_when_angles_look_like_degrees():
+    import warnings
+
+    w = D([0.0, 0.0, 10.0])
+    with pytest.warns(UnitWarning, match=r"phi looks like degrees, not rad: \|phi\| reaches 15.*np\.radians\(phi\)"):
+        gyro.euler_rates(15.0, 0.0, w)
+    with pytest.warns(UnitWarning, match=r"theta looks like degrees"):
+        gyro.body_rates(0.0, 30.0, w)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        gyro.euler_rates(D(15.0), 0.0, w)
+        gyro.euler_rates(np.linspace(-2 * np.pi, 2 * np.pi, 5), 0.0, np.tile(w, (5, 1)))  # up to a full turn is fine
+
+
+def test_body_rates_of_a_turn_about_the_vertical_while_rolled():
+    # psi_dot only, rolled by phi: q = psi_dot sin(phi) cos(theta), r = psi_dot cos(phi) cos(theta)
+    pqr = gyro.body_rates(D(15.0), D(10.0), D([0.0, 0.0, 10.0]))
+    np.testing.assert_allclose(pqr, D([-10 * np.sin(D(10.0)), 10 * np.sin(D(15.0)) * np.cos(D(10.0)),
+                                       10 * np.cos(D(15.0)) * np.cos(D(10.0))]), atol=1e-12)
+
+
+def test_detect_stationary_names_the_argument_order(course):
+    with pytest.raises(IMULabError, match=r"gyr and acc look swapped.*detect_stationary\(rec\.gyr, rec\.acc, rec\.t\)"):
+        gyro.detect_stationary(course.acc, course.gyr, course.t)
+    with pytest.raises(IMULabError, match=r"t must be 1-D.*t \(\d+, 3\)\. Pass them in the order detect_stationary"):
+        gyro.detect_stationary(course.gyr, course.t, course.acc)
+    assert gyro.detect_stationary(course.gyr, course.acc, course.t).segments  # the right order still works
+
+
+def test_wander_drift_against_the_double_integral_of_the_covariance():
+    s, tc, rest = D(0.005), 100.0, 10.0
+    dt = 0.05
+    u = np.arange(0.0, 153.0, dt) + dt / 2
+    C = s**2 * np.exp(-np.abs(u[:, None] - u[None, :]) / tc)
+    w = np.ones(u.size) - (153.0 / rest) * (u < rest)  # integral over [0, T] less T times the mean over the rest
+    assert gyro.wander_drift(153.0, s, tc, rest) == pytest.approx(np.sqrt(w @ C @ w) * dt, rel=1e-3)
+    w0 = np.ones(u.size)
+    assert gyro.wander_drift(153.0, s, tc) == pytest.approx(np.sqrt(w0 @ C @ w0) * dt, rel=1e-3)
+    # limits: a constant bias for t << Tc, a random walk std sqrt(2 Tc t) for t >> Tc
+    assert gyro.wander_drift(0.01, s, tc) == pytest.approx(s * 0.01, rel=1e-4)
+    assert gyro.wander_drift(1e6, s, tc) == pytest.approx(s * np.sqrt(2 * tc * 1e6), rel=1e-3)
+    assert gyro.wander_drift(rest, s, tc, rest) < 0.05 * gyro.wander_drift(rest, s, tc)  # the rest mean removes most
+
+
+def test_wander_drift_against_monte_carlo_of_the_simulators_process():
+    from imu_lab.simulate import gauss_markov
+
+    s, tc, fs = D(0.005), 100.0, 10.0
+    rng = np.random.default_rng(7)
+    b = np.stack([gauss_markov(int(153 * fs), s, tc, fs, rng) for _ in range(100)])  # (runs, n, 3)
+    e = np.sum(b - b[:, : int(10 * fs)].mean(axis=1, keepdims=True), axis=1) / fs
+    assert np.sqrt(np.mean(e**2)) == pytest.approx(gyro.wander_drift(153.0, s, tc, 10.0), rel=0.12)
+
+
+def test_drift_figure_without_bias_and_noise_draws_without_warnings():
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        fig = gyro.show_drift(0.0, 0.0)
+        fig.canvas.draw()
+    assert "simulated" in fig.axes[0].get_title()
+    plt.close(fig)
+
+
+def test_drift_slider_can_set_a_tactical_grade_bias():
+    w = gyro.drift_explorer()
+    bias = w.children[0]
+    assert bias.step == pytest.approx(0.0001) and bias.readout_format == ".4f"
+    bias.value = 0.0003
+    assert bias.value == pytest.approx(0.0003)
+
+
+def test_bias_tuning_error_panel_keeps_a_symmetric_range_of_at_least_one_degree():
+    t = np.arange(0.0, 30.0, 0.01)
+    rate = np.full(t.size, D(2.0))
+    fig = gyro.show_bias_tuning(t, rate, D(2.0) * t, bias_dps=0.0)  # the right bias: no error at all
+    lo, hi = fig.axes[1].get_ylim()
+    assert lo == pytest.approx(-hi) and hi >= 1.0
+    plt.close(fig)
+    fig = gyro.show_bias_tuning(t, rate, D(2.0) * t, bias_dps=-1.0)  # 30 deg off at the end
+    assert fig.axes[1].get_ylim()[1] >= 30.0
+    plt.close(fig)
+
+
+def test_show_integration_labels_both_panels(course):
+    q = gyro.integrate_quat(course.gyr, course.t, course.ref_quat[0])
+    fig = gyro.show_integration(course.t, course.ref_quat, {"raw": q})
+    assert all(ax.get_legend() is not None for ax in fig.axes)
+    plt.close(fig)

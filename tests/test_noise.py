@@ -142,3 +142,20 @@ def test_figures_build():
     for fig in figs:
         assert isinstance(fig, plt.Figure)
         plt.close(fig)
+
+
+def test_allan_deviation_warns_when_fs_looks_like_a_sample_period():
+    import warnings
+
+    from imu_lab import UnitWarning
+
+    x = white(4000, 0.01, 200.0)
+    with pytest.warns(UnitWarning, match=r"fs = 0\.005 Hz looks like a sample period.*fs = 1/T = 200 Hz"):
+        taus, _ = noise.allan_deviation(x, 1 / 200.0)
+    assert taus[0] == pytest.approx(200.0)  # what the student would otherwise get silently: taus of 200 s and up
+    with pytest.warns(UnitWarning, match=r"looks like a sample period"):
+        noise.psd(x, 0.5)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        noise.allan_deviation(x, 200.0)
+        noise.allan_deviation(x, 1.0)  # 1 Hz is a rate, if a slow one
