@@ -360,7 +360,8 @@ def bandwidth(sys) -> float:
     Works for continuous and discrete systems (a discrete one is searched up to Nyquist).
     Found by root finding (``scipy.optimize.brentq``) on the magnitude, so it is exact
     to about 1e-10 relative. (python-control 0.10's ``bandwidth()`` uses a drop of
-    3.000 dB rather than ``1/sqrt(2)`` = 3.0103 dB, and refuses discrete systems.)
+    3.000 dB rather than ``1/sqrt(2)`` = 3.0103 dB, and on a discrete system it evaluates
+    H above Nyquist and fails.)
     """
     _siso(sys)
     dc = _dc_gain(sys)
@@ -941,7 +942,7 @@ def tradeoff(data: LessonData, wn_values, zeta: float = 1.0, method: str = "tust
     """Delay against residual noise over ``wn_values`` (rad/s), from the filter and measured.
 
     Arrays: ``wn``; ``delay`` (group delay of the discrete filter at 0, s) and
-    ``delay_measured`` (cross-correlation on the motion segment, s); ``noise_gain``
+    ``delay_measured`` (least-squares shift on the motion segment, s); ``noise_gain``
     (:func:`noise_gain`) and ``noise_ratio`` (filtered over raw std at rest).
     """
     _lesson_data(data, "tradeoff")
@@ -951,7 +952,7 @@ def tradeoff(data: LessonData, wn_values, zeta: float = 1.0, method: str = "tust
         Hd = discretize(lowpass(wn, zeta), data.fs, method)
         y = apply(Hd, data.gyr)
         out["delay"][i] = group_delay(Hd, 0.0)
-        out["delay_measured"][i] = measured_delay(data.gyr[data.motion], y[data.motion], data.fs, 0.5)
+        out["delay_measured"][i] = _delay_on_motion(data, y, wn, zeta)
         out["noise_gain"][i] = noise_gain(Hd)
         out["noise_ratio"][i] = np.std(y[data.rest]) / data.noise_std
     out["wn"] = wn_values

@@ -98,11 +98,14 @@ def time_notebooks(moves=20):
     import nbformat
     from nbclient import NotebookClient
 
+    from tools.classroom import poll_in_slices
+
     for path in sorted((ROOT / "notebooks").glob("*.ipynb")):
         nb = nbformat.read(path, as_version=4)
         nb.cells.append(nbformat.v4.new_code_cell(SLIDER_PROBE.format(moves=moves)))
         resources = {"metadata": {"path": str(path.parent)}}
         client = NotebookClient(nb, timeout=300, kernel_name="python3", resources=resources)
+        client.on_notebook_start = lambda client=client, **_: poll_in_slices(client.kc)  # no stalled waits
         t0 = time.perf_counter()
         client.execute()
         total = time.perf_counter() - t0

@@ -337,7 +337,7 @@ def execute(nb, cwd: Path, timeout: int = 300) -> tuple[nbformat.NotebookNode, f
 
     nb = copy.deepcopy(nb)
     client = NotebookClient(nb, timeout=timeout, kernel_name="python3", resources={"metadata": {"path": str(cwd)}})
-    client.on_notebook_start = lambda **_: _poll_in_slices(client.kc)
+    client.on_notebook_start = lambda **_: poll_in_slices(client.kc)
     t0 = time.perf_counter()
     try:
         client.execute(stderr=subprocess.DEVNULL)  # the kernel's own log lines are noise here
@@ -347,7 +347,7 @@ def execute(nb, cwd: Path, timeout: int = 300) -> tuple[nbformat.NotebookNode, f
     return nb, time.perf_counter() - t0, err
 
 
-def _poll_in_slices(kc, step: float = 1.0) -> None:
+def poll_in_slices(kc, step: float = 1.0) -> None:
     """Make the kernel client wait for its shell and IOPub messages in slices of ``step`` seconds.
 
     With pyzmq's asyncio sockets a message can arrive without waking the poll that waits for it

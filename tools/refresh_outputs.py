@@ -9,10 +9,14 @@ on every test run) and nothing else. Run after editing a notebook:
 """
 
 import argparse
+import sys
 from pathlib import Path
 
 import nbformat
 from nbclient import NotebookClient
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+from tools.classroom import poll_in_slices  # noqa: E402
 
 MARK = "NBVAL_CHECK_OUTPUT"
 
@@ -43,8 +47,10 @@ def main():
     for path in args.notebooks:
         nb = nbformat.read(path, as_version=4)
         if not args.strip_only:
-            NotebookClient(nb, timeout=120, kernel_name="python3",
-                           resources={"metadata": {"path": str(path.parent)}}).execute()
+            client = NotebookClient(nb, timeout=120, kernel_name="python3",
+                                    resources={"metadata": {"path": str(path.parent)}})
+            client.on_notebook_start = lambda client=client, **_: poll_in_slices(client.kc)  # no stalled waits
+            client.execute()
         nbformat.write(apply_policy(nb), path)
         print(f"{path}: {'stripped' if args.strip_only else 'executed and stored checked outputs'}")
 
