@@ -66,8 +66,6 @@ Rates whose numbers fit deg/s rather than rad/s (the recording's test, 99th-perc
 from __future__ import annotations
 
 import math
-import os
-import sys
 import warnings
 from functools import lru_cache
 from typing import NamedTuple
@@ -82,13 +80,13 @@ from .conventions import G
 from .rotations import quat_angle, quat_to_euler
 from .validate import (
     IMULabError,
-    UnitWarning,
     finite,
     nonnegative,
     numbers,
     per_reading,
     positive,
     rad_per_s,
+    radians,
     vectors,
 )
 
@@ -137,28 +135,10 @@ def _seconds(x, name: str, fix: str = "") -> float:
     return positive(x, name, "s", fix)
 
 
-_HERE = os.path.dirname(os.path.abspath(__file__))
-
-
-def _outside_level() -> int:
-    # the stacklevel of the first caller outside the package, so that a warning names the user's line
-    frame, level = sys._getframe(1), 1
-    while frame is not None and os.path.dirname(os.path.abspath(frame.f_code.co_filename)) == _HERE:
-        frame, level = frame.f_back, level + 1
-    return level
-
-
 def _radians(**angles) -> None:
     """Warn (:class:`UnitWarning`) when an attitude angle exceeds a full turn, 2 pi rad: it looks like degrees."""
     for name, x in angles.items():
-        a = np.abs(np.asarray(x, dtype=float))
-        if a.size and float(a.max()) > 2 * np.pi:
-            warnings.warn(
-                f"{name} looks like degrees, not rad: |{name}| reaches {float(a.max()):.4g}, more than a full turn "
-                f"(2 pi = 6.283 rad). Angles are in rad: pass np.radians({name}) (if these really are radians, "
-                "ignore imu_lab.validate.UnitWarning)",
-                UnitWarning, stacklevel=_outside_level(),
-            )
+        radians(x, name)
 
 
 # --------------------------------------------------------------------------------------

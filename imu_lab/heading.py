@@ -51,45 +51,17 @@ Angles in rad; fields in uT.
 
 from __future__ import annotations
 
-import os
-import sys
-import warnings
-
 import numpy as np
 
 from .conventions import wrap_angle
 from .magnetometer import Calibration, apply_calibration, distinct_samples, hard_iron_minmax, soft_iron_course
 from .rotations import Rx, Ry, quat_to_euler
 from .tilt import tilt_exact
-from .validate import IMULabError, UnitWarning, finite, numbers, per_reading, positive, vectors
-
-_HERE = os.path.dirname(os.path.abspath(__file__))
-
-
-def _outside_level() -> int:
-    # the stacklevel of the first caller outside the package, so that a warning names the user's line
-    frame, level = sys._getframe(1), 1
-    while frame is not None and os.path.dirname(os.path.abspath(frame.f_code.co_filename)) == _HERE:
-        frame, level = frame.f_back, level + 1
-    return level
-
-
-def _radians(x, name: str, limit: float = 2 * np.pi, what: str = "2 pi rad (a full turn)") -> None:
-    """Warn (:class:`UnitWarning`) when angles ``x`` look like degrees: some ``|x|`` above ``limit`` rad."""
-    a = np.abs(np.asarray(x, dtype=float))
-    a = a[np.isfinite(a)]
-    if a.size and a.max() > limit:
-        big = float(a.max())
-        warnings.warn(
-            f"{name} looks like degrees, not rad: |{name}| reaches {big:.4g}, more than {what}. "
-            f"Angles are in rad: pass np.radians({name}) (if these really are radians, ignore "
-            "imu_lab.validate.UnitWarning)",
-            UnitWarning, stacklevel=_outside_level(),
-        )
+from .validate import IMULabError, finite, numbers, per_reading, positive, radians, vectors
 
 
 def _dip(dip) -> None:
-    _radians(dip, "dip", np.pi / 2, "pi/2 rad (a field straight down)")
+    radians(dip, "dip", np.pi / 2, "pi/2 rad (a field straight down)")
 
 
 def _tilt_matrix(phi, theta) -> np.ndarray:
@@ -105,8 +77,8 @@ def tilt_correct(m, phi, theta) -> np.ndarray:
     a, single = vectors(m, "mag")
     finite(a, "mag")
     phi, theta = per_reading(None if single else a.shape[0], phi=phi, theta=theta)
-    _radians(phi, "phi")
-    _radians(theta, "theta")
+    radians(phi, "phi")
+    radians(theta, "theta")
     # one reading keeps its shape (3,), so that it broadcasts against (N,) angles too
     return _turn(a[0] if single else a, phi, theta)
 
@@ -166,7 +138,7 @@ def circular_mean(angles, name: str = "angles") -> float:
     if a.size == 0:
         raise IMULabError("circular_mean of no angles")
     finite(a, name)
-    _radians(a, name)
+    radians(a, name)
     s, c = np.mean(np.sin(a)), np.mean(np.cos(a))
     if np.hypot(s, c) < 1e-9:
         raise IMULabError("the angles cancel out (their unit vectors sum to zero): there is no mean direction")
@@ -223,8 +195,8 @@ def heading_course_order(m_raw, phi, theta, cal: Calibration) -> np.ndarray | fl
 # --------------------------------------------------------------------------------------
 def tilt_angle(phi, theta) -> np.ndarray:
     """Total tilt (rad): the angle between the body's z axis and the vertical, ``acos(cos phi cos theta)``."""
-    _radians(phi, "phi")
-    _radians(theta, "theta")
+    radians(phi, "phi")
+    radians(theta, "theta")
     return np.arccos(np.clip(np.cos(phi) * np.cos(theta), -1.0, 1.0))
 
 
@@ -351,7 +323,7 @@ def heading_error_model(phi, theta, psi, dip, tilt_error=(0.0, 0.0)) -> dict:
     """
     phi, theta, psi = np.broadcast_arrays(*(np.asarray(x, float) for x in (phi, theta, psi)))
     for name, x in (("phi", phi), ("theta", theta), ("psi", psi), ("tilt_error", tilt_error)):
-        _radians(x, name)
+        radians(x, name)
     return _error_model(phi, theta, psi, field_world(dip), tilt_error)
 
 
@@ -388,7 +360,7 @@ def uncompensated_error_curve(tilts, dip, axis: str = "pitch", n_yaw: int = 360,
     if stat not in ("max", "rms"):
         raise IMULabError(f"stat must be 'max' or 'rms'; got {stat!r}")
     tilts = np.atleast_1d(numbers(tilts, "tilts"))
-    _radians(tilts, "tilts")  # and the dip in field_world
+    radians(tilts, "tilts")  # and the dip in field_world
     psi = np.linspace(-np.pi, np.pi, n_yaw, endpoint=False)
     T, P = np.meshgrid(tilts, psi, indexing="ij")
     phi, theta = (T, np.zeros_like(T)) if axis == "roll" else (np.zeros_like(T), T)

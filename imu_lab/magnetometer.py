@@ -86,7 +86,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .rotations import Rx, Ry
-from .validate import IMULabError, UnitWarning, finite, numbers, per_reading, positive, vectors
+from .validate import IMULabError, UnitWarning, finite, numbers, per_reading, positive, radians, vectors
 
 #: Coverage limits per method: below ``warn`` a warning, below ``raise`` an error.
 #: ``pole_gap_deg``: min/max also warns when any of the six axis directions is farther
@@ -622,12 +622,8 @@ def dip_angle(m_cal, phi, theta) -> np.ndarray:
     """
     a, single = vectors(m_cal, "m_cal")
     phi, theta = per_reading(None if single else a.shape[0], phi=phi, theta=theta)
-    for name, x in (("phi", phi), ("theta", theta)):
-        if x.size and float(np.max(np.abs(x))) > 2 * np.pi:
-            warnings.warn(
-                f"{name} looks like degrees, not rad: it reaches {float(np.max(np.abs(x))):.4g}, more than a whole "
-                f"turn (2 pi = 6.28 rad). Pass np.radians({name}) (if the angles really are in rad, ignore "
-                "imu_lab.validate.UnitWarning)", UnitWarning, stacklevel=2)
+    radians(phi, "phi")
+    radians(theta, "theta")
     R = Ry(theta) @ Rx(phi)
     mh = np.einsum("...ij,...j->...i", R, a[0] if single else a)
     dip = np.arctan2(-mh[..., 2], np.hypot(mh[..., 0], mh[..., 1]))

@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+import os
+import sys
 import warnings
 
 import numpy as np
+
+_PACKAGE = os.path.dirname(os.path.abspath(__file__))
 
 
 class IMULabError(ValueError):
@@ -74,6 +78,31 @@ def _scalar(x) -> float:
 
 class UnitWarning(UserWarning):
     """Numbers that fit another unit better than the course's (deg/s where rad/s is expected)."""
+
+
+def caller_level() -> int:
+    """The ``stacklevel`` of the first caller outside the package, so that a warning names the user's line."""
+    frame, level = sys._getframe(1), 1
+    while frame is not None and os.path.dirname(os.path.abspath(frame.f_code.co_filename)) == _PACKAGE:
+        frame, level = frame.f_back, level + 1
+    return level
+
+
+def radians(x, name: str, limit: float = 2 * np.pi, what: str = "2 pi rad (a full turn)") -> None:
+    """Warn (:class:`UnitWarning`) when angles ``x`` look like degrees: some finite ``|x|`` above ``limit`` rad.
+
+    An attitude angle beyond a full turn, or a dip beyond pi/2 (``limit``, described by
+    ``what``), is almost surely in degrees. A warning, not an error: the numbers may be right.
+    """
+    a = np.abs(np.asarray(x, dtype=float))
+    a = a[np.isfinite(a)]
+    if a.size and a.max() > limit:
+        warnings.warn(
+            f"{name} looks like degrees, not rad: |{name}| reaches {float(a.max()):.4g}, more than {what}. "
+            f"Angles are in rad: pass np.radians({name}) (if these really are radians, ignore "
+            "imu_lab.validate.UnitWarning)",
+            UnitWarning, stacklevel=caller_level(),
+        )
 
 
 def rad_per_s(w: np.ndarray, name: str) -> np.ndarray:

@@ -767,3 +767,16 @@ def test_recording_refuses_a_bad_mag_rate_or_segment():
         Recording(t=T, acc=acc, gyr=gyr, segments={"rest": (2.0, 1.0)})
     with pytest.raises(IMULabError, match=r"segment 'rest' = 'start' must be \(start, end\) in s"):
         Recording(t=T, acc=acc, gyr=gyr, segments={"rest": "start"})
+
+
+def test_degrees_for_radians_are_named_once_at_the_callers_line():
+    from imu_lab import validate
+
+    with pytest.warns(imu_lab.UnitWarning, match=r"roll looks like degrees, not rad: \|roll\| reaches 30, .*"
+                                                 r"pass np\.radians\(roll\)") as caught:
+        validate.radians([10.0, 30.0], "roll")
+    assert len(caught) == 1 and caught[0].filename == __file__
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        validate.radians([np.pi, -2 * np.pi, np.nan], "yaw")  # a full turn and a gap are fine
+        validate.radians(1.2, "dip", np.pi / 2, "pi/2 rad")

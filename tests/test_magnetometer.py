@@ -313,8 +313,9 @@ def test_dip_angle_in_degrees_warns_and_names_the_fix(sweep):
     with pytest.warns(imu_lab.UnitWarning) as caught:
         wrong = mg.dip_angle(cal.apply(m), np.degrees(phi), np.degrees(theta))
     for name in ("phi", "theta"):
-        assert any(re.search(rf"{name} looks like degrees, not rad: it reaches .*more than a whole turn.*"
-                             rf"Pass np\.radians\({name}\)", str(w.message)) for w in caught)
+        assert any(re.search(rf"{name} looks like degrees, not rad: \|{name}\| reaches .*more than 2 pi rad "
+                             rf"\(a full turn\).*pass np\.radians\({name}\)", str(w.message)) for w in caught)
+        assert all(w.filename == __file__ for w in caught)  # the warning points at the caller's line
     assert abs(np.degrees(wrong.mean()) - 68.0) > 30  # what it would silently have given
     with warnings.catch_warnings():
         warnings.simplefilter("error")
