@@ -1007,7 +1007,8 @@ def crossover_roll_deg(rec: Recording, tau, groups: dict | None = None, limits_d
     _recording(rec)
     limits = CROSSOVER_LIMITS_DEG if limits_deg is None else limits_deg
     try:
-        value = float(np.asarray(tau, dtype=float).reshape(-1)[0]) if np.size(tau) == 1 else math.nan
+        value = (float(np.asarray(tau, dtype=float).reshape(-1)[0])
+                 if np.size(tau) == 1 and not isinstance(tau, (str, bytes)) else math.nan)
     except (TypeError, ValueError):
         value = math.nan
     if not (math.isfinite(value) and value > 0 and 1.0 / value < math.pi * rec.fs):

@@ -81,19 +81,31 @@ def verdict(name: str, answer, expected, tol: float, unit: str = "", hint: str =
     a_b, e_b = a, e
     if not np.all(np.isfinite(a_b)):
         return _say(name, FAIL, "your answer contains NaN or inf" + (f"; hint: {hint}" if hint else ""))
+    if not np.all(np.isfinite(e_b)):  # the reference depends on an earlier answer that is not valid yet
+        return _say(name, FAIL, "this check needs your earlier answers first: fix the one checked above, then "
+                    "run this check again")
     diff = a_b - e_b
     if np.all(np.abs(diff) <= tol):
         return _say(name, PASS, f"within {tol:g} {unit}".rstrip())
+    g = 9.80665
     for factor, what in ((100.0, "a percentage where a fraction is expected: divide by 100"),
                          (0.01, "a fraction where a percentage is expected: multiply by 100"),
                          (180 / np.pi, "in degrees where radians are expected: use np.radians"),
-                         (np.pi / 180, "in radians where degrees are expected: use np.degrees")):
+                         (np.pi / 180, "in radians where degrees are expected: use np.degrees"),
+                         (1 / g, "in g where m/s^2 are expected: multiply by g = 9.81"),
+                         (-1.0, "right but for its sign")):
         if np.any(e_b != 0) and np.all(np.abs(a_b - factor * e_b) <= abs(factor) * tol):
             return _say(name, FAIL, f"your answer looks {what}")
-    worst = diff.flat[int(np.argmax(np.abs(diff)))]
-    direction = "too large" if worst > 0 else "too small"
-    where = "" if a_b.ndim == 0 else f" (at {int(np.sum(np.abs(diff) > tol))} of {diff.size} entries)"
-    return _say(name, FAIL, f"off by more than {tol:g} {unit}".rstrip() + f", {direction}{where}"
+    if a_b.size > 1 and np.all(np.abs(np.sort(a_b, axis=None) - np.sort(e_b, axis=None)) <= tol):
+        return _say(name, FAIL, "the right numbers in the wrong order" + (f"; hint: {hint}" if hint else ""))
+    if a_b.ndim == 0:
+        where = "too large" if diff > 0 else "too small"
+    else:
+        off = np.abs(diff) > tol
+        where = "; ".join(f"{int(np.sum(off & (diff > 0 if big else diff < 0)))} too {'large' if big else 'small'}"
+                          for big in (True, False) if np.any(off & (diff > 0 if big else diff < 0)))
+        where = f"{int(off.sum())} of {diff.size} entries ({where})"
+    return _say(name, FAIL, f"off by more than {tol:g} {unit}".rstrip() + f": {where}"
                 + (f"; hint: {hint}" if hint else ""))
 
 

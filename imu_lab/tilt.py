@@ -43,7 +43,7 @@ import numpy as np
 
 from .conventions import G
 from .rotations import Rx, Ry, euler_to_matrix
-from .validate import IMULabError, broadcast, finite, no_zero_rows, vectors
+from .validate import IMULabError, broadcast, finite, no_zero_rows, radians, vectors
 
 
 def _acc(acc):
@@ -98,8 +98,11 @@ def gravity_in_body(phi, theta, psi=0.0, g: float = G, order: str = "zyx"):
     ``order="zyx"`` uses ``R = Rz(psi) Ry(theta) Rx(phi)`` (the package's convention,
     the course's printed matrix); ``order="xy"`` uses ``R = Rx(phi) Ry(theta)``, the
     order the course's formulas invert (yaw ignored). The result does not depend on
-    ``psi`` for ``"zyx"``: that is why yaw is unobservable from gravity.
+    ``psi`` for ``"zyx"``: that is why yaw is unobservable from gravity. Angles beyond a
+    full turn look like degrees and give a :class:`~imu_lab.validate.UnitWarning`.
     """
+    radians(phi, "phi")
+    radians(theta, "theta")
     if order == "zyx":
         R = euler_to_matrix(phi, theta, psi)
     elif order == "xy":

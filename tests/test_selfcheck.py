@@ -111,3 +111,17 @@ def test_function_checks_of_angles_name_a_missing_wrap_a_half_turn_and_a_wrong_s
     assert "half a turn" in out[1]
     assert "returns 3 values (shape (3,)); expected one number" in out[2]
     assert "too large by 0.01 rad" in out[3]
+
+
+def test_swapped_entries_signs_g_and_an_invalid_reference_are_named(capsys):
+    assert check("pair", [1.05, 0.90], [0.90, 1.05], tol=0.01) == "not yet"
+    assert check("a_z", -9.81, 9.81, tol=0.05) == "not yet"
+    assert check("a_z", 1.0, 9.81, tol=0.01) == "not yet"
+    assert check("second", 1.0, np.array([np.nan, np.nan]).mean(), tol=0.01) == "not yet"
+    assert check("mixed", [2.0, 0.0, 1.0], [1.0, 1.0, 1.0], tol=0.1) == "not yet"
+    out = capsys.readouterr().out.splitlines()
+    assert "the right numbers in the wrong order" in out[0]
+    assert "right but for its sign" in out[1]
+    assert "in g where m/s^2 are expected" in out[2]
+    assert "needs your earlier answers first" in out[3]
+    assert "2 of 3 entries (1 too large; 1 too small)" in out[4]

@@ -115,3 +115,15 @@ def test_bad_input_is_explained():
         tilt_exact([np.nan, 0.0, 1.0])
     with pytest.raises(IMULabError, match="a_z"):
         tilt_course([1.0, 0.0, 0.0])
+
+
+def test_gravity_in_body_names_degrees_given_for_radians():
+    import warnings
+
+    from imu_lab import UnitWarning
+
+    with pytest.warns(UnitWarning, match=r"phi looks like degrees.*np\.radians\(phi\)"):
+        gravity_in_body(20.0, 0.1)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        gravity_in_body(np.radians(20.0), np.radians(10.0))
