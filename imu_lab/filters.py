@@ -883,7 +883,7 @@ def show_cutoff(data: LessonData, wn: float = 50.0, zeta: float = 1.0, method: s
     k = min(t.size - 1, c + int(round(tau * data.fs)))
     axt.annotate("", xy=(t[k], res["filtered"][k]), xytext=(t[c], res["filtered"][k]),
                  arrowprops={"arrowstyle": "->", "color": "tab:red", "lw": 1.8, "shrinkA": 0, "shrinkB": 0})
-    axt.set_title(f"moving: delay {1e3 * tau:.0f} ms (red arrow), 2 zeta/wn = {1e3 * res['delay_theory']:.0f} ms\n"
+    axt.set_title(f"moving: delay {1e3 * tau:.1f} ms (red arrow), 2 zeta/wn = {1e3 * res['delay_theory']:.1f} ms\n"
                   f"at rest: noise {1e3 * res['noise_filtered']:.2f} of {1e3 * res['noise_raw']:.2f} mrad/s "
                   f"({100 * res['noise_ratio']:.0f} % left)", fontsize=9, y=1.0)
     axt.set_ylabel(f"{AXES[data.axis]} (rad/s)")
