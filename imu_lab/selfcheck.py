@@ -43,6 +43,27 @@ def check(name: str, answer, expected, tol: float, unit: str = "", hint: str = "
     verdict(name, answer, expected, tol, unit, hint)
 
 
+def _slips(unit: str, expected: np.ndarray) -> list[tuple[float, str]]:
+    """The usual slips for an answer in ``unit``: (factor on the expected value, what it looks like)."""
+    u = unit.strip()
+    slips = [(-1.0, "right but for its sign")]
+    if u in ("", "%") and np.all(np.abs(expected) <= 1.0):
+        slips.append((100.0, "a percentage where a fraction is expected: divide by 100"))
+    if u in ("", "%") and np.all(np.abs(expected) <= 100.0):
+        slips.append((0.01, "a fraction where a percentage is expected: multiply by 100"))
+    if u in ("", "rad", "rad/s"):
+        slips.append((180 / np.pi, f"in degrees where {u or 'radians'} are expected: use np.radians"))
+    if u in ("", "deg", "deg/s"):
+        slips.append((np.pi / 180, f"in radians where {u or 'degrees'} are expected: use np.degrees"))
+    if u == "rad/s":
+        slips.append((1 / (2 * np.pi), "in Hz where rad/s are expected: multiply by 2 pi"))
+    if u == "Hz":
+        slips.append((2 * np.pi, "in rad/s where Hz are expected: divide by 2 pi"))
+    if u in ("", "m/s^2"):
+        slips.append((1 / 9.80665, "in g where m/s^2 are expected: multiply by g = 9.81"))
+    return slips
+
+
 def _values(shape) -> str:
     """'one number' or 'N values (shape S)', for messages."""
     n = int(np.prod(shape)) if shape else 1
@@ -87,13 +108,7 @@ def verdict(name: str, answer, expected, tol: float, unit: str = "", hint: str =
     diff = a_b - e_b
     if np.all(np.abs(diff) <= tol):
         return _say(name, PASS, f"within {tol:g} {unit}".rstrip())
-    g = 9.80665
-    for factor, what in ((100.0, "a percentage where a fraction is expected: divide by 100"),
-                         (0.01, "a fraction where a percentage is expected: multiply by 100"),
-                         (180 / np.pi, "in degrees where radians are expected: use np.radians"),
-                         (np.pi / 180, "in radians where degrees are expected: use np.degrees"),
-                         (1 / g, "in g where m/s^2 are expected: multiply by g = 9.81"),
-                         (-1.0, "right but for its sign")):
+    for factor, what in _slips(unit, e_b):
         if np.any(e_b != 0) and np.all(np.abs(a_b - factor * e_b) <= abs(factor) * tol):
             return _say(name, FAIL, f"your answer looks {what}")
     if a_b.size > 1 and np.all(np.abs(np.sort(a_b, axis=None) - np.sort(e_b, axis=None)) <= tol):

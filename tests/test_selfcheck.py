@@ -125,3 +125,13 @@ def test_swapped_entries_signs_g_and_an_invalid_reference_are_named(capsys):
     assert "in g where m/s^2 are expected" in out[2]
     assert "needs your earlier answers first" in out[3]
     assert "2 of 3 entries (1 too large; 1 too small)" in out[4]
+
+
+def test_slips_are_offered_for_the_answers_unit_only(capsys):
+    assert check("wn", 80 / (2 * np.pi), 80.0, tol=1.0, unit="rad/s") == "not yet"
+    assert check("wn", np.radians(80.0), 80.0, tol=1.0, unit="rad/s") == "not yet"
+    assert check("ratio", 680.0, 6.8, tol=0.1) == "not yet"
+    out = capsys.readouterr().out.splitlines()
+    assert "in Hz where rad/s are expected: multiply by 2 pi" in out[0]
+    assert "looks" not in out[1]  # radians of a frequency in rad/s: no degrees hint
+    assert "percentage" not in out[2]  # 6.8 is not a fraction
