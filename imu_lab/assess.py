@@ -959,7 +959,7 @@ def key_07(rec: Recording) -> dict[str, Answer]:
             notes.append("no ground truth: the errors with and without the bias are left out")
             return lines, values
         data = fusion.prepare(r, part.groups)
-        for t_, unbiased in ((0.1, True), (2.0, True), (5.0, True), (20.0, True), (2.0, False), (20.0, False)):
+        for t_, unbiased in ((0.1, True), (2.0, True), (5.0, True), (20.0, True), (1.0, False), (20.0, False)):
             res = fusion.crossover_study(data, t_, unbiased)
             rq, rm = _deg(res["rms"]["quiet"]), _deg(res["rms"]["accelerating"])
             how = "removed" if unbiased else "not removed"

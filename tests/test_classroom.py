@@ -727,7 +727,7 @@ AGREE = [
             (2.0, "removed"),
             (5.0, "removed"),
             (20.0, "removed"),
-            (2.0, "kept"),
+            (1.0, "kept"),
             (20.0, "kept"),
         )
     ],
