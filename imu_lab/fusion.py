@@ -953,8 +953,14 @@ def show_crossover(data: SliderData, tau: float = TAU, remove_bias: bool = True)
     axt.plot(t, np.degrees(res["theta"][shown][k]), color="tab:orange", lw=1.0)
     for a, b in data.spans:
         axt.axvspan(a, b, color="0.93", zorder=0)
-    axt.set_ylim(-45, 45)
-    axt.set_yticks([-40, -20, 0, 20, 40])
+    # +/-45 deg, or wider where the filter or the truth goes further (a long tau with the raw gyro drifts off)
+    seen = [np.abs(np.degrees(res["theta"][shown]))]
+    if data.true_theta is not None:
+        seen.append(np.abs(np.degrees(data.true_theta[shown])))
+    top = float(np.nanmax(np.concatenate(seen))) if np.any(np.isfinite(np.concatenate(seen))) else 0.0
+    lim = 45.0 if top <= 40.0 else min(95.0, 10.0 * np.ceil((top + 5.0) / 10.0))
+    axt.set_ylim(-lim, lim)
+    axt.set_yticks(np.arange(-(lim // 20) * 20, (lim // 20) * 20 + 1, 20))
     axt.xaxis.set_major_locator(plt.MaxNLocator(6))
     axt.set_xlabel("time (s)")
     axt.set_ylabel("pitch (deg)")

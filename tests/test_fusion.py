@@ -379,3 +379,22 @@ def test_gimbal_lock_with_rates_in_deg_per_s_asks_about_the_unit(rec):
     with pytest.raises(IMULabError, match=r"gimbal lock\): Euler angles fail there; use a quaternion") as err:
         fu.recursive(acc, gyr, FS, 100.0)
     assert "rad/s" not in str(err.value)
+
+
+def test_the_slider_keeps_the_drifting_filter_in_view():
+    import matplotlib.pyplot as plt
+
+    from imu_lab import lessons
+
+    rec, part = lessons.choose(imu_lab.course_recording(), verbose=False)
+    data = fu.prepare(rec, part.groups)
+    for tau, remove_bias in ((20.0, False), (5.0, True)):
+        fig = fu.show_crossover(data, tau, remove_bias)
+        ax = fig.axes[-1]
+        lo, hi = ax.get_ylim()
+        shown = (data.t >= data.shown[0]) & (data.t <= data.shown[1])
+        peak = np.max(np.abs(np.degrees(fu.crossover_study(data, tau, remove_bias)["theta"][shown])))
+        assert hi == -lo and peak < hi, (tau, remove_bias, peak, hi)  # nothing of the filter's curve is clipped
+        ticks = ax.get_yticks()
+        assert ticks[0] == -ticks[-1]
+        plt.close(fig)
