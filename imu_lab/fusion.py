@@ -95,7 +95,7 @@ from .gyro import detect_stationary, estimate_bias, integrate_quat
 from .magnetometer import Calibration, apply_calibration, distinct_indices
 from .recording import Recording
 from .rotations import euler_to_quat, quat_to_euler
-from .selfcheck import FAIL, NOT_DONE, PASS, _is_todo, _say
+from .selfcheck import FAIL, NOT_DONE, PASS, is_todo, say
 from .tilt import tilt_exact
 from .validate import IMULabError, UnitWarning, finite, nonnegative, numbers, positive, rad_per_s, vectors
 
@@ -1034,7 +1034,7 @@ def crossover_verdict(rec: Recording, tau, limits_deg: dict | None = None, group
 
     ``verdict`` is one of :data:`imu_lab.selfcheck.PASS`, ``FAIL``, ``NOT_DONE``.
     """
-    if _is_todo(tau):
+    if is_todo(tau):
         return NOT_DONE, "replace the ... in the exercise cell with your tau (s), then run this check again"
     if isinstance(tau, (str, bytes)):
         return FAIL, f"your tau is text ({tau!r}); give a number of seconds, without quotes"
@@ -1079,7 +1079,7 @@ def check_crossover(name: str, rec: Recording, tau, limits_deg: dict | None = No
     (``bias=None``) unless a bias is given; otherwise the verdict names each limit broken and
     what that says about tau. :func:`crossover_verdict` gives the verdict without printing it.
     """
-    _say(name, *crossover_verdict(rec, tau, limits_deg, groups, bias, column))
+    say(name, *crossover_verdict(rec, tau, limits_deg, groups, bias, column))
 
 
 def tradeoff(rec: Recording, taus, bias="rest", groups: dict | None = None) -> dict:

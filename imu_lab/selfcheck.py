@@ -23,11 +23,13 @@ FAIL = "not yet"
 NOT_DONE = "not done yet"
 
 
-def _is_todo(answer) -> bool:
+def is_todo(answer) -> bool:
+    """True while an exercise's answer is still the stub's ``...`` (or ``None``)."""
     return answer is None or answer is Ellipsis
 
 
-def _say(name: str, verdict: str, detail: str = "") -> str:
+def say(name: str, verdict: str, detail: str = "") -> str:
+    """Print one verdict line, ``[name] verdict: detail``, and return the verdict (for lesson-specific checks too)."""
     line = f"[{name}] {verdict}" + (f": {detail}" if detail else "")
     print(line)
     return verdict
@@ -85,34 +87,34 @@ def verdict(name: str, answer, expected, tol: float, unit: str = "", hint: str =
     Prints one line and returns the verdict: ``"correct"``, ``"not yet"`` or
     ``"not done yet"``.
     """
-    if _is_todo(answer):
-        return _say(name, NOT_DONE, "replace the ... in the exercise cell with your answer, then run this check again")
+    if is_todo(answer):
+        return say(name, NOT_DONE, "replace the ... in the exercise cell with your answer, then run this check again")
     if isinstance(answer, (str, bytes)):
-        return _say(name, FAIL, f"your answer is text ({answer!r}); give a number, without quotes")
+        return say(name, FAIL, f"your answer is text ({answer!r}); give a number, without quotes")
     try:
         a = np.asarray(answer, dtype=float)
         e = np.asarray(expected, dtype=float)
     except (TypeError, ValueError):
-        return _say(name, FAIL, f"expected {_values(np.shape(expected))}; got {answer!r}")
+        return say(name, FAIL, f"expected {_values(np.shape(expected))}; got {answer!r}")
     if a.shape != e.shape:
         if a.size != e.size:
-            return _say(name, FAIL, f"expected {_values(e.shape)}; your answer has {_values(a.shape)}"
+            return say(name, FAIL, f"expected {_values(e.shape)}; your answer has {_values(a.shape)}"
                         + (f"; hint: {hint}" if hint else ""))
         a = a.reshape(e.shape)  # a row for a column, a list for an array: the same numbers
     a_b, e_b = a, e
     if not np.all(np.isfinite(a_b)):
-        return _say(name, FAIL, "your answer contains NaN or inf" + (f"; hint: {hint}" if hint else ""))
+        return say(name, FAIL, "your answer contains NaN or inf" + (f"; hint: {hint}" if hint else ""))
     if not np.all(np.isfinite(e_b)):  # the reference depends on an earlier answer that is not valid yet
-        return _say(name, FAIL, "this check needs your earlier answers first: fix the one checked above, then "
+        return say(name, FAIL, "this check needs your earlier answers first: fix the one checked above, then "
                     "run this check again")
     diff = a_b - e_b
     if np.all(np.abs(diff) <= tol):
-        return _say(name, PASS, f"within {tol:g} {unit}".rstrip())
+        return say(name, PASS, f"within {tol:g} {unit}".rstrip())
     for factor, what in _slips(unit, e_b):
         if np.any(e_b != 0) and np.all(np.abs(a_b - factor * e_b) <= abs(factor) * tol):
-            return _say(name, FAIL, f"your answer looks {what}")
+            return say(name, FAIL, f"your answer looks {what}")
     if a_b.size > 1 and np.all(np.abs(np.sort(a_b, axis=None) - np.sort(e_b, axis=None)) <= tol):
-        return _say(name, FAIL, "the right numbers in the wrong order" + (f"; hint: {hint}" if hint else ""))
+        return say(name, FAIL, "the right numbers in the wrong order" + (f"; hint: {hint}" if hint else ""))
     if a_b.ndim == 0:
         where = "too large" if diff > 0 else "too small"
     else:
@@ -120,7 +122,7 @@ def verdict(name: str, answer, expected, tol: float, unit: str = "", hint: str =
         where = "; ".join(f"{int(np.sum(off & (diff > 0 if big else diff < 0)))} too {'large' if big else 'small'}"
                           for big in (True, False) if np.any(off & (diff > 0 if big else diff < 0)))
         where = f"{int(off.sum())} of {diff.size} entries ({where})"
-    return _say(name, FAIL, f"off by more than {tol:g} {unit}".rstrip() + f": {where}"
+    return say(name, FAIL, f"off by more than {tol:g} {unit}".rstrip() + f": {where}"
                 + (f"; hint: {hint}" if hint else ""))
 
 
@@ -146,27 +148,27 @@ def function_verdict(
     in which direction, and whether it is off by the factor 180/pi (degrees for
     radians). An exception is reported by type and message.
     """
-    if _is_todo(func):
-        return _say(name, NOT_DONE, "write the function in the exercise cell, then run this check again")
+    if is_todo(func):
+        return say(name, NOT_DONE, "write the function in the exercise cell, then run this check again")
     inputs = list(inputs)
     for k, x in enumerate(inputs):
         args = x if isinstance(x, tuple) else (x,)
         try:
             got = func(*args)
         except Exception as exc:  # the student's code: report, don't crash the notebook
-            return _say(name, FAIL, f"your function raised {type(exc).__name__}: {exc}")
+            return say(name, FAIL, f"your function raised {type(exc).__name__}: {exc}")
         if got is Ellipsis:
-            return _say(name, NOT_DONE, "your function still returns ...; write its body, then run this check again")
+            return say(name, NOT_DONE, "your function still returns ...; write its body, then run this check again")
         if got is None:
-            return _say(name, FAIL, "your function returns None: did you forget the return statement?")
+            return say(name, FAIL, "your function returns None: did you forget the return statement?")
         want = reference(*args)
         try:
             g, w = np.asarray(got, dtype=float), np.asarray(want, dtype=float)
         except (TypeError, ValueError):
-            return _say(name, FAIL, f"test {k + 1}: expected {_values(np.shape(want))}; got {got!r}")
+            return say(name, FAIL, f"test {k + 1}: expected {_values(np.shape(want))}; got {got!r}")
         if g.shape != w.shape:
             if g.size != w.size:
-                return _say(name, FAIL, f"test {k + 1}: your function returns {_values(g.shape)}; "
+                return say(name, FAIL, f"test {k + 1}: your function returns {_values(g.shape)}; "
                             f"expected {_values(w.shape)}" + (f"; hint: {hint}" if hint else ""))
             g = g.reshape(w.shape)
         diff = g - w
@@ -175,14 +177,14 @@ def function_verdict(
         if angle:
             turns = np.round(diff / (2 * np.pi))
             if np.all(np.abs(diff - 2 * np.pi * turns) <= tol):
-                return _say(name, FAIL, f"test {k + 1} of {len(inputs)}: the right angle plus or minus a full turn: "
+                return say(name, FAIL, f"test {k + 1} of {len(inputs)}: the right angle plus or minus a full turn: "
                             "give it in (-pi, pi], for example with imu_lab.wrap_angle")
             if np.all(np.abs(np.abs(diff - 2 * np.pi * turns) - np.pi) <= tol):
-                return _say(name, FAIL, f"test {k + 1} of {len(inputs)}: off by exactly half a turn (180 deg): "
+                return say(name, FAIL, f"test {k + 1} of {len(inputs)}: off by exactly half a turn (180 deg): "
                             "is the sign of an axis flipped?" + (f"; hint: {hint}" if hint else ""))
-        return _say(name, FAIL, f"test {k + 1} of {len(inputs)}: {_describe(g, w, diff, unit)}"
+        return say(name, FAIL, f"test {k + 1} of {len(inputs)}: {_describe(g, w, diff, unit)}"
                     + (f"; hint: {hint}" if hint else ""))
-    return _say(name, PASS, f"all {len(inputs)} tests agree to within {tol:g}")
+    return say(name, PASS, f"all {len(inputs)} tests agree to within {tol:g}")
 
 
 def _describe(got: np.ndarray, want: np.ndarray, diff: np.ndarray, unit: str = "") -> str:

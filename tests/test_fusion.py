@@ -10,24 +10,12 @@ import imu_lab
 from imu_lab import IMULabError
 from imu_lab import fusion as fu
 from imu_lab import heading as hd
-from imu_lab import magnetometer as mg
 from imu_lab.conventions import G, wrap_angle
 from imu_lab.rotations import euler_to_matrix
 from imu_lab.simulate import BERLIN
 
 FS = 200.0
 D = np.radians
-
-
-@pytest.fixture(scope="module")
-def rec():
-    return imu_lab.course_recording()
-
-
-@pytest.fixture(scope="module")
-def cal(rec):
-    _, _, m = mg.distinct_samples(rec.segment("figure8"))
-    return mg.calibrate_ellipsoid(m, field_uT=BERLIN.total_uT)
 
 
 @pytest.fixture(scope="module")

@@ -28,17 +28,6 @@ def body_field(phi, theta, psi):
 
 
 @pytest.fixture(scope="module")
-def rec():
-    return imu_lab.course_recording()
-
-
-@pytest.fixture(scope="module")
-def cal(rec):
-    _, _, m = mg.distinct_samples(rec.segment("figure8"))
-    return mg.calibrate_ellipsoid(m, field_uT=F)
-
-
-@pytest.fixture(scope="module")
 def turns(rec):
     return rec.segment("yaw_turns")
 

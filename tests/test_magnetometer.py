@@ -25,11 +25,6 @@ def fibonacci_sphere(n, radius=1.0):
 
 
 @pytest.fixture(scope="module")
-def rec():
-    return imu_lab.course_recording()
-
-
-@pytest.fixture(scope="module")
 def sweep(rec):
     """The figure-8 calibration sweep: (segment, distinct indices, distinct raw readings)."""
     f8 = rec.segment("figure8")
