@@ -35,7 +35,7 @@ def _rates() -> np.ndarray:
 
 
 def _inline_png(fig) -> None:
-    """Render the figure as the lessons' sliders do (imu_lab.widgets.explorer): one PNG at its own size."""
+    """Render the figure as the lessons' sliders do (imu_lab.lessons.widgets.explorer): one PNG at its own size."""
     import io
 
     fig.savefig(io.BytesIO(), format="png", dpi=fig.dpi)

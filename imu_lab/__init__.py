@@ -9,25 +9,21 @@ from pathlib import Path
 
 from . import (
     conventions,
-    datasets,
     filters,
     fusion,
     gyro,
     heading,
     lessons,
-    loaders,
     magnetometer,
     noise,
+    recordings,
     rotations,
-    selfcheck,
-    simulate,
     tilt,
+    units,
 )
 from .conventions import G, deg, rad, wrap_angle
-from .datasets import load_broad
-from .loaders import load_csv, load_mat, load_phyphox
-from .recording import Recording, load_recording
-from .selfcheck import check, check_function
+from .lessons.selfcheck import check, check_function
+from .recordings import Recording, load_broad, load_csv, load_mat, load_phyphox, load_recording
 from .tilt import course_form_error, gravity_in_body, tilt_course, tilt_exact
 from .validate import IMULabError, UnitWarning
 
@@ -43,17 +39,15 @@ def course_recording() -> Recording:
     if not COURSE_RECORDING.exists():
         raise IMULabError(
             f"the course recording {COURSE_RECORDING} is missing; regenerate it from the course folder with "
-            "`python -m imu_lab.simulate --seed 1 --out data/sim_course.npz` (in the course's environment)"
+            "`python -m imu_lab.recordings simulate --seed 1 --out data/sim_course.npz` (in the course's environment)"
         )
     return load_recording(COURSE_RECORDING)
 
 __all__ = [
-    "datasets",
     "load_broad",
     "load_csv",
     "load_mat",
     "load_phyphox",
-    "loaders",
     "DATA_DIR",
     "G",
     "IMULabError",
@@ -76,8 +70,8 @@ __all__ = [
     "noise",
     "rad",
     "rotations",
-    "selfcheck",
-    "simulate",
+    "recordings",
+    "units",
     "tilt",
     "tilt_course",
     "tilt_exact",

@@ -67,28 +67,15 @@ from __future__ import annotations
 
 import math
 import warnings
-from functools import lru_cache
 from typing import NamedTuple
 
-import matplotlib.pyplot as plt
 import numpy as np
-from matplotlib.ticker import FuncFormatter
 from scipy.integrate import cumulative_trapezoid
 from scipy.ndimage import uniform_filter1d
 
 from .conventions import G
-from .rotations import quat_angle, quat_to_euler
-from .validate import (
-    IMULabError,
-    finite,
-    nonnegative,
-    numbers,
-    per_reading,
-    positive,
-    rad_per_s,
-    radians,
-    vectors,
-)
+from .units import rad_per_s
+from .validate import IMULabError, finite, nonnegative, numbers, per_reading, positive, radians, vectors
 
 _DPS = np.pi / 180.0
 _METHODS = ("rectangle", "trapezoid")
@@ -455,50 +442,6 @@ def crossover_time(bias, noise_density) -> float:
     return float((n / b) ** 2)
 
 
-@lru_cache(maxsize=8)
-def _unit_walks(n_runs: int, n: int, fs: float, seed: int) -> np.ndarray:
-    """Rectangle-rule integrals of white noise of unit density (1 /sqrt(Hz)), (n_runs, n), read-only.
-
-    Cached so that a slider moving the bias or the noise density only rescales them.
-    """
-    rng = np.random.default_rng(seed)
-    walks = np.zeros((n_runs, n))
-    np.cumsum(rng.standard_normal((n_runs, n - 1)) / np.sqrt(fs), axis=1, out=walks[:, 1:])
-    walks.flags.writeable = False
-    return walks
-
-
-def drift_demo(
-    bias: float, noise_density: float, duration: float = 60.0, fs: float = 100.0, n_runs: int = 200, seed: int = 0
-) -> dict:
-    """Integrate a gyro at rest (``y = b + n``) ``n_runs`` times and hold the errors against the prediction.
-
-    The rate is ``bias`` (rad/s) plus white noise of density ``noise_density``
-    (rad/s/sqrt(Hz), per-sample std ``N sqrt(fs)``); each run is integrated from 0 by the
-    rectangle rule. Returns a dict of arrays: ``t`` (s), ``runs`` (n_runs, n) angle
-    errors (rad), ``rms`` and ``mean`` over the runs, and the predictions ``bias_line``
-    (``b t``), ``walk`` (``N sqrt(t)``) and ``total``.
-    """
-    duration, fs = _seconds(duration, "duration"), positive(fs, "fs", "Hz")
-    bias = float(finite(numbers(bias, "bias"), "bias"))
-    noise_density = _density(noise_density)
-    if not isinstance(n_runs, int | np.integer) or n_runs < 2:
-        raise IMULabError(f"n_runs must be a whole number of runs, at least 2; got {n_runs!r}")
-    n = int(round(duration * fs)) + 1
-    t = np.arange(n) / fs
-    # integral of y = b + n is b t + N W(t), W the walk of unit density (drawn once per seed)
-    runs = bias * t + noise_density * _unit_walks(n_runs, n, float(fs), seed)
-    return {
-        "t": t,
-        "runs": runs,
-        "rms": np.sqrt(np.mean(runs**2, axis=0)),
-        "mean": runs.mean(axis=0),
-        "bias_line": bias_drift(t, bias),
-        "walk": random_walk_drift(t, noise_density),
-        "total": total_drift(t, bias, noise_density),
-    }
-
-
 # --------------------------------------------------------------------------------------
 # Stationary segments and the bias
 # --------------------------------------------------------------------------------------
@@ -661,153 +604,3 @@ def estimate_bias(gyr, mask=None) -> BiasEstimate:
 def remove_bias(gyr, bias) -> np.ndarray:
     """``gyr - bias``: the readings with a bias (rad/s, one number or 3 values) taken off."""
     return rates(gyr, bias)
-
-
-def fit_bias(t, rate, reference) -> float:
-    """The constant bias (rad/s) that makes the integrated rate follow a reference angle best.
-
-    Least squares on ``I(t) - b (t - t0) = ref(t) - ref(t0)``, with ``I`` the trapezoid
-    integral of ``rate`` (rad/s, (N,)) and ``reference`` the true angle (rad, (N,),
-    unwrapped)::
-
-        b = sum((I - ref + ref_0) (t - t0)) / sum((t - t0)^2)
-
-    This is what tuning the offset by hand until the curves lie on top of each other
-    converges to.
-    """
-    w = numbers(rate, "rate")
-    ref = numbers(reference, "reference")
-    if w.ndim != 1 or ref.shape != w.shape:
-        raise IMULabError(f"rate and reference must be 1-D arrays of equal length; got {w.shape} and {ref.shape}")
-    finite(ref, "reference")
-    t = _times(t, w.size)
-    s = t - t[0]
-    resid = integrate(w, t) - (ref - ref[0])
-    return float(np.sum(resid * s) / np.sum(s * s))
-
-
-def bias_tuning(t, rate, reference, bias: float) -> dict:
-    """Integrate ``rate - bias`` (rad/s) from the reference's first value; compare with the reference (rad).
-
-    Returns ``t``, ``angle``, ``reference`` (rad, unwrapped), ``error`` (rad) and the
-    ``final_error`` and ``rms_error`` (rad).
-    """
-    ref = np.unwrap(finite(numbers(reference, "reference"), "reference"))
-    bias = float(finite(numbers(bias, "bias"), "bias"))
-    angle = integrate(numbers(rate, "rate") - bias, t, angle0=ref[0])
-    err = angle - ref
-    return {"t": np.asarray(t, float), "angle": angle, "reference": ref, "error": err,
-            "final_error": float(err[-1]), "rms_error": float(np.sqrt(np.mean(err**2)))}
-
-
-# --------------------------------------------------------------------------------------
-# Figures (each returns the matplotlib Figure it drew)
-# --------------------------------------------------------------------------------------
-def show_integration(t, ref_quat, estimates: dict, title: str = ""):
-    """Yaw (deg, unwrapped) and the total attitude error (deg) of integrated quaternions against the truth.
-
-    ``estimates`` maps a label to (N, 4) quaternions on the same times ``t`` as ``ref_quat``.
-    """
-    fig, axs = plt.subplots(1, 2, figsize=(11, 3.8))
-    axs[0].plot(t, np.degrees(np.unwrap(quat_to_euler(ref_quat)[2])), "k", lw=1.5, label="ground truth")
-    for label, q in estimates.items():
-        axs[0].plot(t, np.degrees(np.unwrap(quat_to_euler(q)[2])), lw=0.9, label=label)
-        axs[1].plot(t, np.degrees(quat_angle(q, ref_quat)), lw=0.9, label=label)
-    axs[0].set(xlabel="time (s)", ylabel="yaw psi (deg)", title=f"yaw: {title}" if title else "yaw")
-    axs[1].set(xlabel="time (s)", ylabel="attitude error (deg)", yscale="log",
-               title="angle between estimate and truth")
-    axs[0].legend(fontsize=8, loc="best")
-    axs[1].legend(fontsize=8, loc="best")
-    fig.tight_layout()
-    return fig
-
-
-def show_drift(bias_dps: float = 0.005, noise_dps_rthz: float = 0.015, duration: float = 60.0, seed: int = 0):
-    """The drift slider's figure: runs of an integrated gyro at rest, and rms error against the prediction."""
-    d = drift_demo(bias_dps * _DPS, noise_dps_rthz * _DPS, duration=duration, seed=seed)
-    t = d["t"]
-    fig, axs = plt.subplots(1, 2, figsize=(11, 3.8))
-    step = max(1, t.size // 1500)  # a screen shows no more detail than this
-    axs[0].plot(t[::step], np.degrees(d["runs"][:8, ::step].T), lw=0.6, color="0.6")
-    axs[0].plot(t, np.degrees(d["bias_line"]), "tab:red", lw=1.5, label="b t")
-    for s in (1, -1):
-        axs[0].plot(t, np.degrees(d["bias_line"] + s * d["walk"]), "tab:blue", lw=1.2, ls="--",
-                    label="b t +/- N sqrt(t)" if s == 1 else None)
-    axs[0].set(xlabel="time (s)", ylabel="angle error (deg)",
-               title="8 simulated runs: a gyro at rest, integrated (y = b + n)")
-    axs[0].legend(fontsize=8, loc="upper left")
-    k = np.unique(np.geomspace(1, t.size - 1, 400).astype(int))  # log-spaced points suffice on log axes
-    ax = axs[1]
-    if np.any(d["total"] > 0):
-        ax.loglog(t[k], np.degrees(d["rms"][k]), "k", lw=1.8, label="rms over 200 runs (measured)")
-        ax.loglog(t[k], np.degrees(d["total"][k]), "tab:purple", lw=1.0, ls=":",
-                  label="prediction sqrt((bt)^2 + N^2 t)")
-    else:  # b = 0 and N = 0: every curve is 0, which log axes cannot show (matplotlib would warn)
-        ax.set(xscale="log", yscale="log", xlim=(t[1], t[-1]), ylim=(1e-3, 1.0))
-        ax.text(0.5, 0.5, "b = 0 and N = 0:\nthe error stays 0", transform=ax.transAxes, ha="center",
-                va="center", fontsize=9)
-    if bias_dps:
-        ax.loglog(t[k], np.degrees(np.abs(d["bias_line"][k])), "tab:red", lw=1.0, label="b t  (slope 1)")
-    if noise_dps_rthz:
-        ax.loglog(t[k], np.degrees(d["walk"][k]), "tab:blue", lw=1.0, ls="--", label="N sqrt(t)  (slope 1/2)")
-    tx = crossover_time(bias_dps, noise_dps_rthz) if bias_dps and noise_dps_rthz else np.inf
-    if t[1] < tx < t[-1]:
-        ax.axvline(tx, color="0.5", lw=0.8)
-        ax.text(tx, ax.get_ylim()[0], f" t* = {tx:.3g} s", fontsize=8, va="bottom")
-    ax.set(xlabel="time (s)", ylabel="rms angle error (deg)")
-    ax.set_title(f"200 simulated runs: b = {bias_dps:g} deg/s, N = {noise_dps_rthz:g} deg/s/sqrt(Hz)", fontsize=10)
-    if ax.get_legend_handles_labels()[0]:
-        ax.legend(fontsize=8, loc="upper left")
-    ax.minorticks_off()  # hundreds of minor tick artists on log axes cost more than the curves
-    for axis in (ax.xaxis, ax.yaxis):  # plain numbers (0.01, 1, 100): typesetting 10^k labels costs 13 ms a redraw
-        axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
-    # fixed margins: tight_layout would measure every log-axis tick label, doubling the redraw time
-    fig.subplots_adjust(left=0.07, right=0.985, bottom=0.14, top=0.91, wspace=0.22)
-    return fig
-
-
-def drift_explorer():
-    """Sliders for the bias (steps of 0.0001 deg/s) and the noise density (0.001 deg/s/sqrt(Hz)), drawing
-    :func:`show_drift`."""
-    from .widgets import explorer, slider
-
-    return explorer(
-        show_drift,
-        bias_dps=_fine(slider(0.005, 0.0, 0.1, 0.0001, "bias b", "deg/s"), ".4f"),
-        noise_dps_rthz=_fine(slider(0.015, 0.0, 0.1, 0.001, "noise density N", "deg/s/sqrt(Hz)"), ".3f"),
-    )
-
-
-def _fine(s, fmt: str):
-    """A slider whose readout shows ``fmt`` (the default ".2f" would show 0.005 as 0.01)."""
-    s.readout_format = fmt
-    return s
-
-
-def show_bias_tuning(t, rate, reference, bias_dps: float = 0.0, title: str = ""):
-    """The exercise's figure: the angle integrated with your bias against the reference, and the error."""
-    d = bias_tuning(t, rate, reference, bias_dps * _DPS)
-    fig, axs = plt.subplots(1, 2, figsize=(11, 3.8))
-    axs[0].plot(d["t"], np.degrees(d["reference"]), "k", lw=1.5, label="reference")
-    axs[0].plot(d["t"], np.degrees(d["angle"]), "tab:orange", lw=1.0, label=f"integrated, bias {bias_dps:.3f} deg/s")
-    axs[0].set(xlabel="time (s)", ylabel="angle (deg)", title=title)
-    axs[0].legend(fontsize=8, loc="best")
-    axs[1].plot(d["t"], np.degrees(d["error"]), "tab:orange", lw=1.0)
-    axs[1].axhline(0, color="k", lw=0.5)
-    # symmetric about 0 and at least +/-1 deg, so that a tenth of a degree of noise does not fill the panel
-    lim = max(1.0, 1.1 * float(np.max(np.abs(np.degrees(d["error"])))))
-    axs[1].set_ylim(-lim, lim)
-    end, rms = np.degrees(d["final_error"]), np.degrees(d["rms_error"])
-    axs[1].set(xlabel="time (s)", ylabel="error (deg)", title=f"error at the end {end:+.2f} deg, rms {rms:.2f} deg")
-    fig.tight_layout()
-    return fig
-
-
-def bias_tuning_explorer(t, rate, reference, title: str = "", limit_dps: float = 5.0):
-    """A bias slider (deg/s, +/- ``limit_dps``) drawing :func:`show_bias_tuning`."""
-    from .widgets import explorer, slider
-
-    def draw(bias_dps):
-        return show_bias_tuning(t, rate, reference, bias_dps, title)
-
-    return explorer(draw, bias_dps=slider(0.0, -limit_dps, limit_dps, 0.01, "your bias", "deg/s"))

@@ -45,7 +45,6 @@ from __future__ import annotations
 
 import warnings
 
-import matplotlib.pyplot as plt
 import numpy as np
 from scipy.signal import welch
 
@@ -345,51 +344,3 @@ def peak_to_peak(x) -> np.ndarray:
     a, flat = _samples(x)
     p2p = a.max(axis=0) - a.min(axis=0)
     return p2p[0] if flat else p2p
-
-
-# --------------------------------------------------------------------------------------
-# Figures (each returns the matplotlib Figure it drew)
-# --------------------------------------------------------------------------------------
-def show_allan(taus, adev, model=None, arw=None, bias_instability=None, title: str = "", axes=("x", "y", "z")):
-    """Allan deviation (deg/s) of gyro rates (rad/s), with the read-offs and an optional model curve.
-
-    ``adev`` is (M,) or (M, k); ``model`` (rad/s, (M,)) is drawn dashed; ``arw`` (rad/s/sqrt(Hz))
-    draws the slope -1/2 line through ``N`` at 1 s; ``bias_instability`` (rad/s) the floor 0.664 B.
-    """
-    taus = np.asarray(taus, float)
-    a = np.degrees(np.asarray(adev, float).reshape(taus.size, -1))
-    fig, ax = plt.subplots(figsize=(7, 4.6))
-    for j in range(a.shape[1]):
-        ax.loglog(taus, a[:, j], "o-", ms=3, lw=1, label=f"gyro {axes[j]}" if a.shape[1] > 1 else "measured")
-    if model is not None:
-        ax.loglog(taus, np.degrees(model), "k--", lw=1.2, label="model of the simulated sensor")
-    if arw is not None:
-        ax.loglog(taus, np.degrees(allan_white(taus, arw)), color="tab:purple", lw=0.9,
-                  label=f"slope -1/2: N = {np.degrees(arw):.4f} deg/s/sqrt(Hz)")
-        ax.plot([1.0], [np.degrees(arw)], "s", color="tab:purple")
-    if bias_instability is not None:
-        ax.axhline(np.degrees(FLICKER_FLOOR * bias_instability), color="tab:brown", lw=0.9,
-                   label=f"floor 0.664 B: B = {np.degrees(bias_instability) * 3600:.1f} deg/h")
-    ax.set(xlabel="cluster time tau (s)", ylabel="Allan deviation (deg/s)", title=title)
-    ax.grid(True, which="both", lw=0.3)
-    ax.legend(fontsize=8, loc="lower left")
-    fig.tight_layout()
-    return fig
-
-
-def show_psd(f, p, density=None, title: str = "", axes=("x", "y", "z")):
-    """Amplitude spectrum ``sqrt(P)`` (deg/s/sqrt(Hz)) of gyro rates (rad/s), with ``sqrt(2) N`` if given."""
-    f = np.asarray(f, float)
-    asd = np.degrees(np.sqrt(np.asarray(p, float).reshape(f.size, -1)))
-    fig, ax = plt.subplots(figsize=(7, 3.8))
-    for j in range(asd.shape[1]):
-        ax.loglog(f[1:], asd[1:, j], lw=0.8, label=f"gyro {axes[j]}" if asd.shape[1] > 1 else "measured")
-    if density is not None:
-        lvl = np.degrees(np.sqrt(2.0) * np.max(np.atleast_1d(density)))
-        ax.axhline(lvl, color="k", ls="--", lw=1, label=f"sqrt(2) N = {lvl:.4f} deg/s/sqrt(Hz)")
-        ax.set_ylim(lvl / 5, lvl * 5)  # a decade around the white level: flat is flat
-    ax.set(xlabel="frequency (Hz)", ylabel="amplitude spectrum (deg/s/sqrt(Hz))", title=title)
-    ax.grid(True, which="both", lw=0.3)
-    ax.legend(fontsize=8, loc="best")
-    fig.tight_layout()
-    return fig

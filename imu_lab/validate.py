@@ -76,6 +76,12 @@ def _scalar(x) -> float:
         return float("nan")
 
 
+def _inside(filename: str) -> bool:
+    """Whether ``filename`` is one of the package's own files (its subpackages included)."""
+    path = os.path.abspath(filename)
+    return path.startswith(_PACKAGE + os.sep)
+
+
 class UnitWarning(UserWarning):
     """Numbers that fit another unit better than the course's (deg/s where rad/s is expected)."""
 
@@ -83,7 +89,7 @@ class UnitWarning(UserWarning):
 def caller_level() -> int:
     """The ``stacklevel`` of the first caller outside the package, so that a warning names the user's line."""
     frame, level = sys._getframe(1), 1
-    while frame is not None and os.path.dirname(os.path.abspath(frame.f_code.co_filename)) == _PACKAGE:
+    while frame is not None and _inside(frame.f_code.co_filename):
         frame, level = frame.f_back, level + 1
     return level
 
@@ -103,30 +109,6 @@ def radians(x, name: str, limit: float = 2 * np.pi, what: str = "2 pi rad (a ful
             "imu_lab.validate.UnitWarning)",
             UnitWarning, stacklevel=caller_level(),
         )
-
-
-def rad_per_s(w: np.ndarray, name: str) -> np.ndarray:
-    """Warn (:class:`UnitWarning`) when body rates look like deg/s rather than rad/s.
-
-    The test of the loaders and the recording (:func:`imu_lab.loaders.infer_unit`): hand
-    motion stays below about 35 rad/s, so a 99th-percentile ``|w|`` above 40 that fits
-    deg/s is most likely deg/s. A warning, not an error: these functions also serve
-    fast simulated spins, whose numbers are right.
-    """
-    if w.size == 0 or np.max(np.abs(w)) * np.sqrt(w.shape[-1] if w.ndim > 1 else 1) <= 40.0:
-        return w  # no |w| can exceed 40 rad/s: the common case, without computing any norm
-    from .loaders import infer_unit  # loaders imports this module
-
-    rows = w.reshape(w.shape[0], -1) if w.ndim > 1 else w[:, np.newaxis]
-    if infer_unit("gyr", rows) == "deg/s":
-        p99 = float(np.percentile(np.linalg.norm(rows, axis=1), 99))
-        warnings.warn(
-            f"{name} looks like deg/s, not rad/s: its 99th-percentile |w| is {p99:.3g}, and hand motion stays "
-            f"below about 35 rad/s (2000 deg/s). Convert with np.radians({name}) first (if the rates really are "
-            "this fast, ignore imu_lab.validate.UnitWarning)",
-            UnitWarning, stacklevel=3,
-        )
-    return w
 
 
 def broadcast(**arrays) -> tuple[np.ndarray, ...]:

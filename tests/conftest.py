@@ -3,8 +3,9 @@
 import pytest
 
 import imu_lab
+from imu_lab import evaluate
 from imu_lab import magnetometer as mg
-from imu_lab.simulate import BERLIN
+from imu_lab.recordings.simulate import BERLIN
 
 
 @pytest.fixture(scope="module")
@@ -16,5 +17,5 @@ def rec():
 @pytest.fixture(scope="module")
 def cal(rec):
     """The ellipsoid-fit calibration of its figure-8 sweep, scaled to the simulated field."""
-    _, _, m = mg.distinct_samples(rec.segment("figure8"))
+    _, _, m = evaluate.distinct_samples(rec.segment("figure8"))
     return mg.calibrate_ellipsoid(m, field_uT=BERLIN.total_uT)

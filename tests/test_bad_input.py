@@ -14,12 +14,13 @@ import numpy as np
 import pytest
 
 import imu_lab
-from imu_lab import G, IMULabError, Recording, loaders, tilt
+from imu_lab import G, IMULabError, Recording, evaluate, tilt
 from imu_lab import heading as hd
 from imu_lab import magnetometer as mg
 from imu_lab import rotations as rot
 from imu_lab.conventions import wrap_angle
-from imu_lab.simulate import simulate_course, simulate_stationary
+from imu_lab.recordings import files, phyphox, tables
+from imu_lab.recordings.simulate import simulate_course, simulate_stationary
 
 D = np.radians
 N = 400
@@ -63,21 +64,21 @@ def quiet():
 def test_a_misnamed_column_is_named_with_the_columns_the_file_has(tmp_path):
     path = write_csv(tmp_path / "log.csv", table())
     with pytest.raises(IMULabError, match=r"log\.csv: no column 'wz'; the columns are 't', 'ax', 'ay', 'az', 'gx'"):
-        loaders.load_csv(path, {**COLS, "gyr": ["gx", "gy", "wz"]})
+        files.load_csv(path, {**COLS, "gyr": ["gx", "gy", "wz"]})
     with pytest.raises(IMULabError, match=r"no column 'time'; the columns are 't'"):
-        loaders.load_csv(path, {**COLS, "t": "time"})
+        files.load_csv(path, {**COLS, "t": "time"})
 
 
 def test_a_missing_channel_or_a_short_mapping_is_named(tmp_path):
     path = write_csv(tmp_path / "log.csv", table())
     with pytest.raises(IMULabError, match=r"must name the accelerometer \('acc'\) and the gyroscope \('gyr'\)"):
-        loaders.load_csv(path, {"t": "t", "acc": ["ax", "ay", "az"]})
+        files.load_csv(path, {"t": "t", "acc": ["ax", "ay", "az"]})
     with pytest.raises(IMULabError, match=r"columns\['acc'\] must list 3 columns \(x, y, z\)"):
-        loaders.load_csv(path, {**COLS, "acc": ["ax", "ay"]})
+        files.load_csv(path, {**COLS, "acc": ["ax", "ay"]})
     with pytest.raises(IMULabError, match=r"column index 12 is out of range \(the file has 10 columns, 0-based\)"):
-        loaders.load_csv(path, {**COLS, "acc": [1, 2, 12]})
+        files.load_csv(path, {**COLS, "acc": [1, 2, 12]})
     with pytest.raises(IMULabError, match=r"unknown channels \['accel'\].*use t, acc, gyr, mag, ref_quat"):
-        loaders.load_csv(path, {**COLS, "accel": ["ax", "ay", "az"]})
+        files.load_csv(path, {**COLS, "accel": ["ax", "ay", "az"]})
 
 
 def test_a_column_of_no_numbers_is_named(tmp_path):
@@ -85,7 +86,7 @@ def test_a_column_of_no_numbers_is_named(tmp_path):
     rows[:, 7:] = np.nan
     path = write_csv(tmp_path / "log.csv", rows)
     with pytest.raises(IMULabError, match=r"magnetometer columns hold no numbers on any row; check the column mapping"):
-        loaders.load_csv(path, COLS)
+        files.load_csv(path, COLS)
 
 
 def test_a_file_without_a_header_names_the_fix(tmp_path):
@@ -93,18 +94,18 @@ def test_a_file_without_a_header_names_the_fix(tmp_path):
     path.write_text("\n".join(",".join(f"{v:.6g}" for v in r) for r in table()) + "\n")
     with pytest.raises(IMULabError, match=r"no column 'ax'; the columns are none \(the file has no header line: "
                                           r"use 0-based indices\)"):
-        loaders.load_csv(path, COLS)
-    rec = loaders.load_csv(path, {"t": 0, "acc": [1, 2, 3], "gyr": [4, 5, 6]})
+        files.load_csv(path, COLS)
+    rec = files.load_csv(path, {"t": 0, "acc": [1, 2, 3], "gyr": [4, 5, 6]})
     assert len(rec) == N
 
 
 def test_phyphox_export_without_a_sensor_says_how_to_record_it(tmp_path):
     rec = Recording(t=T, acc=ACC, gyr=GYR, name="x")
-    folder = loaders.write_phyphox_export(rec, tmp_path / "export")
+    folder = phyphox.write_phyphox_export(rec, tmp_path / "export")
     (folder / "Gyroscope.csv").unlink()
     with pytest.raises(IMULabError, match=r"has no gyroscope \(sensors found: accelerometer.*"
                                           r"tick Accelerometer, Gyroscope and Magnetometer"):
-        loaders.load_phyphox(folder)
+        phyphox.load_phyphox(folder)
 
 
 # --- unsorted or duplicate timestamps ------------------------------------------------------
@@ -120,7 +121,7 @@ def test_time_that_steps_back_or_repeats_is_refused_with_the_row(tmp_path, kind)
         with pytest.raises(IMULabError, match=r"time column must increase from row to row, but row 12 of the data "
                                               r"\(t = 0\.0(55|5)\) follows row 11 .*Sort the rows by time and "
                                               r"remove repeated ones"):
-            loaders.load_csv(path, COLS, fs=fs)
+            files.load_csv(path, COLS, fs=fs)
 
 
 def test_recording_refuses_time_that_steps_back_or_repeats():
@@ -134,13 +135,13 @@ def test_recording_refuses_time_that_steps_back_or_repeats():
 
 def test_phyphox_sorts_its_time_stamps_and_drops_repeated_ones(tmp_path):
     rec = Recording(t=T, acc=ACC, gyr=GYR, name="x")
-    folder = loaders.write_phyphox_export(rec, tmp_path / "export")
-    ref = loaders.load_phyphox(folder)
+    folder = phyphox.write_phyphox_export(rec, tmp_path / "export")
+    ref = phyphox.load_phyphox(folder)
     lines = (folder / "Gyroscope.csv").read_text().splitlines()
     body = lines[1:]
     shuffled = [lines[0], *body[::2], *body[1::2], *body[5:9]]  # out of order, and four rows twice
     (folder / "Gyroscope.csv").write_text("\n".join(shuffled) + "\n")
-    again = loaders.load_phyphox(folder)
+    again = phyphox.load_phyphox(folder)
     np.testing.assert_array_equal(again.gyr, ref.gyr)
     np.testing.assert_array_equal(again.t, ref.t)
 
@@ -151,7 +152,7 @@ def test_blank_readings_are_filled_and_counted_in_the_provenance(tmp_path):
     rows[50, 1:4] = np.nan  # one accelerometer reading lost
     rows[51, 0] = np.nan  # one row without a time
     path = write_csv(tmp_path / "log.csv", rows)
-    rec = loaders.load_csv(path, COLS)
+    rec = files.load_csv(path, COLS)
     assert "1 rows without a time dropped" in rec.provenance
     assert "1 blank accelerometer readings interpolated linearly in time" in rec.provenance
     assert len(rec) == N - 1 and np.all(np.isfinite(rec.acc))
@@ -165,7 +166,7 @@ def test_blank_rows_keep_their_time_without_a_time_column(tmp_path):
     rows[0, 1:4] = np.nan  # the first accelerometer reading is missing: that row is dropped ...
     rows[100, 1:4] = np.nan  # ... a missing one inside is filled, and no later sample moves in time
     path = write_csv(tmp_path / "log.csv", rows)
-    rec = loaders.load_csv(path, {k: v for k, v in COLS.items() if k != "t"}, fs=FS)
+    rec = files.load_csv(path, {k: v for k, v in COLS.items() if k != "t"}, fs=FS)
     assert len(rec) == N - 1 and rec.t[0] == 0.0
     np.testing.assert_allclose(rec.gyr, GYR[1:], atol=1e-12)  # row k of the file is still at k / fs
     np.testing.assert_allclose(rec.t, T[1:] - T[1], atol=1e-12)
@@ -178,18 +179,18 @@ def test_infinite_values_are_refused_with_the_row(tmp_path):
     path = write_csv(tmp_path / "log.csv", rows)
     with pytest.raises(IMULabError, match=r"accelerometer column\(s\) hold 1 infinite value\(s\) \(first in row 6 of "
                                           r"the data\); a sensor never reads infinity.*Correct those rows"):
-        loaders.load_csv(path, COLS)
+        files.load_csv(path, COLS)
 
 
 def test_phyphox_refuses_infinite_values(tmp_path):
     rec = Recording(t=T, acc=ACC, gyr=GYR, name="x")
-    folder = loaders.write_phyphox_export(rec, tmp_path / "export")
+    folder = phyphox.write_phyphox_export(rec, tmp_path / "export")
     lines = (folder / "Accelerometer.csv").read_text().splitlines()
     lines[3] = ",".join(lines[3].split(",")[:3] + ["Infinity"])
     (folder / "Accelerometer.csv").write_text("\n".join(lines) + "\n")
     with pytest.raises(IMULabError, match=r"Accelerometer\.csv: 1 infinite value\(s\) \(first in row 3 of the data\)"
                                           r".*export the experiment again"):
-        loaders.load_phyphox(folder)
+        phyphox.load_phyphox(folder)
 
 
 def test_recording_refuses_nan_and_inf_outside_the_reference():
@@ -244,11 +245,11 @@ def test_recording_heading_names_samples_without_ground_truth():
     rec = imu_lab.course_recording()
     part = rec.segment("rest")
     part.ref_quat[20:40] = np.nan
-    cal = mg.calibrate_ellipsoid(mg.distinct_samples(rec.segment("figure8"))[2], field_uT=50.0)
+    cal = mg.calibrate_ellipsoid(evaluate.distinct_samples(rec.segment("figure8"))[2], field_uT=50.0)
     with pytest.raises(IMULabError, match=r"magnetometer samples have no ground truth \(NaN in ref_quat from "
                                           r"t = 0\.\d\d s: the reference was lost there\); compare on a part with a "
                                           r"full reference, rec\.between"):
-        hd.recording_heading(part, cal)
+        evaluate.recording_heading(part, cal)
 
 
 # --- units: g instead of m/s^2, deg/s instead of rad/s ---------------------------------------
@@ -266,8 +267,8 @@ def test_a_file_in_the_wrong_unit_is_refused_then_converted(tmp_path, channel, s
     path = write_csv(tmp_path / "log.csv", table(acc=acc, gyr=gyr))
     with pytest.raises(IMULabError, match=rf"does not look like (m/s\^2|rad/s).*the numbers fit {fits}: declare "
                                           rf"units=\{{'{channel}': {fits}\}}.*check_units=False"):
-        loaders.load_csv(path, COLS)
-    rec = loaders.load_csv(path, COLS, "auto")
+        files.load_csv(path, COLS)
+    rec = files.load_csv(path, COLS, "auto")
     assert said in rec.provenance
     np.testing.assert_allclose(getattr(rec, channel), ACC if channel == "acc" else GYR, rtol=1e-8, atol=1e-9)
 
@@ -297,7 +298,7 @@ def test_a_checked_recording_slices_and_reloads_without_new_checks(tmp_path):
     rec = Recording(t=T, acc=ACC / G, gyr=GYR, check_units=False, segments={"a": (0.1, 0.5)})
     assert len(rec.segment("a")) > 2
     assert len(imu_lab.load_recording(rec.save(tmp_path / "g.npz"))) == N
-    unchecked = loaders.load_csv(write_csv(tmp_path / "log.csv", table(acc=ACC / G)), COLS, check_units=False)
+    unchecked = files.load_csv(write_csv(tmp_path / "log.csv", table(acc=ACC / G)), COLS, check_units=False)
     assert np.median(np.linalg.norm(unchecked.acc, axis=1)) == pytest.approx(1.0, abs=0.01)
 
 
@@ -305,7 +306,7 @@ def test_a_checked_recording_slices_and_reloads_without_new_checks(tmp_path):
 def test_a_slower_magnetometer_in_the_same_file_is_held_not_decimating_the_imu(tmp_path):
     rows = table()
     rows[np.arange(N) % 4 != 0, 7:] = np.nan  # the magnetometer logs every 4th row: 50 Hz in a 200 Hz file
-    rec = loaders.load_csv(write_csv(tmp_path / "log.csv", rows), COLS)
+    rec = files.load_csv(write_csv(tmp_path / "log.csv", rows), COLS)
     assert len(rec) == N and rec.fs == pytest.approx(FS)  # the IMU keeps its rate
     np.testing.assert_allclose(rec.mag, MAG[(np.arange(N) // 4) * 4], atol=1e-9)  # each reading held
     assert rec.mag_rate == pytest.approx(50.0)  # the rate of its readings (its values change at 20 Hz only)
@@ -316,7 +317,7 @@ def test_a_slower_accelerometer_is_interpolated_and_interleaved_sensors_are_merg
     rows = table()
     rows[1::2, 1:4] = np.nan  # accelerometer at 100 Hz, gyroscope at 200 Hz
     rows[0::2, 4:7] = np.nan  # ... and the gyroscope on the other rows: one row per sensor event
-    rec = loaders.load_csv(write_csv(tmp_path / "log.csv", rows), COLS)
+    rec = files.load_csv(write_csv(tmp_path / "log.csv", rows), COLS)
     assert rec.fs == pytest.approx(FS) and len(rec) == N - 2
     np.testing.assert_allclose(rec.acc[:, 1:], ACC[1:-1, 1:], atol=1e-9)  # straight lines are interpolated exactly
     np.testing.assert_allclose(rec.gyr[:, 2], GYR[1:-1, 2], atol=1e-9)
@@ -330,10 +331,10 @@ def test_a_long_gap_in_one_sensor_is_refused_rather_than_invented(tmp_path):
     path = write_csv(tmp_path / "log.csv", rows)
     with pytest.raises(IMULabError, match=r"the accelerometer has no readings for 0\.76 s after t = 0\.49 s; filling "
                                           r"that in would invent data.*pass max_gap=None"):
-        loaders.load_csv(path, COLS)
-    assert len(loaders.load_csv(path, COLS, max_gap=None)) == N
+        files.load_csv(path, COLS)
+    assert len(files.load_csv(path, COLS, max_gap=None)) == N
     with pytest.raises(IMULabError, match=r"max_gap must be a positive number \(s, or None for no limit\); got -1"):
-        loaders.load_csv(path, COLS, max_gap=-1)
+        files.load_csv(path, COLS, max_gap=-1)
 
 
 def test_recording_channels_of_other_lengths_say_how_to_resample():
@@ -345,8 +346,8 @@ def test_recording_channels_of_other_lengths_say_how_to_resample():
 
 def test_phyphox_sensors_at_three_rates_land_on_one_time_line(tmp_path):
     rec = Recording(t=T, acc=ACC, gyr=GYR, mag=MAG, name="x", mag_rate=50.0)
-    path = loaders.write_phyphox_export(rec, tmp_path / "e.zip", rates={"acc": 200.0, "gyr": 100.0, "mag": 25.0})
-    back = loaders.load_phyphox(path)
+    path = phyphox.write_phyphox_export(rec, tmp_path / "e.zip", rates={"acc": 200.0, "gyr": 100.0, "mag": 25.0})
+    back = phyphox.load_phyphox(path)
     assert back.fs == pytest.approx(100.0) and back.mag_rate == pytest.approx(25.0)
     assert "accelerometer 200.0 Hz" in back.provenance and "magnetometer 25.0 Hz" in back.provenance
     assert back.acc.shape == back.gyr.shape == back.mag.shape == (len(back), 3)
@@ -368,7 +369,7 @@ def test_empty_and_one_row_files_are_refused(tmp_path, text, pattern):
     path = tmp_path / "empty.csv"
     path.write_text(text)
     with pytest.raises(IMULabError, match=pattern):
-        loaders.load_csv(path, COLS)
+        files.load_csv(path, COLS)
 
 
 def test_two_rows_are_the_shortest_recording():
@@ -393,9 +394,9 @@ def test_simulations_too_short_or_at_no_rate_are_refused():
 
 def test_phyphox_sensors_that_overlap_for_too_short_are_refused(tmp_path):
     rec = Recording(t=T, acc=ACC, gyr=GYR, name="x")
-    folder = loaders.write_phyphox_export(rec, tmp_path / "export")
+    folder = phyphox.write_phyphox_export(rec, tmp_path / "export")
     with pytest.raises(IMULabError, match=r"overlap for only .* s, less than two samples at 200 Hz"):
-        loaders.load_phyphox(folder, t_span=(1.0, 1.003))
+        phyphox.load_phyphox(folder, t_span=(1.0, 1.003))
 
 
 # --- byte-order mark, decimal commas, other separators ---------------------------------------------
@@ -411,17 +412,17 @@ def test_phyphox_sensors_that_overlap_for_too_short_are_refused(tmp_path):
     ids=["utf8-bom", "semicolon-decimal-comma", "tab-decimal-comma", "utf16-tab", "latin1-semicolon"],
 )
 def test_every_spreadsheet_variant_reads_the_same_numbers(tmp_path, sep, decimal, encoding, bom):
-    ref = loaders.load_csv(write_csv(tmp_path / "ref.csv", table()), COLS)
+    ref = files.load_csv(write_csv(tmp_path / "ref.csv", table()), COLS)
     head = [h if h != "mx" else "mx µT" for h in HEAD]  # a non-ASCII header, in the file's own encoding
     path = write_csv(tmp_path / "v.csv", table(), sep, decimal, head, encoding, bom)
-    rec = loaders.load_csv(path, {**COLS, "mag": ["mx µT", "my", "mz"]})
+    rec = files.load_csv(path, {**COLS, "mag": ["mx µT", "my", "mz"]})
     for ch in ("t", "acc", "gyr", "mag"):
         np.testing.assert_array_equal(getattr(rec, ch), getattr(ref, ch))
 
 
 def test_a_bom_does_not_stick_to_the_first_column_name(tmp_path):
     path = write_csv(tmp_path / "bom.csv", table(), bom=b"\xef\xbb\xbf")
-    header, _ = loaders.read_table(path)
+    header, _ = tables.read_table(path)
     assert header[0] == "t"
 
 
@@ -429,7 +430,7 @@ def test_decimal_commas_between_commas_are_refused_with_the_fix(tmp_path):
     path = write_csv(tmp_path / "ambiguous.csv", table(), sep=",", decimal=",")
     with pytest.raises(IMULabError, match=r"cannot tell the column separator.*Numbers with a decimal comma need a tab "
                                           r"or a semicolon between the columns: save the file again that way"):
-        loaders.load_csv(path, COLS)
+        files.load_csv(path, COLS)
 
 
 def test_a_bad_number_deep_in_a_long_file_names_its_line(tmp_path):
@@ -440,7 +441,7 @@ def test_a_bad_number_deep_in_a_long_file_names_its_line(tmp_path):
     text[70_000] = text[70_000].replace(",", ",x", 1)  # line 70 001, in the second block of lines read
     path.write_text("\n".join(text) + "\n")
     with pytest.raises(IMULabError, match=r"long\.csv, line 70001, column 2: 'x0' is not a number"):
-        loaders.load_csv(path, COLS)
+        files.load_csv(path, COLS)
 
 
 # --- a very large file: bounded memory --------------------------------------------------------------
@@ -464,7 +465,7 @@ def test_a_large_file_is_read_in_bounded_memory(tmp_path):
     numbers = rows * 6 * 8
     tracemalloc.start()
     try:
-        rec = loaders.load_csv(path, {"acc": ["ax", "ay", "az"], "gyr": ["gx", "gy", "gz"]}, fs=FS)
+        rec = files.load_csv(path, {"acc": ["ax", "ay", "az"], "gyr": ["gx", "gy", "gz"]}, fs=FS)
         peak = tracemalloc.get_traced_memory()[1]
     finally:
         tracemalloc.stop()

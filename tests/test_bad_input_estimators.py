@@ -12,8 +12,9 @@ import numpy as np
 import pytest
 
 import imu_lab
-from imu_lab import G, IMULabError, filters, gyro, noise
+from imu_lab import G, IMULabError, evaluate, filters, gyro, noise
 from imu_lab import fusion as fu
+from imu_lab.lessons import lesson02, lesson03, lesson04, lesson07
 from imu_lab.validate import UnitWarning
 
 FS = 200.0
@@ -89,7 +90,7 @@ def test_a_discrete_cutoff_at_or_above_nyquist_names_nyquist_and_the_largest_wn(
     "call",
     [lambda fs: filters.filtered_derivative(np.zeros(10), fs, 0.5), lambda fs: filters.discretize(SLOW, fs),
      lambda fs: filters.finite_difference(np.zeros(10), fs), lambda fs: filters.backward_difference(fs),
-     lambda fs: filters.spectrum(np.zeros(64), fs)],
+     lambda fs: lesson03.spectrum(np.zeros(64), fs)],
     ids=["filtered_derivative", "discretize", "finite_difference", "backward_difference", "spectrum"],
 )
 def test_a_sample_period_passed_for_the_rate_is_named(call):
@@ -104,7 +105,7 @@ def test_messages_show_numpy_numbers_plainly():
     for call, shown in [(lambda: filters.lowpass(np.float64(0.0)), "got 0.0."),
                         (lambda: filters.lowpass(50.0, np.float32(-1.0)), "got -1.0."),
                         (lambda: filters.backward_difference(np.int64(0)), "got 0."),
-                        (lambda: filters.spectrum(np.zeros(64), FS, np.int64(4)), "8 or more; got 4")]:
+                        (lambda: lesson03.spectrum(np.zeros(64), FS, np.int64(4)), "8 or more; got 4")]:
         with pytest.raises(IMULabError) as info:
             call()
         assert shown in str(info.value) and "np." not in str(info.value)
@@ -115,13 +116,13 @@ def test_messages_show_numpy_numbers_plainly():
 
 def test_a_recording_passed_for_the_prepared_data_names_prepare():
     rec = imu_lab.Recording(t=T, acc=ACC, gyr=NOISE, name="plain", segments={"rest": (0.0, 2.0)})
-    for call in (lambda d: filters.derivative_study(d, 80), lambda d: filters.cutoff_study(d),
-                 lambda d: filters.derivative_errors(d, [50.0]), lambda d: filters.show_derivative(d)):
+    for call in (lambda d: lesson04.derivative_study(d, 80), lambda d: lesson03.cutoff_study(d),
+                 lambda d: lesson04.derivative_errors(d, [50.0]), lambda d: lesson04.show_derivative(d)):
         with pytest.raises(IMULabError, match=r"takes the prepared data of one gyro axis \(a LessonData\), not a "
-                                              r"Recording: pass filters\.prepare\(rec, \.\.\.\)"):
+                                              r"Recording: pass lesson03\.prepare\(rec, \.\.\.\)"):
             call(rec)
-    with pytest.raises(IMULabError, match=r"not dict: pass filters\.prepare"):
-        filters.derivative_study({"gyr": NOISE}, 80)
+    with pytest.raises(IMULabError, match=r"not dict: pass lesson03\.prepare"):
+        lesson04.derivative_study({"gyr": NOISE}, 80)
 
 
 @pytest.mark.parametrize("prewarp", [NYQ, 1.2 * NYQ])
@@ -151,7 +152,7 @@ def test_signals_are_1d_or_n_by_3_and_a_transposed_one_gets_the_hint():
     np.testing.assert_allclose(y3[:, 0], y1, rtol=0, atol=1e-15)  # columns are filtered on their own
     for call in (lambda a: filters.apply(HD, a), lambda a: filters.lowpass_filter(a, FS, 50.0),
                  lambda a: filters.filtered_derivative(a, FS, 50.0), lambda a: filters.finite_difference(a, FS),
-                 lambda a: filters.spectrum(a, FS), lambda a: filters.apply_zero_phase_acausal(HD, a)):
+                 lambda a: lesson03.spectrum(a, FS), lambda a: filters.apply_zero_phase_acausal(HD, a)):
         with pytest.raises(IMULabError, match=r"x must have shape \(N,\) or \(N, 3\), one row per sample; got "
                                               r"\(3, 400\)\. It looks transposed: pass x\.T"):
             call(HAND.T)
@@ -168,7 +169,7 @@ def test_nan_in_a_signal_is_refused_with_its_place():
     x = HAND.copy()
     x[7, 2] = np.nan
     for call in (lambda a: filters.apply(HD, a), lambda a: filters.lowpass_filter(a, FS, 50.0),
-                 lambda a: filters.finite_difference(a, FS), lambda a: filters.spectrum(a, FS)):
+                 lambda a: filters.finite_difference(a, FS), lambda a: lesson03.spectrum(a, FS)):
         with pytest.raises(IMULabError, match=r"x has 1 NaN or inf values \(first at index \(7, 2\)\); drop or "
                                               r"interpolate those samples first"):
             call(x)
@@ -201,21 +202,21 @@ def test_band_edge_without_an_edge_is_an_error_not_a_number():
     with pytest.raises(IMULabError, match=r"no band edge: the signal stays above 2 times the noise floor up to the "
                                           r"highest frequency, 100; sample faster, or check that the noise segment "
                                           r"is at rest"):
-        filters.band_edge(f, np.full(51, 1e-3), floor)
+        lesson03.band_edge(f, np.full(51, 1e-3), floor)
     with pytest.raises(IMULabError, match=r"no band edge: the signal is already below 2 times the noise floor at the "
                                           r"lowest frequency, 2; is the motion segment moving\?"):
-        filters.band_edge(f, np.full(51, 1e-6), floor)
+        lesson03.band_edge(f, np.full(51, 1e-6), floor)
     with pytest.raises(IMULabError, match=r"the noise spectrum is zero; pass the PSD of a recording at rest"):
-        filters.band_edge(f, np.full(51, 1e-3), np.zeros(51))
+        lesson03.band_edge(f, np.full(51, 1e-3), np.zeros(51))
     with pytest.raises(IMULabError, match=r"p_signal has 1 NaN or inf values"):
-        filters.band_edge(f, np.r_[np.full(50, 1e-3), np.nan], floor)
+        lesson03.band_edge(f, np.r_[np.full(50, 1e-3), np.nan], floor)
     with pytest.raises(IMULabError, match=r"factor must be a positive number \(times the noise floor\); got -2"):
-        filters.band_edge(f, np.full(51, 1e-3), floor, factor=-2)
+        lesson03.band_edge(f, np.full(51, 1e-3), floor, factor=-2)
     with pytest.raises(IMULabError, match=r"nperseg must be a whole number of samples per Welch segment, 8 or more; "
                                           r"got 0"):
-        filters.spectrum(np.zeros(100), FS, 0)
+        lesson03.spectrum(np.zeros(100), FS, 0)
     with pytest.raises(IMULabError, match=r"a spectrum needs at least 8 samples; got 5"):
-        filters.spectrum(np.zeros(5), FS)
+        lesson03.spectrum(np.zeros(5), FS)
 
 
 # =====================================================================================
@@ -239,7 +240,7 @@ def test_band_edge_without_an_edge_is_an_error_not_a_number():
 def test_gyro_time_stamps_must_match_the_rates_and_increase(t, pattern):
     for call in (lambda: gyro.integrate(HAND[:, 2], t), lambda: gyro.integrate_quat(HAND, t),
                  lambda: gyro.stationary_mask(NOISE, ACC, t), lambda: gyro.detect_stationary(NOISE, ACC, t),
-                 lambda: gyro.fit_bias(t, HAND[:, 2], np.zeros(N)), lambda: fu.rest_bias(NOISE, ACC, t)):
+                 lambda: lesson02.fit_bias(t, HAND[:, 2], np.zeros(N)), lambda: fu.rest_bias(NOISE, ACC, t)):
         with pytest.raises(IMULabError, match=pattern):
             call()
 
@@ -388,9 +389,9 @@ def test_stationary_thresholds_and_the_drift_demo_are_checked():
     with pytest.raises(IMULabError, match=r"window must be a positive number \(s\); got 0"):
         gyro.stationary_mask(NOISE, ACC, T, window=0)
     with pytest.raises(IMULabError, match=r"duration must be a positive number \(s\); got nan"):
-        gyro.drift_demo(0.001, 0.001, duration=np.nan)
+        lesson02.drift_demo(0.001, 0.001, duration=np.nan)
     with pytest.raises(IMULabError, match=r"n_runs must be a whole number of runs, at least 2; got 1"):
-        gyro.drift_demo(0.001, 0.001, n_runs=1)
+        lesson02.drift_demo(0.001, 0.001, n_runs=1)
 
 
 # =====================================================================================
@@ -553,7 +554,7 @@ def test_tau_as_text_both_or_neither_and_a_short_tau_bias():
         lambda v: fu.tilt_linear(ACC, NOISE, v, 1.0),
         lambda v: fu.recursive(ACC, NOISE, v, 1.0),
         lambda v: fu.noise_left(0.01, v, 1.0),
-        lambda v: fu.bode(1.0, v),
+        lambda v: lesson07.bode(1.0, v),
     ],
     ids=["pair", "coefficients", "linear", "tilt_linear", "recursive", "noise_left", "bode"],
 )
@@ -610,7 +611,7 @@ def test_a_crossover_at_or_above_nyquist_is_refused(tau):
     pattern = (rf"the crossover 1/tau = {1 / tau:.4g} rad/s \(tau = {tau:g} s\) is at or above the Nyquist frequency "
                rf"pi\*fs = {NYQ:.4g} rad/s at fs = 200 Hz: the filter would not blend the sensors at all\. Use "
                rf"tau > 1/\(pi fs\) = 0\.00159 s")
-    for call in (lambda: fu.pair(tau, FS), lambda: fu.coefficients(tau, FS), lambda: fu.bode(tau, FS),
+    for call in (lambda: fu.pair(tau, FS), lambda: fu.coefficients(tau, FS), lambda: lesson07.bode(tau, FS),
                  lambda: fu.linear(np.zeros(10), np.zeros(10), FS, tau), lambda: fu.recursive(ACC, NOISE, FS, tau),
                  lambda: fu.tilt_linear(ACC, NOISE, FS, tau)):
         with pytest.raises(IMULabError, match=pattern):
@@ -634,7 +635,7 @@ def test_fusion_theory_refuses_negative_noise_and_nan():
     with pytest.raises(IMULabError, match=r"speed must be a number >= 0 \(m/s, the speed gained and lost\)"):
         fu.acceleration_leak(-1.0, 1.0)
     with pytest.raises(IMULabError, match=r"omega must be frequencies >= 0 in rad/s"):
-        fu.pair_response(1.0, [-1.0, 1.0])
+        lesson07.pair_response(1.0, [-1.0, 1.0])
 
 
 @pytest.fixture(scope="module")
@@ -644,8 +645,9 @@ def rec():
 
 @pytest.mark.parametrize(
     "call",
-    [fu.on_recording, fu.linear_on_recording, fu.accelerometer_only, fu.gyro_only, fu.truth,
-     lambda r: fu.tradeoff(r, [1.0]), lambda r: fu.segment_mask(r, ("rest",)), lambda r: fu.prepare(r)],
+    [evaluate.on_recording, evaluate.linear_on_recording, evaluate.accelerometer_only, evaluate.gyro_only,
+     evaluate.truth, lambda r: lesson07.tradeoff(r, [1.0]), lambda r: evaluate.segment_mask(r, ("rest",)),
+     lambda r: lesson07.prepare(r)],
     ids=["on_recording", "linear_on_recording", "accelerometer_only", "gyro_only", "truth", "tradeoff",
          "segment_mask", "prepare"],
 )
@@ -657,23 +659,23 @@ def test_recording_entry_points_refuse_plain_arrays_and_point_to_recursive(call)
 
 
 def test_recording_entry_points_check_their_other_arguments(rec):
-    est = fu.on_recording(rec, tau=1.0)
+    est = evaluate.on_recording(rec, tau=1.0)
     with pytest.raises(IMULabError, match=r"est must be an Estimate \(from on_recording, recursive, \.\.\.\); got "
                                           r"tuple"):
-        fu.errors(tuple(est), rec)
+        evaluate.errors(tuple(est), rec)
     with pytest.raises(IMULabError, match=r"names must be a list of segment names; got the string 'rest': pass "
                                           r"\('rest',\)"):
-        fu.segment_mask(rec, "rest")
+        evaluate.segment_mask(rec, "rest")
     with pytest.raises(IMULabError, match=r"recording .* has none of the segments of groups .*; it has: rest.*Pass "
                                           r"groups="):
-        fu.tradeoff(rec, [1.0], groups={"g": ("nowhere",)})
+        lesson07.tradeoff(rec, [1.0], groups={"g": ("nowhere",)})
     with pytest.raises(IMULabError, match=r"mask must be True/False, one per row of err \(10\); got bool of shape "
                                           r"\(5,\)"):
-        fu.rms_errors(np.zeros((10, 3)), np.zeros(5, bool))
+        evaluate.rms_errors(np.zeros((10, 3)), np.zeros(5, bool))
     with pytest.raises(IMULabError, match=r"no samples to average; the mask is all False \(is the segment on this "
                                           r"recording.s timeline\?\)"):
-        fu.rms_errors(np.zeros((10, 3)), np.zeros(10, bool))
+        evaluate.rms_errors(np.zeros((10, 3)), np.zeros(10, bool))
     with pytest.raises(IMULabError, match=r"cal must be a magnetometer Calibration"):
-        fu.on_recording(rec, cal="ellipsoid")
+        evaluate.on_recording(rec, cal="ellipsoid")
     with pytest.raises(IMULabError, match=r"bias must be None, 'rest' or 3 values \(rad/s\); got 'opening'"):
-        fu.on_recording(rec, bias="opening")
+        evaluate.on_recording(rec, bias="opening")

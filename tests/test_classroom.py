@@ -18,7 +18,9 @@ import pytest
 import scipy.io
 
 import imu_lab
-from imu_lab import G, IMULabError, assess, datasets, loaders
+from imu_lab import G, IMULabError
+from imu_lab.lessons import assess, lesson01, lesson04, lesson07, lesson08
+from imu_lab.recordings import datasets, phyphox
 from imu_lab.rotations import euler_to_quat, quat_rotate
 from tools import binder, classroom
 
@@ -163,7 +165,7 @@ def test_student_version_of_a_synthetic_notebook():
             f"def f():\n    {classroom.BEGIN}\n    return 1\n    {classroom.END}\n"
             f"{classroom.BEGIN_HIDDEN}\nassert f() == 1\n{classroom.END_HIDDEN}\nprint(f())"
         ),
-        nbformat.v4.new_code_cell("print(assess.key_01(rec))", metadata={"tags": ["answer-key"]}),
+        nbformat.v4.new_code_cell("print(lesson01.key(rec))", metadata={"tags": ["answer-key"]}),
         nbformat.v4.new_markdown_cell(f"Explain.\n{classroom.BEGIN}\nBecause.\n{classroom.END}"),
     ]
     nb.cells[5].outputs = [nbformat.v4.new_output("stream", text="[x] correct\n")]
@@ -765,7 +767,7 @@ AGREE = [
         r"bias removed, accelerating pitch: tau times the RMS error \(deg s\) (.*)",
         "07",
         "Q4",
-        lambda v: (", ".join(f"{v['tau_times_pitch_error_deg_s'][k]:.2f} at {assess.TAUS_07[k]:.2f} s"
+        lambda v: (", ".join(f"{v['tau_times_pitch_error_deg_s'][k]:.2f} at {lesson07.TAUS_07[k]:.2f} s"
                              for k in (0, 5, 7, 9)),),
     ),
 ]
@@ -802,7 +804,7 @@ def test_every_key_answers_on_the_shipped_recording_and_the_lab_sheets_ask_its_q
 
 def test_the_key_of_lesson_08_agrees_with_its_phone_export(tmp_path):
     course = imu_lab.course_recording().between(0, 70)  # exactly as notebook 08 writes it
-    export = loaders.write_phyphox_export(
+    export = phyphox.write_phyphox_export(
         course,
         tmp_path / "phone-export.zip",
         rates={"acc": 200.0, "gyr": 100.0, "mag": 50.0},
@@ -810,7 +812,7 @@ def test_the_key_of_lesson_08_agrees_with_its_phone_export(tmp_path):
         sep=";",
         decimal=",",
     )
-    key = assess.key_08(loaders.load_phyphox(export))
+    key = lesson08.key(phyphox.load_phyphox(export))
     printed = _printed("08_your_own_recordings")
     v1, v2 = key["Q1"].values, key["Q2"].values
     assert f"{v1['n']} samples, {v1['duration_s']:.4g} s at {v1['fs_hz']:.1f} Hz" in printed
@@ -876,11 +878,11 @@ def test_the_keys_run_on_broads_structure_and_say_what_is_missing(tmp_path):
     assert "ellipsoid fit" in k7["Q3"].missing  # a slow roll and yaw do not cover the sphere: the lesson stops
     assert any("calibration failed" in n for n in k7["Q4"].notes) and "heading_5_deg" not in k7["Q4"].values
     assert k7["Q2"].values["leak_deg"] is None and "n/a" in k7["Q2"].lines[2]
-    assert k7["Q4"].values["best_tau_rest_s"] in assess.TAUS_07  # roll and pitch need no magnetometer
+    assert k7["Q4"].values["best_tau_rest_s"] in lesson07.TAUS_07  # roll and pitch need no magnetometer
     for lid, key in keys.items():
         assert "Q1" in assess.format_key(lid, key, rec)
     longer = _broad_like(tmp_path / "98_fixture.mat", n=1500, rest=600, move=500, gyr_noise=0.002)
-    longer = assess.key_04(datasets.read_broad_mat(longer))
+    longer = lesson04.key(datasets.read_broad_mat(longer))
     q3 = longer["Q3"]  # the true rate derived from the reference: the best cut-off against the truth
     assert q3.available and any("derived from the reference attitude" in n for n in q3.notes)
     assert 10 <= q3.values["best_wn"] <= 200 and q3.values["rms_raw"] > 0
@@ -889,11 +891,11 @@ def test_the_keys_run_on_broads_structure_and_say_what_is_missing(tmp_path):
 def test_the_key_of_lesson_07_on_a_recording_without_a_truth():
     course = imu_lab.course_recording()
     phone = dataclasses.replace(course, ref_quat=None, extras={}, name="no truth", check_units=False)
-    key = assess.key_07(phone)
+    key = lesson07.key(phone)
     assert [q for q, a in key.items() if a.available] == ["Q1", "Q2", "Q5"]
     for q in ("Q3", "Q4", "Q6"):
         assert "ground-truth" in key[q].missing
-    full = assess.key_07(course)
+    full = lesson07.key(course)
     for name in ("crossover_rad_s", "lp_db", "hp_phase_deg"):
         np.testing.assert_array_equal(key["Q1"].values[name], full["Q1"].values[name])
     assert key["Q2"].values["leak_deg"] is None and "the acceleration leak is left out" in " ".join(key["Q2"].notes)
@@ -922,7 +924,7 @@ def test_the_key_command(capsys, tmp_path):
     with pytest.raises(IMULabError, match="no answer key"):
         assess.lesson_id("99")
     with pytest.raises(IMULabError, match="Recording"):
-        assess.key_01(np.zeros((10, 3)))
+        lesson01.key(np.zeros((10, 3)))
 
 
 def test_course_py_runs_the_classroom_commands_in_the_course_environment(monkeypatch):

@@ -14,8 +14,9 @@ import numpy as np
 import pytest
 import scipy.io
 
-from imu_lab import G, IMULabError, datasets, wrap_angle
-from imu_lab.datasets import BroadTrial
+from imu_lab import G, IMULabError, wrap_angle
+from imu_lab.recordings import datasets
+from imu_lab.recordings.datasets import BroadTrial
 from imu_lab.rotations import euler_to_quat, quat_rotate, quat_to_euler
 
 FS = 2000 / 7

@@ -1,10 +1,12 @@
+
 import control as ct
 import numpy as np
 import pytest
 from scipy import signal
 
 from imu_lab import IMULabError, filters
-from imu_lab.recording import Recording
+from imu_lab.lessons import lesson03, lesson04
+from imu_lab.recordings.recording import Recording
 
 FS = 200.0
 T = 1.0 / FS
@@ -230,14 +232,14 @@ def test_spectrum_level_and_band_edge():
     rng = np.random.default_rng(8)
     sigma = 0.01
     noise = rng.normal(0, sigma, 40_000)
-    f, p = filters.spectrum(noise, FS, 512)
+    f, p = lesson03.spectrum(noise, FS, 512)
     assert np.mean(p[1:]) == pytest.approx(2 * sigma**2 / FS, rel=0.03)
     # a motion (white noise through H with wn = 2 Hz) plus the same noise: where does it meet the floor?
     wn = 2 * np.pi * 2.0
     Hd = filters.discretize(filters.lowpass(wn), FS)
     motion = filters.apply(Hd, rng.standard_normal(40_000), "zero") * 0.5 + noise
-    f, pm = filters.spectrum(motion, FS, 512)
-    edge = filters.band_edge(f, pm, p, factor=2.0)
+    f, pm = lesson03.spectrum(motion, FS, 512)
+    edge = lesson03.band_edge(f, pm, p, factor=2.0)
     # theory: 2 (0.5^2) / fs |H|^2 = noise floor 2 sigma^2 / fs, |H|^2 ~ (wn / w)^4 far above wn
     f_theory = wn / (2 * np.pi) * (0.5**2 / sigma**2) ** 0.25
     assert edge == pytest.approx(f_theory, rel=0.1)
@@ -258,8 +260,8 @@ def _synthetic_recording(seed=0):
 
 
 def test_cutoff_study_numbers():
-    data = filters.prepare(_synthetic_recording(), motion="move", rest="still")
-    res = filters.cutoff_study(data, 40.0)
+    data = lesson03.prepare(_synthetic_recording(), motion="move", rest="still")
+    res = lesson03.cutoff_study(data, 40.0)
     assert res["bandwidth"] == pytest.approx(40 * np.sqrt(np.sqrt(2) - 1))
     assert res["delay_discrete"] == pytest.approx(0.05)
     assert res["delay_measured"] == pytest.approx(0.05, rel=0.05)
@@ -269,18 +271,18 @@ def test_cutoff_study_numbers():
 
 
 def test_derivative_study_numbers():
-    data = filters.prepare(_synthetic_recording(), motion="move", rest="still")
-    res = filters.derivative_study(data, 60.0)
+    data = lesson03.prepare(_synthetic_recording(), motion="move", rest="still")
+    res = lesson04.derivative_study(data, 60.0)
     assert res["noise_raw"] == pytest.approx(np.sqrt(2) * FS * 0.004, rel=0.05)
     assert res["noise_filtered"] / res["noise_raw"] == pytest.approx(res["noise_gain_ratio"], rel=0.1)
     assert res["rms_filtered"] < 0.2 * res["rms_raw"]
-    errs = filters.derivative_errors(data, [20.0, 60.0, 150.0])
+    errs = lesson04.derivative_errors(data, [20.0, 60.0, 150.0])
     assert np.all(np.diff(errs["noise"]) > 0)  # more bandwidth, more noise
 
 
 def test_prepare_refuses_missing_segments():
     with pytest.raises(IMULabError, match="no segment 'figure8'"):
-        filters.prepare(_synthetic_recording())
+        lesson03.prepare(_synthetic_recording())
 
 
 # --- bad parameters ---------------------------------------------------------------------
@@ -332,15 +334,15 @@ def test_other_misuse_raises():
 def test_lesson_figures_build(recwarn):
     import matplotlib.pyplot as plt
 
-    data = filters.prepare(_synthetic_recording(), motion="move", rest="still")
-    figs = [filters.show_cutoff(data, 40.0), filters.show_cutoff(data, 40.0, with_phase=False),
-            filters.show_derivative(data, 60.0), filters.show_rest_derivative(data, 60.0),
-            filters.plot_tradeoff(filters.tradeoff(data, [20.0, 50.0]), FS),
-            filters.plot_derivative_errors(filters.derivative_errors(data, [20.0, 50.0]))]
+    data = lesson03.prepare(_synthetic_recording(), motion="move", rest="still")
+    figs = [lesson03.show_cutoff(data, 40.0), lesson03.show_cutoff(data, 40.0, with_phase=False),
+            lesson04.show_derivative(data, 60.0), lesson04.show_rest_derivative(data, 60.0),
+            lesson03.plot_tradeoff(lesson03.tradeoff(data, [20.0, 50.0]), FS),
+            lesson04.plot_derivative_errors(lesson04.derivative_errors(data, [20.0, 50.0]))]
     assert [len(f.axes) for f in figs] == [3, 2, 2, 1, 1, 1]
-    cplt = filters.bode_compare(200.0, FS, prewarp=100.0)
+    cplt = lesson03.bode_compare(200.0, FS, prewarp=100.0)
     assert cplt.axes.shape == (2, 1) and len(cplt.lines[0, 0]) == 4  # four systems on the magnitude plot
-    assert filters.derivative_bode(80.0, FS).axes.shape == (2, 1)
+    assert lesson04.derivative_bode(80.0, FS).axes.shape == (2, 1)
     for f in figs + [cplt.figure]:
         plt.close(f)
     plt.close("all")
@@ -351,9 +353,9 @@ def test_cutoff_from_spectrum_on_a_rest_shorter_than_a_welch_segment():
     rec = _synthetic_recording()
     rec = Recording(t=rec.t, acc=rec.acc, gyr=rec.gyr, name="short rest", simulated=True,
                     segments={"still": (0.0, 4.5), "move": (10.0, 30.0)})  # 4.5 s - 2 s settling = 500 samples
-    data = filters.prepare(rec, motion="move", rest="still")
+    data = lesson03.prepare(rec, motion="move", rest="still")
     assert data.rest.stop - data.rest.start < 1024
-    spec = filters.cutoff_from_spectrum(data)  # segments shrink to the rest, one grid for both spectra
+    spec = lesson03.cutoff_from_spectrum(data)  # segments shrink to the rest, one grid for both spectra
     assert spec["p_motion"].shape == spec["p_rest"].shape
     assert spec["f"][1] == pytest.approx(FS / (data.rest.stop - data.rest.start))
     assert spec["floor"] == pytest.approx(2 * 0.004**2 / FS, rel=0.25)
@@ -362,7 +364,7 @@ def test_cutoff_from_spectrum_on_a_rest_shorter_than_a_welch_segment():
 
 @pytest.mark.parametrize("wn", [40.0, 80.0])
 def test_derivative_landmarks_against_theory(wn):
-    lm = filters.derivative_landmarks(wn, FS)
+    lm = lesson04.derivative_landmarks(wn, FS)
     # |s H| / |s| = |H| = 1 / (1 + u^2) for zeta = 1: 3 dB under s at H's bandwidth, 1 dB under at u^2 = 10^0.05 - 1
     assert lm["below_s_3db"] == pytest.approx(wn * np.sqrt(np.sqrt(2) - 1), rel=1e-8)
     assert lm["below_s_1db"] == pytest.approx(wn * np.sqrt(10**0.05 - 1), rel=1e-8)
@@ -381,7 +383,7 @@ def test_derivative_landmarks_against_theory(wn):
 
 def test_derivative_landmarks_of_a_light_damping():
     z = 0.4
-    lm = filters.derivative_landmarks(50.0, FS, zeta=z)
+    lm = lesson04.derivative_landmarks(50.0, FS, zeta=z)
     assert lm["peak_over_s"] == pytest.approx(1 / (2 * z * np.sqrt(1 - z**2)), rel=1e-4)  # |H|'s resonance peak
     assert lm["step_overshoot_pct"] == pytest.approx(100 * np.exp(-np.pi * z / np.sqrt(1 - z**2)), abs=0.1)
     assert lm["peak_gain"] == pytest.approx(50.0 / (2 * z), rel=1e-4)  # |s H(j wn)| = wn / (2 zeta)
@@ -429,11 +431,11 @@ def test_measured_delay_refuses_a_window_that_leaves_too_little_to_compare():
 
 def test_cutoff_study_searches_long_enough_and_gives_advice_it_can_take(course_p):
     rec, _ = course_p
-    data = filters.prepare(rec, axis=0)
-    assert filters.cutoff_study(data, 1.0)["delay_measured"] > 1.0  # 2 s: searched beyond the old fixed 0.5 s
-    assert filters.cutoff_study(data, 8.0)["delay_measured"] == pytest.approx(0.25, rel=0.02)
+    data = lesson03.prepare(rec, axis=0)
+    assert lesson03.cutoff_study(data, 1.0)["delay_measured"] > 1.0  # 2 s: searched beyond the old fixed 0.5 s
+    assert lesson03.cutoff_study(data, 8.0)["delay_measured"] == pytest.approx(0.25, rel=0.02)
     with pytest.raises(IMULabError, match=r"wn = 0\.2 rad/s delays it by about 2 zeta/wn = 10 s.*Raise wn") as err:
-        filters.cutoff_study(data, 0.2)
+        lesson03.cutoff_study(data, 0.2)
     assert "max_lag_s" not in str(err.value)  # cutoff_study takes no max_lag_s
 
 
@@ -461,7 +463,7 @@ def test_bode_compare_draws_nyquist_in_black_not_in_the_zoh_colour():
     import matplotlib.pyplot as plt
     from matplotlib.colors import to_rgba
 
-    cplt = filters.bode_compare(200.0, FS)
+    cplt = lesson03.bode_compare(200.0, FS)
     for ax in cplt.axes.ravel():
         nyq = [ln for ln in ax.get_lines() if ln.get_label().startswith("_nyq")]
         zoh = [ln for ln in ax.get_lines() if ln.get_label() == "ZOH"]
@@ -474,7 +476,7 @@ def test_show_cutoff_draws_the_measured_rate_wider_than_the_truth(course_p):
     import matplotlib.pyplot as plt
 
     rec, _ = course_p
-    fig = filters.show_cutoff(filters.prepare(rec, axis=0), 50.0, with_phase=False)
+    fig = lesson03.show_cutoff(lesson03.prepare(rec, axis=0), 50.0, with_phase=False)
     lines = fig.axes[-1].get_lines()
     raw, truth = lines[0], lines[1]
     assert truth.get_linestyle() == "--" and raw.get_linewidth() > 2 * truth.get_linewidth()

@@ -1,3 +1,4 @@
+
 import math
 
 import control as ct
@@ -7,12 +8,13 @@ from scipy import signal
 from scipy.integrate import cumulative_trapezoid
 
 import imu_lab
-from imu_lab import IMULabError
+from imu_lab import IMULabError, evaluate
 from imu_lab import fusion as fu
 from imu_lab import heading as hd
 from imu_lab.conventions import G, wrap_angle
+from imu_lab.lessons import lesson07, selfcheck
+from imu_lab.recordings.simulate import BERLIN
 from imu_lab.rotations import euler_to_matrix
-from imu_lab.simulate import BERLIN
 
 FS = 200.0
 D = np.radians
@@ -20,7 +22,7 @@ D = np.radians
 
 @pytest.fixture(scope="module")
 def lesson(rec, cal):
-    return fu.on_recording(rec, cal, tau=fu.TAU, tau_heading=fu.TAU_HEADING, bias="rest")
+    return evaluate.on_recording(rec, cal, tau=fu.TAU, tau_heading=fu.TAU_HEADING, bias="rest")
 
 
 # --- the pair sums to one ----------------------------------------------------------------------
@@ -59,12 +61,12 @@ def test_a_step_through_both_filters_sums_to_the_step():
 def test_crossover_is_at_one_over_tau(tau):
     wc = fu.crossover(tau)
     assert wc == pytest.approx(1.0 / tau)
-    r = fu.pair_response(tau, [wc])
+    r = lesson07.pair_response(tau, [wc])
     assert r["lp"][0] == pytest.approx(1 / math.sqrt(2), rel=1e-12)
     assert r["hp"][0] == pytest.approx(1 / math.sqrt(2), rel=1e-12)
     assert r["lp_phase"][0] == pytest.approx(-45.0) and r["hp_phase"][0] == pytest.approx(45.0)
     # below the crossover the low-pass dominates, above it the high-pass
-    r = fu.pair_response(tau, [0.3 * wc, 3 * wc])
+    r = lesson07.pair_response(tau, [0.3 * wc, 3 * wc])
     assert r["lp"][0] > r["hp"][0] and r["hp"][1] > r["lp"][1]
     # the same filter, given by its crossover frequency in Hz
     f_c = fu.crossover_hz(tau)
@@ -163,7 +165,7 @@ def test_learning_the_bias_removes_its_error():
 
 # --- the recursive filter on the course recording -----------------------------------------------
 def test_course_recording_meets_the_lesson_numbers(rec, lesson):
-    table = fu.rms_table([lesson], rec)[lesson.name]
+    table = evaluate.rms_table([lesson], rec)[lesson.name]
     roll, pitch, heading = table["all"]
     assert roll < 1.0 and pitch < 1.0, table
     assert heading < 2.0, table
@@ -173,7 +175,8 @@ def test_course_recording_meets_the_lesson_numbers(rec, lesson):
 
 
 def test_course_recording_complementary_beats_each_sensor_alone(rec, cal, lesson):
-    t = fu.rms_table([fu.accelerometer_only(rec, cal), fu.gyro_only(rec, cal, bias=None), lesson], rec)
+    estimates = [evaluate.accelerometer_only(rec, cal), evaluate.gyro_only(rec, cal, bias=None), lesson]
+    t = evaluate.rms_table(estimates, rec)
     acc, gyr, comp = (t[k] for k in t)
     # while accelerating, the accelerometer's tilt is off by degrees; the filter stays under one
     assert acc["accelerating"][1] > 5.0 and comp["accelerating"][1] < 1.0
@@ -218,10 +221,10 @@ def test_heading_across_180_deg_does_not_jump():
 
 
 def test_heading_errors_are_compared_after_wrapping(rec, lesson):
-    e = fu.errors(lesson, rec)
+    e = evaluate.errors(lesson, rec)
     assert np.all(np.abs(e[:, [0, 2]]) <= np.pi)
     shifted = lesson._replace(psi=wrap_angle(lesson.psi + 2 * np.pi - 1e-9))
-    np.testing.assert_allclose(fu.errors(shifted, rec)[:, 2], e[:, 2], atol=1e-8)
+    np.testing.assert_allclose(evaluate.errors(shifted, rec)[:, 2], e[:, 2], atol=1e-8)
 
 
 # --- bad parameters ----------------------------------------------------------------------------
@@ -274,12 +277,12 @@ def test_vqf_convention_on_a_known_attitude():
     out = offlineVQF(np.zeros((n, 3)), acc, mag, 1 / FS)
     phi, theta, psi = imu_lab.rotations.quat_to_euler(out["quat9D"][-1])
     assert np.degrees([phi, theta]) == pytest.approx([20.0, -10.0], abs=0.01)
-    assert np.degrees(wrap_angle(psi + fu.VQF_TO_NWU_YAW)) == pytest.approx(30.0, abs=0.01)  # ENU -> NWU
+    assert np.degrees(wrap_angle(psi + evaluate.VQF_TO_NWU_YAW)) == pytest.approx(30.0, abs=0.01)  # ENU -> NWU
 
 
 def test_vqf_gives_sane_numbers_on_the_course(rec, cal, lesson):
-    v = fu.vqf_estimate(rec, cal, biasClip=5.0)
-    t = fu.rms_table([v, lesson], rec, heading="relative")
+    v = evaluate.vqf_estimate(rec, cal, biasClip=5.0)
+    t = evaluate.rms_table([v, lesson], rec, heading="relative")
     roll, pitch, heading = t[v.name]["all"]
     assert roll < 1.0 and pitch < 1.0 and heading < 2.0, t[v.name]
     # its bias estimate finds the gyro's (data/README.md: [-0.090, 0.299, 2.109] dps)
@@ -292,44 +295,44 @@ def test_vqf_gives_sane_numbers_on_the_course(rec, cal, lesson):
 def test_the_crossover_check_runs_the_filter_at_the_students_tau(rec, capsys):
     # tau = 1.6 s: roll 0.99 deg accelerating and 0.95 deg quiet (both limits hold) although the old check's
     # window, interpolated from a 14-point grid, started at 1.67 s
-    verdict, detail = fu.crossover_verdict(rec, 1.6)
-    assert verdict == imu_lab.selfcheck.PASS and "0.99 deg accelerating" in detail and "0.95 deg quiet" in detail
-    direct = fu.rms_table([fu.on_recording(rec, tau=1.6, bias=None)], rec)
-    np.testing.assert_allclose(fu.crossover_roll_deg(rec, 1.6), [direct[k]["accelerating"][0] for k in direct]
+    verdict, detail = lesson07.crossover_verdict(rec, 1.6)
+    assert verdict == selfcheck.PASS and "0.99 deg accelerating" in detail and "0.95 deg quiet" in detail
+    direct = evaluate.rms_table([evaluate.on_recording(rec, tau=1.6, bias=None)], rec)
+    np.testing.assert_allclose(lesson07.crossover_roll_deg(rec, 1.6), [direct[k]["accelerating"][0] for k in direct]
                                + [direct[k]["quiet"][0] for k in direct], atol=1e-9)
-    fu.check_crossover("tau", rec, 5.0)
+    lesson07.check_crossover("tau", rec, 5.0)
     out = capsys.readouterr().out
     assert out.startswith("[tau] not yet: at tau = 5 s") and "quiet roll is 1.50 deg > 1.2 deg" in out
     assert "a shorter tau lowers them" in out
-    fu.check_crossover("tau", rec, 0.5)
+    lesson07.check_crossover("tau", rec, 0.5)
     out = capsys.readouterr().out
     assert "accelerating roll is 2.27 deg > 1 deg; a longer tau lowers it" in out and "quiet" not in out
-    fu.check_crossover("tau", rec, ...)
+    lesson07.check_crossover("tau", rec, ...)
     assert capsys.readouterr().out.startswith("[tau] not done yet")
     for bad, said in (("2", "text"), (-1.0, "positive"), ([1.0, 2.0], "one tau"), (1e-4, "Nyquist")):
-        assert fu.crossover_verdict(rec, bad)[0] == imu_lab.selfcheck.FAIL
-        assert said in fu.crossover_verdict(rec, bad)[1]
-    assert np.all(np.isnan(fu.crossover_roll_deg(rec, ...)))
+        assert lesson07.crossover_verdict(rec, bad)[0] == imu_lab.lessons.selfcheck.FAIL
+        assert said in lesson07.crossover_verdict(rec, bad)[1]
+    assert np.all(np.isnan(lesson07.crossover_roll_deg(rec, ...)))
     with pytest.raises(IMULabError, match="no group 'moving'"):
-        fu.crossover_verdict(rec, 2.0, limits_deg={"moving": 1.0})
+        lesson07.crossover_verdict(rec, 2.0, limits_deg={"moving": 1.0})
 
 
 def test_the_slider_gives_the_checks_numbers_and_works_without_a_truth(rec):
-    data = fu.prepare(rec)
+    data = lesson07.prepare(rec)
     assert data.shown == (10.0, 108.0) and set(data.masks) == {"quiet", "accelerating"}
-    res = fu.crossover_study(data, 2.0, remove_bias=False)
+    res = lesson07.crossover_study(data, 2.0, remove_bias=False)
     np.testing.assert_allclose(np.degrees([res["rms"]["accelerating"][0], res["rms"]["quiet"][0]]),
-                               fu.crossover_roll_deg(rec, 2.0), atol=1e-9)
+                               lesson07.crossover_roll_deg(rec, 2.0), atol=1e-9)
     import dataclasses
 
     phone = dataclasses.replace(rec, ref_quat=None, check_units=False)
-    blind = fu.crossover_study(fu.prepare(phone), 2.0)
+    blind = lesson07.crossover_study(lesson07.prepare(phone), 2.0)
     assert np.all(np.isnan(blind["rms"]["quiet"])) and np.isnan(blind["rms_acc"])
-    np.testing.assert_allclose(blind["theta"], fu.crossover_study(data, 2.0)["theta"])
-    fig = fu.show_crossover(fu.prepare(phone), 2.0)
+    np.testing.assert_allclose(blind["theta"], lesson07.crossover_study(data, 2.0)["theta"])
+    fig = lesson07.show_crossover(lesson07.prepare(phone), 2.0)
     assert "no ground truth" in fig.axes[1].get_title() and "10 to 108 s" in fig.texts[0].get_text()
     assert "2π" in [t.get_text() for t in fig.axes[0].get_xticklabels()]
-    fig = fu.plot_estimates(phone, [fu.accelerometer_only(phone)], t0=40, t1=60, heading=False)
+    fig = lesson07.plot_estimates(phone, [evaluate.accelerometer_only(phone)], t0=40, t1=60, heading=False)
     assert "no ground truth" in fig.axes[0].get_title() and len(fig.axes[0].lines) == 1
     import matplotlib.pyplot as plt
 
@@ -344,13 +347,13 @@ def test_a_bias_in_deg_per_s_warns_once_and_names_the_fix(rec):
     part = rec.between(0.0, 5.0)
     with pytest.warns(imu_lab.validate.UnitWarning, match=r"bias looks like deg/s, not rad/s: its largest component "
                                                           r"is 2\.1\d.*Convert with np\.radians\(bias\)") as got:
-        fu.on_recording(part, bias=np.degrees(b))
+        evaluate.on_recording(part, bias=np.degrees(b))
     assert len([w for w in got if issubclass(w.category, imu_lab.validate.UnitWarning)]) == 1
     with pytest.warns(imu_lab.validate.UnitWarning, match="bias looks like deg/s"):
-        fu.gyro_only(part, bias=np.degrees(b))
+        evaluate.gyro_only(part, bias=np.degrees(b))
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        fu.on_recording(part, bias=b)  # the same bias in rad/s: not a word
+        evaluate.on_recording(part, bias=b)  # the same bias in rad/s: not a word
         fu.recursive(part.acc, part.gyr, part.fs, 1.0, bias=[0.0, 0.0, fu.MAX_BIAS])
 
 
@@ -375,13 +378,13 @@ def test_the_slider_keeps_the_drifting_filter_in_view():
     from imu_lab import lessons
 
     rec, part = lessons.choose(imu_lab.course_recording(), verbose=False)
-    data = fu.prepare(rec, part.groups)
+    data = lesson07.prepare(rec, part.groups)
     for tau, remove_bias in ((20.0, False), (5.0, True)):
-        fig = fu.show_crossover(data, tau, remove_bias)
+        fig = lesson07.show_crossover(data, tau, remove_bias)
         ax = fig.axes[-1]
         lo, hi = ax.get_ylim()
         shown = (data.t >= data.shown[0]) & (data.t <= data.shown[1])
-        peak = np.max(np.abs(np.degrees(fu.crossover_study(data, tau, remove_bias)["theta"][shown])))
+        peak = np.max(np.abs(np.degrees(lesson07.crossover_study(data, tau, remove_bias)["theta"][shown])))
         assert hi == -lo and peak < hi, (tau, remove_bias, peak, hi)  # nothing of the filter's curve is clipped
         ticks = ax.get_yticks()
         assert ticks[0] == -ticks[-1]

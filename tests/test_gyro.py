@@ -1,4 +1,7 @@
+
 import matplotlib
+
+from imu_lab.lessons import lesson02
 
 matplotlib.use("Agg")
 
@@ -7,8 +10,8 @@ import numpy as np
 import pytest
 
 from imu_lab import IMULabError, UnitWarning, gyro
+from imu_lab.recordings.simulate import GyroSpec, simulate_course
 from imu_lab.rotations import euler_to_quat, quat_angle, quat_conj, quat_from_rotvec, quat_multiply, quat_to_euler
-from imu_lab.simulate import GyroSpec, simulate_course
 
 D = np.radians
 
@@ -152,10 +155,10 @@ def test_a_tilted_turn_is_short_when_only_r_is_integrated(course):
 
 # --- drift ---------------------------------------------------------------------------------
 def test_bias_drift_is_linear_and_noise_drift_grows_as_sqrt_t():
-    d = gyro.drift_demo(D(0.1), 0.0, duration=30, fs=50, n_runs=3)
+    d = lesson02.drift_demo(D(0.1), 0.0, duration=30, fs=50, n_runs=3)
     np.testing.assert_allclose(d["runs"], np.tile(D(0.1) * d["t"], (3, 1)), atol=1e-12)
     N = D(0.02)
-    d = gyro.drift_demo(0.0, N, duration=60, fs=100, n_runs=800, seed=4)
+    d = lesson02.drift_demo(0.0, N, duration=60, fs=100, n_runs=800, seed=4)
     late = d["t"] > 1.0
     rel = d["rms"][late] / (N * np.sqrt(d["t"][late]))
     assert np.abs(rel - 1).max() < 0.12  # 800 runs: the rms is good to about 2.5 %
@@ -222,11 +225,11 @@ def test_fit_bias_recovers_the_offset_that_makes_the_angle_follow():
     true_rate = 0.8 * np.sin(0.5 * t)
     ref = gyro.integrate(true_rate, t) + 0.3
     b = D(2.1)
-    assert gyro.fit_bias(t, true_rate + b, ref) == pytest.approx(b, abs=1e-12)
+    assert lesson02.fit_bias(t, true_rate + b, ref) == pytest.approx(b, abs=1e-12)
     noisy = true_rate + b + np.random.default_rng(1).standard_normal(t.size) * D(0.015) * 10
-    assert abs(gyro.fit_bias(t, noisy, ref) - b) < D(0.015)
-    tuned = gyro.bias_tuning(t, noisy, ref, gyro.fit_bias(t, noisy, ref))
-    untuned = gyro.bias_tuning(t, noisy, ref, 0.0)
+    assert abs(lesson02.fit_bias(t, noisy, ref) - b) < D(0.015)
+    tuned = lesson02.bias_tuning(t, noisy, ref, lesson02.fit_bias(t, noisy, ref))
+    untuned = lesson02.bias_tuning(t, noisy, ref, 0.0)
     assert tuned["rms_error"] < 0.02 * untuned["rms_error"]
 
 
@@ -250,16 +253,16 @@ def test_figures_and_sliders_build(course):
     q = gyro.integrate_quat(rest.gyr, rest.t, rest.ref_quat[0])
     yaw = quat_to_euler(course.ref_quat)[2]
     for fig in (
-        gyro.show_integration(rest.t, rest.ref_quat, {"raw": q}, title=rest.label),
-        gyro.show_drift(0.05, 0.015, duration=10),
-        gyro.show_bias_tuning(course.t, course.gyr[:, 2], yaw, 2.0),
+        lesson02.show_integration(rest.t, rest.ref_quat, {"raw": q}, title=rest.label),
+        lesson02.show_drift(0.05, 0.015, duration=10),
+        lesson02.show_bias_tuning(course.t, course.gyr[:, 2], yaw, 2.0),
     ):
         assert isinstance(fig, plt.Figure)
         plt.close(fig)
-    w = gyro.drift_explorer()
+    w = lesson02.drift_explorer()
     assert [c.description for c in w.children[:2]] == ["bias b (deg/s)", "noise density N (deg/s/sqrt(Hz))"]
     assert all(not c.continuous_update for c in w.children[:2])
-    w = gyro.bias_tuning_explorer(course.t, course.gyr[:, 2], yaw)
+    w = lesson02.bias_tuning_explorer(course.t, course.gyr[:, 2], yaw)
     assert w.children[0].description == "your bias (deg/s)" and w.children[0].max == 5.0
     plt.close("all")
 
@@ -310,7 +313,7 @@ def test_wander_drift_against_the_double_integral_of_the_covariance():
 
 
 def test_wander_drift_against_monte_carlo_of_the_simulators_process():
-    from imu_lab.simulate import gauss_markov
+    from imu_lab.recordings.simulate import gauss_markov
 
     s, tc, fs = D(0.005), 100.0, 10.0
     rng = np.random.default_rng(7)
@@ -324,14 +327,14 @@ def test_drift_figure_without_bias_and_noise_draws_without_warnings():
 
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        fig = gyro.show_drift(0.0, 0.0)
+        fig = lesson02.show_drift(0.0, 0.0)
         fig.canvas.draw()
     assert "simulated" in fig.axes[0].get_title()
     plt.close(fig)
 
 
 def test_drift_slider_can_set_a_tactical_grade_bias():
-    w = gyro.drift_explorer()
+    w = lesson02.drift_explorer()
     bias = w.children[0]
     assert bias.step == pytest.approx(0.0001) and bias.readout_format == ".4f"
     bias.value = 0.0003
@@ -341,17 +344,17 @@ def test_drift_slider_can_set_a_tactical_grade_bias():
 def test_bias_tuning_error_panel_keeps_a_symmetric_range_of_at_least_one_degree():
     t = np.arange(0.0, 30.0, 0.01)
     rate = np.full(t.size, D(2.0))
-    fig = gyro.show_bias_tuning(t, rate, D(2.0) * t, bias_dps=0.0)  # the right bias: no error at all
+    fig = lesson02.show_bias_tuning(t, rate, D(2.0) * t, bias_dps=0.0)  # the right bias: no error at all
     lo, hi = fig.axes[1].get_ylim()
     assert lo == pytest.approx(-hi) and hi >= 1.0
     plt.close(fig)
-    fig = gyro.show_bias_tuning(t, rate, D(2.0) * t, bias_dps=-1.0)  # 30 deg off at the end
+    fig = lesson02.show_bias_tuning(t, rate, D(2.0) * t, bias_dps=-1.0)  # 30 deg off at the end
     assert fig.axes[1].get_ylim()[1] >= 30.0
     plt.close(fig)
 
 
 def test_show_integration_labels_both_panels(course):
     q = gyro.integrate_quat(course.gyr, course.t, course.ref_quat[0])
-    fig = gyro.show_integration(course.t, course.ref_quat, {"raw": q})
+    fig = lesson02.show_integration(course.t, course.ref_quat, {"raw": q})
     assert all(ax.get_legend() is not None for ax in fig.axes)
     plt.close(fig)

@@ -1,7 +1,11 @@
+
 import dataclasses
 import warnings
 
 import matplotlib
+
+from imu_lab import evaluate
+from imu_lab.lessons import lesson06
 
 matplotlib.use("Agg")
 import numpy as np
@@ -13,8 +17,8 @@ from imu_lab import IMULabError
 from imu_lab import heading as hd
 from imu_lab import magnetometer as mg
 from imu_lab.conventions import wrap_angle
+from imu_lab.recordings.simulate import BERLIN
 from imu_lab.rotations import euler_to_matrix, quat_to_euler
-from imu_lab.simulate import BERLIN
 
 D = np.radians
 F = BERLIN.total_uT
@@ -76,18 +80,18 @@ def test_heading_agrees_with_scipy_rotations():
 def test_without_tilt_compensation_the_error_follows_theory():
     # rolled by phi while facing north: read heading atan(sin phi tan dip)
     for phi_deg in (5, 15, 30):
-        e = hd.heading_error_model(D(phi_deg), 0.0, 0.0, DIP)["uncompensated"]
+        e = lesson06.heading_error_model(D(phi_deg), 0.0, 0.0, DIP)["uncompensated"]
         assert float(e) == pytest.approx(np.arctan(np.sin(D(phi_deg)) * np.tan(DIP)), abs=1e-12)
     # pitched by theta while facing west: read atan2(F_h, F_v sin theta) instead of 90 deg
     for theta_deg in (5, 15, 30):
-        e = hd.heading_error_model(0.0, D(theta_deg), D(90), DIP)["uncompensated"]
+        e = lesson06.heading_error_model(0.0, D(theta_deg), D(90), DIP)["uncompensated"]
         want = np.arctan2(np.cos(DIP), np.sin(DIP) * np.sin(D(theta_deg))) - D(90)
         assert float(e) == pytest.approx(want, abs=1e-12)
-    worst = np.degrees(hd.uncompensated_error_curve(D([5, 15]), DIP))
+    worst = np.degrees(lesson06.uncompensated_error_curve(D([5, 15]), DIP))
     assert worst[0] > 10 and worst[1] > 35  # at this dip a 5 deg tilt already costs over 10 deg
     # with exact tilt the compensated error is zero; a 1 deg tilt error costs about tan(dip) deg
-    d = hd.tilt_compensation_demo(0.0, 0.0, BERLIN.dip_deg, tilt_error_deg=1.0)
-    assert np.degrees(hd.tilt_compensation_demo()["worst_compensated"]) < 1e-9
+    d = lesson06.tilt_compensation_demo(0.0, 0.0, BERLIN.dip_deg, tilt_error_deg=1.0)
+    assert np.degrees(lesson06.tilt_compensation_demo()["worst_compensated"]) < 1e-9
     assert np.degrees(d["worst_compensated"]) == pytest.approx(np.tan(DIP) * np.sqrt(2), rel=0.05)
 
 
@@ -126,27 +130,27 @@ def test_relative_heading_removes_the_circular_mean_of_the_start():
 
 # --- on the course recording -----------------------------------------------------------------------
 def test_heading_error_after_full_calibration_with_true_tilt(turns, cal):
-    r = hd.recording_heading(turns, cal, tilt="true")
+    r = evaluate.recording_heading(turns, cal, tilt="true")
     assert r["t"].size == 3901  # the distinct magnetometer samples of the 39 s segment
     assert np.degrees(hd.rms(r["error"])) < 2.0
     # in each turn: level, at 15 deg roll and at 30 deg pitch; the floor is the noise, 0.4 uT over F_h
     floor = np.degrees(0.4 / (F * np.cos(DIP)))
-    for c, (e, n) in hd.error_by_tilt(r).items():
+    for c, (e, n) in lesson06.error_by_tilt(r).items():
         assert n > 800, c
         assert np.degrees(e) < 2.0
         assert np.degrees(e) > 0.8 * floor
 
 
 def test_heading_error_with_accelerometer_tilt(turns, cal):
-    true = hd.rms(hd.recording_heading(turns, cal, tilt="true")["error"])
-    acc = hd.rms(hd.recording_heading(turns, cal, tilt="accelerometer")["error"])
+    true = hd.rms(evaluate.recording_heading(turns, cal, tilt="true")["error"])
+    acc = hd.rms(evaluate.recording_heading(turns, cal, tilt="accelerometer")["error"])
     # the accelerometer's bias tilts the horizon by a fraction of a degree: about 1.8 deg RMS in all
     assert true < acc < D(2.5)
 
 
 def test_tilt_compensation_matters_on_the_recording(turns, cal):
-    r = hd.recording_heading(turns, cal, tilt="none")
-    by = hd.error_by_tilt(r)
+    r = evaluate.recording_heading(turns, cal, tilt="none")
+    by = lesson06.error_by_tilt(r)
     assert np.degrees(by[0.0][0]) < 2.0
     assert np.degrees(by[15.0][0]) > 20.0
     assert np.degrees(by[30.0][0]) > 40.0
@@ -154,22 +158,22 @@ def test_tilt_compensation_matters_on_the_recording(turns, cal):
 
 def test_course_order_fails_at_tilt_while_sensor_order_does_not(rec, turns, cal):
     level = rec.between(69.0, 78.0)  # the level turn, as a course-style calibration
-    idx, _, m = mg.distinct_samples(level)
+    idx, _, m = evaluate.distinct_samples(level)
     phi, theta, _ = quat_to_euler(level.ref_quat[idx])
-    np.testing.assert_array_equal(hd.samples_with_true_tilt(level)[2], theta)
+    np.testing.assert_array_equal(evaluate.samples_with_true_tilt(level)[2], theta)
     course = hd.calibrate_course_order(m, phi, theta, soft=False)
-    by = hd.error_by_tilt(hd.recording_heading(turns, course, order="course"))
+    by = lesson06.error_by_tilt(evaluate.recording_heading(turns, course, order="course"))
     assert np.degrees(by[0.0][0]) < 5.0  # fine where it was calibrated ...
     assert np.degrees(by[15.0][0]) > 10.0  # ... but the offset R_tilt h moves with the tilt
     assert np.degrees(by[30.0][0]) > 20.0
     # the course order on the figure-8 sweep is worse still
     f8 = rec.segment("figure8")
-    idx, _, m = mg.distinct_samples(f8)
+    idx, _, m = evaluate.distinct_samples(f8)
     phi, theta, _ = quat_to_euler(f8.ref_quat[idx])
     course8 = hd.calibrate_course_order(m, phi, theta)
-    assert np.degrees(hd.rms(hd.recording_heading(turns, course8, order="course")["error"])) > 20.0
+    assert np.degrees(hd.rms(evaluate.recording_heading(turns, course8, order="course")["error"])) > 20.0
     with pytest.raises(IMULabError, match="horizon-frame"):
-        hd.recording_heading(turns, cal, order="course")
+        evaluate.recording_heading(turns, cal, order="course")
 
 
 def test_course_order_equals_sensor_order_for_a_level_body():
@@ -191,7 +195,7 @@ def test_bad_input():
     with pytest.raises(IMULabError, match="horizontal"):
         hd.heading(np.array([0.0, 0.0, -40.0]))
     with pytest.raises(IMULabError, match="tilt must be"):
-        hd.recording_heading(imu_lab.course_recording().segment("rest"),
+        evaluate.recording_heading(imu_lab.course_recording().segment("rest"),
                              mg.Calibration(h=np.zeros(3), S=np.eye(3), method="none"), tilt="gyro")
     with pytest.raises(IMULabError, match="one length"):
         hd.initial_heading(np.arange(5.0), np.zeros(4))
@@ -203,11 +207,11 @@ def test_bad_input():
     (lambda: hd.heading_from_body(M_WORLD, 0.1, -20.0), "theta", "20"),
     (lambda: hd.field_world(68, 50), "dip", "68"),
     (lambda: hd.circular_mean(np.array([170, -170])), "angles", "170"),
-    (lambda: hd.uncompensated_error_curve([2, 5], 68), "dip", "68"),
-    (lambda: hd.uncompensated_error_curve([20, 30], DIP), "tilts", "30"),
+    (lambda: lesson06.uncompensated_error_curve([2, 5], 68), "dip", "68"),
+    (lambda: lesson06.uncompensated_error_curve([20, 30], DIP), "tilts", "30"),
     (lambda: hd.initial_heading(np.arange(3.0), np.array([178.0, 179.0, -179.0])), "psi", "179"),
     (lambda: hd.tilt_angle(np.array([10.0, 20.0]), 0.0), "phi", "20"),
-    (lambda: hd.heading_error_model(0.1, 0.0, 90.0, DIP), "psi", "90"),
+    (lambda: lesson06.heading_error_model(0.1, 0.0, 90.0, DIP), "psi", "90"),
 ])
 def test_degrees_for_radians_warn_naming_the_argument_and_the_fix(call, name, value):
     with pytest.warns(imu_lab.UnitWarning) as caught:
@@ -227,42 +231,43 @@ def test_a_dip_past_90_degrees_warns_and_radians_stay_quiet():
         hd.field_world(D(-68), F)
         hd.heading_from_body(body_field(D(40), D(-35), D(170)), D(40), D(-35))
         hd.circular_mean(D(np.array([170.0, -170.0])))
-        hd.uncompensated_error_curve(D(np.array([2.0, 30.0])), DIP)
-        hd.tilt_compensation_demo(45.0, -45.0, -80.0, 5.0)  # its arguments are in deg by name
+        lesson06.uncompensated_error_curve(D(np.array([2.0, 30.0])), DIP)
+        lesson06.tilt_compensation_demo(45.0, -45.0, -80.0, 5.0)  # its arguments are in deg by name
         # unwrapped angles up to a full turn are radians too
         assert hd.circular_mean([6.2, 6.28]) == pytest.approx(wrap_angle(6.24), abs=1e-3)
 
 
 # --- where the uncompensated error is largest and zero -------------------------------------------
 def test_where_the_uncompensated_error_is_largest_and_zero():
-    roll = hd.uncompensated_error_where(15.0, 0.0, 68.0)
+    roll = lesson06.uncompensated_error_where(15.0, 0.0, 68.0)
     # facing north, rolled by phi, the heading reads atan(sin phi tan dip) (uncompensated_error_curve's docstring)
     assert roll["at_north"] == pytest.approx(np.arctan(np.sin(D(15)) * np.tan(DIP)), abs=1e-12)
     assert np.degrees(roll["at_north"]) == pytest.approx(32.64, abs=0.01)
     # facing west or east the roll turns the reading about the x axis, which reads 0: no error
     np.testing.assert_allclose(np.degrees(roll["psi_zero"]), [-90.0, 90.0], atol=1e-3)
-    np.testing.assert_allclose(np.degrees(hd.heading_error_model(D(15), 0.0, D([-90.0, 90.0]), DIP)["uncompensated"]),
+    model = lesson06.heading_error_model(D(15), 0.0, D([-90.0, 90.0]), DIP)
+    np.testing.assert_allclose(np.degrees(model["uncompensated"]),
                                0.0, atol=1e-9)
     # the worst: the same as the curve's, not at heading 0, and where a fine optimiser finds it
-    assert roll["worst"] == pytest.approx(hd.uncompensated_error_curve(D(15), DIP, "roll", n_yaw=3600)[0])
+    assert roll["worst"] == pytest.approx(lesson06.uncompensated_error_curve(D(15), DIP, "roll", n_yaw=3600)[0])
     assert roll["worst"] > roll["at_north"] + D(8)
     from scipy.optimize import minimize_scalar
 
     def neg(p):
-        return -abs(float(hd.heading_error_model(D(15), 0.0, p, DIP)["uncompensated"]))
+        return -abs(float(lesson06.heading_error_model(D(15), 0.0, p, DIP)["uncompensated"]))
 
     for p in roll["psi_worst"]:
         best = minimize_scalar(neg, bounds=(p - D(1), p + D(1)), method="bounded", options={"xatol": 1e-10})
         assert abs(best.x - p) < D(0.1) and -best.fun == pytest.approx(roll["worst"], abs=1e-6)
     np.testing.assert_allclose(np.degrees(roll["psi_worst"]), [-136.3, -43.7], atol=0.06)
     # a pitch gives the roll's curve moved by 90 deg: zero facing north and south
-    pitch = hd.uncompensated_error_where(0.0, 15.0, 68.0)
+    pitch = lesson06.uncompensated_error_where(0.0, 15.0, 68.0)
     np.testing.assert_allclose(np.degrees(pitch["psi_zero"]), [0.0, 180.0], atol=1e-3)
     np.testing.assert_allclose(np.sort(pitch["psi_worst"]), np.sort(wrap_angle(roll["psi_worst"] - np.pi / 2)),
                                atol=1e-9)
     assert pitch["at_north"] == pytest.approx(0.0, abs=1e-12)
     # past 90 deg - dip the compass points backwards: a jump through 180 deg is not a zero
-    flip = hd.uncompensated_error_where(30.0, 0.0, 68.0)
+    flip = lesson06.uncompensated_error_where(30.0, 0.0, 68.0)
     assert np.degrees(flip["worst"]) == pytest.approx(180.0, abs=0.1)
     np.testing.assert_allclose(np.degrees(flip["psi_zero"]), [90.0], atol=1e-3)
 
@@ -272,48 +277,50 @@ def test_the_southern_curve_is_the_northern_one_moved_by_half_a_turn():
     # field turns every heading by 180 deg alike, so e_south(psi) = e_north(psi + 180 deg) at any tilt
     psi = D(np.arange(-180.0, 180.0, 3.0))
     for phi, theta in ((D(15), 0.0), (0.0, D(20)), (D(10), D(-12))):
-        south = hd.heading_error_model(phi, theta, psi, -DIP)["uncompensated"]
-        north = hd.heading_error_model(phi, theta, psi + np.pi, DIP)["uncompensated"]
+        south = lesson06.heading_error_model(phi, theta, psi, -DIP)["uncompensated"]
+        north = lesson06.heading_error_model(phi, theta, psi + np.pi, DIP)["uncompensated"]
         np.testing.assert_allclose(hd.heading_error(south, north), 0.0, atol=1e-12)
     # for a pure roll that is also the mirror image -e_north(-psi), and not the plain sign flip -e_north(psi)
-    south = hd.heading_error_model(D(15), 0.0, psi, -DIP)["uncompensated"]
-    np.testing.assert_allclose(south, -hd.heading_error_model(D(15), 0.0, -psi, DIP)["uncompensated"], atol=1e-12)
-    assert np.degrees(np.max(np.abs(south + hd.heading_error_model(D(15), 0.0, psi, DIP)["uncompensated"]))) > 20.0
+    south = lesson06.heading_error_model(D(15), 0.0, psi, -DIP)["uncompensated"]
+    np.testing.assert_allclose(south, -lesson06.heading_error_model(D(15), 0.0, -psi, DIP)["uncompensated"], atol=1e-12)
+    north = lesson06.heading_error_model(D(15), 0.0, psi, DIP)["uncompensated"]
+    assert np.degrees(np.max(np.abs(south + north))) > 20.0
     # for a pitch the mirror image is not the southern curve
-    pitch_s = hd.heading_error_model(0.0, D(15), psi, -DIP)["uncompensated"]
-    pitch_mirror = -hd.heading_error_model(0.0, D(15), -psi, DIP)["uncompensated"]
+    pitch_s = lesson06.heading_error_model(0.0, D(15), psi, -DIP)["uncompensated"]
+    pitch_mirror = -lesson06.heading_error_model(0.0, D(15), -psi, DIP)["uncompensated"]
     assert np.degrees(np.max(np.abs(hd.heading_error(pitch_s, pitch_mirror)))) > 20.0
 
 
 # --- the heading without a ground truth, and the figures ------------------------------------------
 def test_heading_estimate_needs_no_ground_truth(turns, cal):
     for tilt in ("true", "accelerometer", "none"):
-        est, res = hd.recording_heading_estimate(turns, cal, tilt=tilt), hd.recording_heading(turns, cal, tilt=tilt)
+        est = evaluate.recording_heading_estimate(turns, cal, tilt=tilt)
+        res = evaluate.recording_heading(turns, cal, tilt=tilt)
         np.testing.assert_array_equal(est["t"], res["t"])
         np.testing.assert_allclose(est["psi"], res["psi"], atol=1e-12)
     blind = dataclasses.replace(turns, ref_quat=None, check_units=False)
-    est = hd.recording_heading_estimate(blind, cal)
-    assert np.degrees(hd.rms(hd.heading_error(est["psi"], hd.recording_heading(turns, cal)["psi_true"]))) < 2.5
+    est = evaluate.recording_heading_estimate(blind, cal)
+    assert np.degrees(hd.rms(hd.heading_error(est["psi"], evaluate.recording_heading(turns, cal)["psi_true"]))) < 2.5
     with pytest.raises(IMULabError, match=r"no ground truth \(ref_quat\) for the true tilt; use tilt='accelerometer'"):
-        hd.recording_heading_estimate(blind, cal, tilt="true")
+        evaluate.recording_heading_estimate(blind, cal, tilt="true")
     with pytest.raises(IMULabError, match="needs a sensor-frame calibration"):
-        hd.recording_heading_estimate(blind, hd.calibrate_course_order(*hd.samples_with_true_tilt(turns)))
+        evaluate.recording_heading_estimate(blind, hd.calibrate_course_order(*evaluate.samples_with_true_tilt(turns)))
     with pytest.raises(IMULabError, match="tilt must be"):
-        hd.recording_heading_estimate(blind, cal, tilt="gyro")
+        evaluate.recording_heading_estimate(blind, cal, tilt="gyro")
 
 
 def test_heading_plot_with_and_without_truth(turns, cal):
     import matplotlib.pyplot as plt
 
-    res = hd.recording_heading(turns, cal)
-    fig = hd.heading_plot({"a": res, "b": hd.recording_heading(turns, cal, tilt="none")})
+    res = evaluate.recording_heading(turns, cal)
+    fig = lesson06.heading_plot({"a": res, "b": evaluate.recording_heading(turns, cal, tilt="none")})
     ax = fig.axes[0]
     truth = next(line for line in ax.lines if line.get_label() == "ground truth")
     dots = [line for line in ax.lines if line.get_label() in ("a", "b")]
     assert len(fig.axes) == 2 and all(truth.get_zorder() > d.get_zorder() for d in dots)  # truth drawn on top
     assert truth.get_linestyle() != dots[0].get_linestyle()
     plt.close(fig)
-    fig = hd.heading_plot({"estimate": hd.recording_heading_estimate(turns, cal)})
+    fig = lesson06.heading_plot({"estimate": evaluate.recording_heading_estimate(turns, cal)})
     assert len(fig.axes) == 1 and [line.get_label() for line in fig.axes[0].lines] == ["estimate"]
     assert fig.axes[0].get_xlabel() == "time (s)"
     plt.close(fig)
@@ -323,9 +330,9 @@ def test_heading_plot_with_and_without_truth(turns, cal):
 def test_explorer_axis_holds_the_curves_and_the_legend_covers_none(roll, pitch, dip):
     import matplotlib.pyplot as plt
 
-    fig = hd.show_tilt_compensation(roll, pitch, dip, 2.0)
+    fig = lesson06.show_tilt_compensation(roll, pitch, dip, 2.0)
     ax = fig.axes[0]
-    d = hd.tilt_compensation_demo(roll, pitch, dip, 2.0)
+    d = lesson06.tilt_compensation_demo(roll, pitch, dip, 2.0)
     worst = np.degrees(max(d["worst_uncompensated"], d["worst_compensated"]))
     lo, hi = ax.get_ylim()
     assert -lo >= worst and hi >= worst and hi <= max(2.5 * worst, 2.1)  # nothing clipped, no wasted range
@@ -338,8 +345,8 @@ def test_explorer_axis_holds_the_curves_and_the_legend_covers_none(roll, pitch, 
 def test_tilt_error_plot_keeps_equal_markers_visible(turns, cal):
     import matplotlib.pyplot as plt
 
-    results = {"a": hd.recording_heading(turns, cal), "b": hd.recording_heading(turns, cal, tilt="none")}
-    fig = hd.tilt_error_plot(results, DIP)
+    results = {"a": evaluate.recording_heading(turns, cal), "b": evaluate.recording_heading(turns, cal, tilt="none")}
+    fig = lesson06.tilt_error_plot(results, DIP)
     marks = [line for line in fig.axes[0].lines if line.get_marker() == "o"]
     first, second = marks[0], marks[len(marks) // 2]  # the first result's level marker, the second's
     assert first.get_color() != second.get_color()

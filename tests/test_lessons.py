@@ -14,9 +14,10 @@ import pytest
 import scipy.io
 
 import imu_lab
-from imu_lab import IMULabError, datasets, lessons, loaders
+from imu_lab import IMULabError, lessons
+from imu_lab.recordings import datasets, phyphox
+from imu_lab.recordings.simulate import BERLIN, ICM20948, figure8, moves, pose, script_poses, simulate_script
 from imu_lab.rotations import quat_angle, quat_from_rotvec, quat_multiply, quat_to_euler
-from imu_lab.simulate import BERLIN, ICM20948, figure8, moves, pose, script_poses, simulate_script
 from tools import classroom
 
 FS = 2000 / 7  # BROAD's rate
@@ -59,7 +60,7 @@ def broad_file(session, tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def phone_file(session, tmp_path_factory):
-    return loaders.write_phyphox_export(session, tmp_path_factory.mktemp("phone") / "phone.zip",
+    return phyphox.write_phyphox_export(session, tmp_path_factory.mktemp("phone") / "phone.zip",
                                         rates={"acc": 200.0, "gyr": 100.0, "mag": 50.0},
                                         offsets={"acc": 0.002, "gyr": 0.011, "mag": 0.007})
 
@@ -78,7 +79,7 @@ def test_course_recording_keeps_its_own_segments_and_prints_nothing(course, caps
     assert (part.rest, part.tilts, part.accelerating, part.yaw_turns, part.sweep, part.rest_end) == (
         "rest", "tilts", "accelerating", "yaw_turns", "figure8", "rest_end")
     assert part.truth and part.scripted and part.simulated and part.standins == ()
-    assert part.groups == imu_lab.fusion.GROUPS
+    assert part.groups == imu_lab.evaluate.GROUPS
     assert rec.segments == course.segments and rec.label == course.label
     np.testing.assert_array_equal(rec.gyr, course.gyr)
     np.testing.assert_array_equal(rec.ref_quat, course.ref_quat)
@@ -120,7 +121,7 @@ def test_broad_derived_truths_match_the_simulators(broad_file, session):
 
 
 def test_phone_export_stands_in_the_whole_recording_and_has_no_truth(phone_file, capsys):
-    rec, part = lessons.choose(loaders.load_phyphox(phone_file))
+    rec, part = lessons.choose(phyphox.load_phyphox(phone_file))
     out = capsys.readouterr().out
     assert part.rest == "rest" and {part.tilts, part.accelerating, part.yaw_turns, part.sweep} == {"all"}
     assert rec.segments["all"] == (rec.t[0], rec.t[-1])
@@ -161,7 +162,7 @@ def test_reference_rates_agree_with_the_simulators_true_body_rate(course):
     assert np.abs(err).max() < 1e-4  # rad/s: central differences of a smooth motion at 200 Hz
     smooth = lessons.reference_rates(course.t, course.ref_quat) - course.extras["true_gyr"]
     assert np.sqrt(np.mean(smooth**2)) < 5e-4  # the smoothing leaves this motion nearly untouched
-    alpha = imu_lab.filters.true_angular_acceleration(course)
+    alpha = imu_lab.lessons.lesson03.true_angular_acceleration(course)
     rebuilt = np.gradient(w, course.t, axis=0)
     assert np.sqrt(np.mean((rebuilt - alpha) ** 2)) < 0.01 * np.sqrt(np.mean(alpha**2))
 
@@ -220,7 +221,7 @@ def test_sensor_figures_from_the_datasheet_or_measured(broad_file, course, capsy
     # the fixture's sensor is the simulated ICM-20948, so what is measured must come back near its datasheet
     assert lessons.noise_density(rec, part) == pytest.approx(ICM20948.gyro.noise_density, rel=0.15)
     assert lessons.noise_density(rec, part, "acc") == pytest.approx(ICM20948.accel.noise_density, rel=0.15)
-    _, _, m = imu_lab.magnetometer.distinct_samples(rec.segment(part.sweep))
+    _, _, m = imu_lab.evaluate.distinct_samples(rec.segment(part.sweep))
     F = lessons.field_strength(rec, m)
     assert F == pytest.approx(BERLIN.total_uT, rel=0.06)  # soft iron of a few percent
     h, S = lessons.true_distortion(rec, m, F)
@@ -233,7 +234,7 @@ def test_tilt_and_z_up_from_the_reference_or_the_accelerometer(session, phone_fi
     still = session.segment("rest")
     phi, theta = lessons.tilt_at(still)
     np.testing.assert_allclose(np.column_stack([phi, theta]), np.column_stack(quat_to_euler(still.ref_quat)[:2]))
-    phone, _ = lessons.choose(loaders.load_phyphox(phone_file), verbose=False)
+    phone, _ = lessons.choose(phyphox.load_phyphox(phone_file), verbose=False)
     capsys.readouterr()
     phi_a, theta_a = lessons.tilt_at(phone.segment("rest"))
     assert np.degrees(np.abs(np.r_[phi_a.mean(), theta_a.mean()])).max() < 1.5  # level, up to the sensor bias
@@ -247,7 +248,7 @@ def test_bias_lab_is_the_scripted_stretch_or_the_rest(course, phone_file, capsys
     assert (lab.t[0], lab.t[-1]) == (49.0, 81.0)
     assert np.degrees(yaw[-1] - yaw[0]) == pytest.approx(360.0, abs=0.5)  # the level turn
     assert capsys.readouterr().out == ""
-    phone, part = lessons.choose(loaders.load_phyphox(phone_file), verbose=False)
+    phone, part = lessons.choose(phyphox.load_phyphox(phone_file), verbose=False)
     lab, yaw = lessons.bias_lab(phone, part)
     assert lab.t[-1] == pytest.approx(phone.segments["rest"][1]) and not yaw.any()
     assert "stands in" in capsys.readouterr().out
@@ -256,11 +257,11 @@ def test_bias_lab_is_the_scripted_stretch_or_the_rest(course, phone_file, capsys
 def test_peak_speed_and_the_simulator_calibration(course, phone_file, capsys):
     rec, part = lessons.choose(course)
     assert lessons.peak_speed(rec.segment(part.accelerating)) == pytest.approx(1.31, abs=0.005)  # lesson 07
-    phone, _ = lessons.choose(loaders.load_phyphox(phone_file), verbose=False)
+    phone, _ = lessons.choose(phyphox.load_phyphox(phone_file), verbose=False)
     capsys.readouterr()
     assert lessons.peak_speed(phone) is None
     assert "no extras['lin_acc']" in capsys.readouterr().out
-    cal = imu_lab.magnetometer.calibrate_ellipsoid(imu_lab.magnetometer.distinct_samples(course)[2], 50.0)
+    cal = imu_lab.magnetometer.calibrate_ellipsoid(imu_lab.evaluate.distinct_samples(course)[2], 50.0)
     assert lessons.simulator_calibration(course, cal) is cal
     real = imu_lab.Recording(t=course.t, acc=course.acc, gyr=course.gyr, mag=course.mag, name="real")
     exact = lessons.simulator_calibration(real, cal)
@@ -283,7 +284,7 @@ LESSONS = ("01_tilt_from_gravity", "02_gyro_integration_and_drift", "04_angular_
 @pytest.mark.parametrize("kind", ["broad", "phone"])
 @pytest.mark.parametrize("name", LESSONS)
 def test_lesson_runs_on_another_recording(name, kind, broad_file, phone_file, tmp_path):
-    load = (f"imu_lab.datasets.read_broad_mat({str(broad_file)!r})" if kind == "broad"
+    load = (f"imu_lab.recordings.datasets.read_broad_mat({str(broad_file)!r})" if kind == "broad"
             else f"imu_lab.load_phyphox({str(phone_file)!r})")
     nb = nbformat.read(NOTEBOOKS / f"{name}.ipynb", as_version=4)
     choosers = [c for c in nb.cells if c.cell_type == "code" and "rec = imu_lab.course_recording()" in c.source]

@@ -16,7 +16,8 @@ import scipy.io
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from imu_lab import G, IMULabError, Recording, loaders, tilt
+from imu_lab import G, IMULabError, Recording, tilt, units
+from imu_lab.recordings import files, phyphox, tables, timing
 
 HEADERS = {
     "Accelerometer": ("Time (s)", "Acceleration x (m/s^2)", "Acceleration y (m/s^2)", "Acceleration z (m/s^2)"),
@@ -94,7 +95,7 @@ def write_zip(path: Path, files: dict[str, str], prefix: str = "") -> Path:
 
 # --- phyphox --------------------------------------------------------------------------------------
 def test_phyphox_sensors_are_resampled_onto_the_common_span(tmp_path):
-    rec = loaders.load_phyphox(write_folder(tmp_path, export_files()), fs=100.0)
+    rec = phyphox.load_phyphox(write_folder(tmp_path, export_files()), fs=100.0)
     t0 = max(clock(s)[0] for s in CLOCKS)  # 0.0137 s: the gyroscope starts last
     t1 = min(clock(s)[-1] for s in CLOCKS)  # 2.8893 s: the magnetometer ends first
     assert rec.t[0] == 0.0 and np.allclose(np.diff(rec.t), 0.01)
@@ -115,28 +116,28 @@ def test_phyphox_sensors_are_resampled_onto_the_common_span(tmp_path):
 
 
 def test_phyphox_infers_the_slower_imu_rate(tmp_path):
-    rec = loaders.load_phyphox(write_folder(tmp_path, export_files()))
+    rec = phyphox.load_phyphox(write_folder(tmp_path, export_files()))
     assert rec.fs == pytest.approx(200.0)  # accelerometer 400 Hz, gyroscope 200 Hz
 
 
 def test_phyphox_zip_and_folder_give_the_same_recording(tmp_path):
     files = export_files()
-    a = loaders.load_phyphox(write_folder(tmp_path / "folder", files))
-    b = loaders.load_phyphox(write_zip(tmp_path / "export.zip", files))
-    c = loaders.load_phyphox(write_zip(tmp_path / "nested.zip", files, prefix="My experiment 2024-05-01/"))
+    a = phyphox.load_phyphox(write_folder(tmp_path / "folder", files))
+    b = phyphox.load_phyphox(write_zip(tmp_path / "export.zip", files))
+    c = phyphox.load_phyphox(write_zip(tmp_path / "nested.zip", files, prefix="My experiment 2024-05-01/"))
     for r in (b, c):
         assert np.array_equal(r.t, a.t) and np.array_equal(r.acc, a.acc) and np.array_equal(r.mag, a.mag)
 
 
 @pytest.mark.parametrize(("sep", "decimal"), VARIANTS, ids=["comma", "tab", "semicolon", "tab-comma", "semi-comma"])
 def test_phyphox_reads_all_five_csv_variants(tmp_path, sep, decimal):
-    ref = loaders.load_phyphox(write_folder(tmp_path / "ref", export_files()))
-    rec = loaders.load_phyphox(write_folder(tmp_path / "v", export_files(sep, decimal)))
+    ref = phyphox.load_phyphox(write_folder(tmp_path / "ref", export_files()))
+    rec = phyphox.load_phyphox(write_folder(tmp_path / "v", export_files(sep, decimal)))
     assert np.array_equal(rec.acc, ref.acc) and np.array_equal(rec.gyr, ref.gyr) and np.array_equal(rec.mag, ref.mag)
 
 
 def test_phyphox_drops_nan_padding(tmp_path):
-    rec = loaders.load_phyphox(write_folder(tmp_path, export_files(pad=25)))
+    rec = phyphox.load_phyphox(write_folder(tmp_path, export_files(pad=25)))
     assert np.all(np.isfinite(rec.acc)) and rec.fs == pytest.approx(200.0)
 
 
@@ -147,7 +148,7 @@ def test_phyphox_files_are_recognised_by_their_units(tmp_path):
               "Betrag (m/s^2)")
     xyz_abs = np.column_stack([acc_true(t), np.linalg.norm(acc_true(t), axis=1)])
     files["Rohdaten.csv"] = sensor_csv(german, t, xyz_abs)
-    rec = loaders.load_phyphox(write_folder(tmp_path, files))
+    rec = phyphox.load_phyphox(write_folder(tmp_path, files))
     assert rec.mag is None and rec.mag_rate is None
     assert np.allclose(rec.acc[:, 2], G)
 
@@ -157,7 +158,7 @@ def test_phyphox_keeps_the_phone_axes_and_signs(tmp_path):
     files = export_files(sensors=("Gyroscope",))
     t = np.arange(600) / 200.0 + 0.0137
     files["Accelerometer.csv"] = sensor_csv(HEADERS["Accelerometer"], t, np.tile([0.0, 0.0, G], (600, 1)))
-    rec = loaders.load_phyphox(write_folder(tmp_path, files))
+    rec = phyphox.load_phyphox(write_folder(tmp_path, files))
     phi, theta = tilt.tilt_exact(rec.acc.mean(axis=0))
     assert (phi, theta) == (0.0, 0.0)
     assert rec.acc[0, 2] == pytest.approx(G)
@@ -169,12 +170,12 @@ def test_phyphox_refuses_acceleration_without_g(tmp_path):
     head = ("Time (s)", *(f"Linear Acceleration {a} (m/s^2)" for a in "xyz"))
     files["Linear Acceleration.csv"] = sensor_csv(head, t, np.zeros((300, 3)))
     with pytest.raises(IMULabError, match="without"):
-        loaders.load_phyphox(write_folder(tmp_path, files))
+        phyphox.load_phyphox(write_folder(tmp_path, files))
 
 
 def test_phyphox_needs_the_gyroscope(tmp_path):
     with pytest.raises(IMULabError, match="no gyroscope.*New experiment"):
-        loaders.load_phyphox(write_folder(tmp_path, export_files(sensors=("Accelerometer", "Magnetometer"))))
+        phyphox.load_phyphox(write_folder(tmp_path, export_files(sensors=("Accelerometer", "Magnetometer"))))
 
 
 def test_phyphox_refuses_sensors_that_do_not_overlap(tmp_path):
@@ -182,7 +183,7 @@ def test_phyphox_refuses_sensors_that_do_not_overlap(tmp_path):
     t = 5.0 + np.arange(100) / 100.0
     files["Gyroscope.csv"] = sensor_csv(HEADERS["Gyroscope"], t, gyr_true(t))
     with pytest.raises(IMULabError, match="do not overlap"):
-        loaders.load_phyphox(write_folder(tmp_path, files))
+        phyphox.load_phyphox(write_folder(tmp_path, files))
 
 
 def test_phyphox_refuses_to_interpolate_across_a_gap(tmp_path):
@@ -191,20 +192,20 @@ def test_phyphox_refuses_to_interpolate_across_a_gap(tmp_path):
     files["Gyroscope.csv"] = sensor_csv(HEADERS["Gyroscope"], t, gyr_true(t))
     folder = write_folder(tmp_path, files)
     with pytest.raises(IMULabError, match=r"no samples for 1\.0\d s after t = 0\.99"):
-        loaders.load_phyphox(folder)
-    assert loaders.load_phyphox(folder, max_gap=None).duration == pytest.approx(3.0 - 0.0021 - 0.005, abs=0.01)
-    assert loaders.load_phyphox(folder, t_span=(2.0, 3.0)).duration == pytest.approx(0.995, abs=0.006)
+        phyphox.load_phyphox(folder)
+    assert phyphox.load_phyphox(folder, max_gap=None).duration == pytest.approx(3.0 - 0.0021 - 0.005, abs=0.01)
+    assert phyphox.load_phyphox(folder, t_span=(2.0, 3.0)).duration == pytest.approx(0.995, abs=0.006)
 
 
 def test_phyphox_damaged_inputs_are_refused(tmp_path):
     (tmp_path / "bad.zip").write_bytes(b"PK\x03\x04 this is not really a zip")
     with pytest.raises(IMULabError):
-        loaders.load_phyphox(tmp_path / "bad.zip")
+        phyphox.load_phyphox(tmp_path / "bad.zip")
     (tmp_path / "empty").mkdir()
     with pytest.raises(IMULabError, match="no CSV"):
-        loaders.load_phyphox(tmp_path / "empty")
+        phyphox.load_phyphox(tmp_path / "empty")
     with pytest.raises(IMULabError, match="no phyphox export"):
-        loaders.load_phyphox(tmp_path / "missing.zip")
+        phyphox.load_phyphox(tmp_path / "missing.zip")
 
 
 def test_written_exports_load_back_and_keep_the_simulated_label(tmp_path):
@@ -214,11 +215,11 @@ def test_written_exports_load_back_and_keep_the_simulated_label(tmp_path):
     mag = np.tile([20.0, 0.0, -40.0], (2000, 1))
     for simulated in (True, False):
         rec = Recording(t=t, acc=acc, gyr=gyr, mag=mag, name="demo", simulated=simulated, mag_rate=50.0)
-        path = loaders.write_phyphox_export(rec, tmp_path / f"{simulated}.zip", rates={"gyr": 100.0},
+        path = phyphox.write_phyphox_export(rec, tmp_path / f"{simulated}.zip", rates={"gyr": 100.0},
                                             offsets={"gyr": 0.004}, sep="\t", decimal=",")
-        back = loaders.load_phyphox(path)
+        back = phyphox.load_phyphox(path)
         assert back.simulated is simulated and ("(simulated)" in back.label) is simulated
-        assert np.allclose(back.acc, loaders.resample(t, acc, back.t + 0.004), atol=1e-8)
+        assert np.allclose(back.acc, timing.resample(t, acc, back.t + 0.004), atol=1e-8)
         assert back.fs == pytest.approx(100.0) and back.mag_rate == pytest.approx(50.0)
 
 
@@ -227,43 +228,43 @@ def test_rest_is_found_after_a_tap_and_segments_can_be_given(tmp_path):
     gyr = np.zeros((t.size, 3))
     gyr[t < 0.3, 0] = 2.0  # the tap that started the recording
     gyr[t > 6.0, 2] = 1.0  # then the motion
-    t0, t1 = loaders.detect_rest(t, gyr)
+    t0, t1 = timing.detect_rest(t, gyr)
     # a 0.25 s moving mean below 0.1 rad/s: at most 1 of 25 samples of the tap (2 rad/s) or the motion (1 rad/s)
     assert t0 == pytest.approx(0.41, abs=0.015) and t1 == pytest.approx(5.90, abs=0.015)
-    assert loaders.detect_rest(t, np.ones((t.size, 3))) is None
-    rec = loaders.load_phyphox(write_folder(tmp_path, export_files()), segments={"first": (0.0, 1.0)})
+    assert timing.detect_rest(t, np.ones((t.size, 3))) is None
+    rec = phyphox.load_phyphox(write_folder(tmp_path, export_files()), segments={"first": (0.0, 1.0)})
     assert rec.segments == {"first": (0.0, 1.0)}
     with pytest.raises(IMULabError, match="outside the recording"):
-        loaders.load_phyphox(tmp_path, segments={"late": (50.0, 60.0)})
+        phyphox.load_phyphox(tmp_path, segments={"late": (50.0, 60.0)})
 
 
 # --- resampling and tables ------------------------------------------------------------------------
 def test_resample_linear_and_hold():
     t = np.array([0.0, 1.0, 3.0])
     x = np.array([[0.0], [2.0], [6.0]])
-    assert np.allclose(loaders.resample(t, x, [0.5, 2.0, 3.0]), [[1.0], [4.0], [6.0]])
-    assert np.allclose(loaders.resample(t, x, [0.5, 2.0, 3.0], "hold"), [[0.0], [2.0], [6.0]])
+    assert np.allclose(timing.resample(t, x, [0.5, 2.0, 3.0]), [[1.0], [4.0], [6.0]])
+    assert np.allclose(timing.resample(t, x, [0.5, 2.0, 3.0], "hold"), [[0.0], [2.0], [6.0]])
     with pytest.raises(IMULabError, match="linear"):
-        loaders.resample(t, x, [1.0], "cubic")
+        timing.resample(t, x, [1.0], "cubic")
 
 
 def test_held_rate_counts_changes():
     t = np.arange(1001) / 100.0
     x = np.repeat(np.arange(501.0), 2)[:1001, None] * [1, 0, 0]
-    assert loaders.held_rate(x, t) == pytest.approx(50.0)
-    assert loaders.held_rate(np.zeros((10, 3)), t[:10]) is None
+    assert timing.held_rate(x, t) == pytest.approx(50.0)
+    assert timing.held_rate(np.zeros((10, 3)), t[:10]) is None
 
 
 def test_read_table_detects_separator_and_decimal_comma():
-    header, data = loaders.read_table('# a comment\n"a";"b"\n1,5;2E-1\n\n;NaN\n')
+    header, data = tables.read_table('# a comment\n"a";"b"\n1,5;2E-1\n\n;NaN\n')
     assert header == ["a", "b"]
     assert np.allclose(data[0], [1.5, 0.2]) and np.isnan(data[1]).all()
-    header, data = loaders.read_table("1\t2\n3\t4\n")
+    header, data = tables.read_table("1\t2\n3\t4\n")
     assert header is None and data.tolist() == [[1.0, 2.0], [3.0, 4.0]]
     with pytest.raises(IMULabError, match="line 10: 2 fields"):
-        loaders.read_table("a,b,c\n" + "1,2,3\n" * 8 + "4,5\n")  # a cut-off last line
+        tables.read_table("a,b,c\n" + "1,2,3\n" * 8 + "4,5\n")  # a cut-off last line
     with pytest.raises(IMULabError, match="line 2, column 2: 'x'"):
-        loaders.read_table("a,b\n1,x\n")
+        tables.read_table("a,b\n1,x\n")
 
 
 # --- generic CSV and .mat with units ---------------------------------------------------------------
@@ -289,13 +290,13 @@ UNITS = {"t": "ms", "acc": "g", "gyr": "deg/s", "mag": "gauss"}
 
 def test_generic_csv_with_a_column_mapping_and_declared_units(tmp_path):
     path = write_generic(tmp_path / "log.csv")
-    rec = loaders.load_csv(path, COLUMNS, UNITS)
+    rec = files.load_csv(path, COLUMNS, UNITS)
     t_ms, a, w, m = generic_rows()
     assert rec.t[0] == 0.0 and rec.fs == pytest.approx(100.0)
     assert np.allclose(rec.acc, a * 9.80665) and np.allclose(rec.gyr, np.radians(w)) and np.allclose(rec.mag, m * 100)
-    by_index = loaders.load_csv(path, {"t": 0, "acc": [1, 2, 3], "gyr": [4, 5, 6], "mag": [7, 8, 9]}, UNITS)
+    by_index = files.load_csv(path, {"t": 0, "acc": [1, 2, 3], "gyr": [4, 5, 6], "mag": [7, 8, 9]}, UNITS)
     assert np.array_equal(by_index.acc, rec.acc)
-    swapped = loaders.load_csv(path, {**COLUMNS, "acc": ["AY", "AX", "az"]}, UNITS)  # names match case-blind
+    swapped = files.load_csv(path, {**COLUMNS, "acc": ["AY", "AX", "az"]}, UNITS)  # names match case-blind
     assert np.array_equal(swapped.acc[:, 1], rec.acc[:, 0])
     assert "accelerometer in g" in rec.provenance and "gyroscope in deg/s" in rec.provenance
 
@@ -307,43 +308,43 @@ def test_generic_csv_with_a_column_mapping_and_declared_units(tmp_path):
 def test_units_that_do_not_fit_stop_with_the_unit_that_would(tmp_path, channel, declared, fits):
     path = write_generic(tmp_path / "log.csv")
     with pytest.raises(IMULabError, match=rf"does not look like .*fit {fits}.*check_units=False") as e:
-        loaders.load_csv(path, COLUMNS, {**UNITS, channel: declared})
+        files.load_csv(path, COLUMNS, {**UNITS, channel: declared})
     assert f"units={{'{channel}': {fits}}}" in str(e.value)
 
 
 def test_auto_units_convert_and_say_so(tmp_path):
-    rec = loaders.load_csv(write_generic(tmp_path / "log.csv"), COLUMNS, "auto")
-    ref = loaders.load_csv(tmp_path / "log.csv", COLUMNS, UNITS)
+    rec = files.load_csv(write_generic(tmp_path / "log.csv"), COLUMNS, "auto")
+    ref = files.load_csv(tmp_path / "log.csv", COLUMNS, UNITS)
     assert np.array_equal(rec.acc, ref.acc) and np.array_equal(rec.t, ref.t)
     assert "time in ms, accelerometer in g, gyroscope in deg/s, magnetometer in gauss" in rec.provenance
-    raw = loaders.load_csv(tmp_path / "log.csv", COLUMNS, {"t": "ms"}, check_units=False)
+    raw = files.load_csv(tmp_path / "log.csv", COLUMNS, {"t": "ms"}, check_units=False)
     assert np.allclose(np.linalg.norm(raw.acc, axis=1).mean(), 1.0, atol=0.01)
 
 
 def test_convert_units_on_its_own():
     one_g = np.tile([0.0, 0.0, 1.0], (10, 1))
-    x, unit = loaders.convert_units(one_g, "acc", "g")
+    x, unit = units.convert_units(one_g, "acc", "g")
     assert unit == "g" and np.allclose(x[:, 2], 9.80665)
-    assert loaders.convert_units(one_g, "acc", "auto")[1] == "g"
-    assert loaders.convert_units(one_g * 1000, "acc", "auto")[1] == "mg"
-    assert loaders.convert_units(np.tile([0.0, 0.0, 5e-5], (3, 1)), "mag", "auto")[1] == "t"
+    assert units.convert_units(one_g, "acc", "auto")[1] == "g"
+    assert units.convert_units(one_g * 1000, "acc", "auto")[1] == "mg"
+    assert units.convert_units(np.tile([0.0, 0.0, 5e-5], (3, 1)), "mag", "auto")[1] == "t"
     with pytest.raises(IMULabError, match="without.*g"):
-        loaders.convert_units(one_g * 0.01, "acc", "m/s^2")
+        units.convert_units(one_g * 0.01, "acc", "m/s^2")
     with pytest.raises(IMULabError, match="unknown gyroscope unit 'rpm'"):
-        loaders.convert_units(one_g, "gyr", "rpm")
+        units.convert_units(one_g, "gyr", "rpm")
 
 
 def test_generic_csv_time_column_or_rate(tmp_path):
     path = write_generic(tmp_path / "log.csv", sep=";")
     cols = {k: v for k, v in COLUMNS.items() if k != "t"}
     with pytest.raises(IMULabError, match="sample rate fs"):
-        loaders.load_csv(path, cols, UNITS)
-    rec = loaders.load_csv(path, cols, UNITS, fs=50.0)
+        files.load_csv(path, cols, UNITS)
+    rec = files.load_csv(path, cols, UNITS, fs=50.0)
     assert rec.fs == pytest.approx(50.0) and rec.t[-1] == pytest.approx(399 / 50)
-    resampled = loaders.load_csv(path, COLUMNS, UNITS, fs=40.0)
+    resampled = files.load_csv(path, COLUMNS, UNITS, fs=40.0)
     assert np.allclose(np.diff(resampled.t), 0.025) and resampled.t[-1] <= 3.99 + 1e-9
     with pytest.raises(IMULabError, match="no column 'nope'; the columns are 'time_ms', 'ax'"):
-        loaders.load_csv(path, {**COLUMNS, "t": "nope"}, UNITS)
+        files.load_csv(path, {**COLUMNS, "t": "nope"}, UNITS)
 
 
 def test_generic_mat_with_variable_names(tmp_path):
@@ -352,15 +353,15 @@ def test_generic_mat_with_variable_names(tmp_path):
     mag = np.repeat(np.tile([15.0, 0.0, -41.0], (n // 2, 1)) + np.arange(n // 2)[:, None] * 0.01, 2, axis=0)
     scipy.io.savemat(tmp_path / "trial.mat", {"imu_acc": acc, "imu_gyr": np.zeros((n, 3)), "imu_mag": mag,
                                               "sampling_rate": np.array([[fs]])})
-    rec = loaders.load_mat(tmp_path / "trial.mat", {"acc": "imu_acc", "gyr": "imu_gyr", "mag": "imu_mag"},
+    rec = files.load_mat(tmp_path / "trial.mat", {"acc": "imu_acc", "gyr": "imu_gyr", "mag": "imu_mag"},
                            fs="sampling_rate")
     assert rec.fs == pytest.approx(fs) and rec.mag_rate == pytest.approx(fs / 2, rel=0.01)
     scipy.io.savemat(tmp_path / "split.mat", {"time": np.arange(n) / 100.0, "ax": acc[:, 0], "ay": acc[:, 1],
                                               "az": acc[:, 2], "w": np.zeros((3, n))})
-    rec = loaders.load_mat(tmp_path / "split.mat", {"t": "time", "acc": ["ax", "ay", "az"], "gyr": "w"})
+    rec = files.load_mat(tmp_path / "split.mat", {"t": "time", "acc": ["ax", "ay", "az"], "gyr": "w"})
     assert rec.fs == pytest.approx(100.0) and rec.acc.shape == (n, 3)
     with pytest.raises(IMULabError, match="no variable 'gx'"):
-        loaders.load_mat(tmp_path / "split.mat", {"acc": ["ax", "ay", "az"], "gyr": ["gx", "gy", "gz"]}, fs=100.0)
+        files.load_mat(tmp_path / "split.mat", {"acc": ["ax", "ay", "az"], "gyr": ["gx", "gy", "gz"]}, fs=100.0)
 
 
 # --- fuzzing: load, or a clear IMULabError; never anything else ---------------------------------------
@@ -389,8 +390,8 @@ def test_fuzz_csv_on_any_text(text):
     with tempfile.TemporaryDirectory() as d:
         path = Path(d) / "x.csv"
         path.write_text(text, encoding="utf-8", errors="replace")
-        _loads_or_refuses(lambda: loaders.load_csv(path, {"t": 0, "acc": [1, 2, 3], "gyr": [4, 5, 6]}))
-        _loads_or_refuses(lambda: loaders.load_csv(path, {"acc": [0, 1, 2], "gyr": [0, 1, 2]}, "auto", fs=100.0))
+        _loads_or_refuses(lambda: files.load_csv(path, {"t": 0, "acc": [1, 2, 3], "gyr": [4, 5, 6]}))
+        _loads_or_refuses(lambda: files.load_csv(path, {"acc": [0, 1, 2], "gyr": [0, 1, 2]}, "auto", fs=100.0))
 
 
 ROW = st.tuples(st.floats(0.0, 0.05), st.lists(st.floats(-15, 15), min_size=3, max_size=3))
@@ -413,8 +414,8 @@ def test_fuzz_csv_and_phyphox_on_table_like_text(variant, rows, junk, shift):
                     fields[junk[1]] = junk[2]
                 lines.append(sep.join(fields))
             (d / f"{name}.csv").write_text("\n".join(lines) + "\n", encoding="utf-8")
-        _loads_or_refuses(lambda: loaders.load_phyphox(d))
-        _loads_or_refuses(lambda: loaders.load_csv(d / "Accelerometer.csv",
+        _loads_or_refuses(lambda: phyphox.load_phyphox(d))
+        _loads_or_refuses(lambda: files.load_csv(d / "Accelerometer.csv",
                                                    {"t": 0, "acc": [1, 2, 3], "gyr": [1, 2, 3]}, "auto"))
 
 
@@ -428,7 +429,7 @@ def test_fuzz_phyphox_on_any_bytes(data, as_zip):
         else:
             path = d / "x.zip"
             path.write_bytes(b"PK\x03\x04" + data)
-        _loads_or_refuses(lambda: loaders.load_phyphox(path))
+        _loads_or_refuses(lambda: phyphox.load_phyphox(path))
 
 
 def test_an_export_keeps_the_name_and_credit_of_its_source(tmp_path):
@@ -437,10 +438,10 @@ def test_an_export_keeps_the_name_and_credit_of_its_source(tmp_path):
     gyr = np.zeros((t.size, 3))
     credit = "BROAD trial 02 (Laidig et al. 2021), CC BY 4.0;\\n resampled"
     rec = Recording(t=t, acc=acc, gyr=gyr, name="BROAD 02", provenance=credit.replace("\\n", "\n"))
-    back = loaders.load_phyphox(loaders.write_phyphox_export(rec, tmp_path / "e.zip"))
+    back = phyphox.load_phyphox(phyphox.write_phyphox_export(rec, tmp_path / "e.zip"))
     assert back.name == "phyphox e"  # named as the export it is
     assert "written from BROAD 02: BROAD trial 02 (Laidig et al. 2021), CC BY 4.0; resampled" in back.provenance
-    assert loaders.load_phyphox(tmp_path / "e.zip", name="mine").name == "mine"
+    assert phyphox.load_phyphox(tmp_path / "e.zip", name="mine").name == "mine"
 
 
 def test_segments_by_hand_keep_the_found_rest_and_may_not_overrun_the_recording(tmp_path):
@@ -448,22 +449,22 @@ def test_segments_by_hand_keep_the_found_rest_and_may_not_overrun_the_recording(
     gyr = np.zeros((t.size, 3))
     gyr[t > 8.0, 2] = 1.0  # still for 8 s, then turning
     acc = np.tile([0.0, 0.0, G], (t.size, 1))
-    path = loaders.write_phyphox_export(Recording(t=t, acc=acc, gyr=gyr, name="turns"), tmp_path / "e.zip")
-    rec = loaders.load_phyphox(path, segments={"turning": (9.0, 30.5)})  # half a second past the end: cut
+    path = phyphox.write_phyphox_export(Recording(t=t, acc=acc, gyr=gyr, name="turns"), tmp_path / "e.zip")
+    rec = phyphox.load_phyphox(path, segments={"turning": (9.0, 30.5)})  # half a second past the end: cut
     assert set(rec.segments) == {"rest", "turning"}
     assert rec.segments["rest"][1] == pytest.approx(7.9, abs=0.15)
     assert rec.segments["turning"] == (9.0, pytest.approx(rec.t[-1]))
-    mine = loaders.load_phyphox(path, segments={"rest": (1.0, 5.0)})
+    mine = phyphox.load_phyphox(path, segments={"rest": (1.0, 5.0)})
     assert mine.segments == {"rest": (1.0, 5.0)}  # a rest given by hand is kept as given
     with pytest.raises(IMULabError, match=r"runs past the recording, which lasts from 0.00 to 29.9\d s"):
-        loaders.load_phyphox(path, segments={"rest": (0.0, 200.0)})
+        phyphox.load_phyphox(path, segments={"rest": (0.0, 200.0)})
 
 
 def test_common_span_is_the_latest_start_to_the_earliest_end(tmp_path):
-    series = loaders.read_phyphox(write_folder(tmp_path, export_files()))
-    t0, t1 = loaders.common_span(series)
+    series = phyphox.read_phyphox(write_folder(tmp_path, export_files()))
+    t0, t1 = phyphox.common_span(series)
     assert t0 == max(s.t[0] for s in series.values()) and t1 == min(s.t[-1] for s in series.values())
-    rec = loaders.load_phyphox(tmp_path)
+    rec = phyphox.load_phyphox(tmp_path)
     assert t1 - t0 - rec.duration == pytest.approx(0.0, abs=1 / rec.fs)
     with pytest.raises(IMULabError, match="no sensors"):
-        loaders.common_span({})
+        phyphox.common_span({})

@@ -1,3 +1,4 @@
+
 import re
 import warnings
 
@@ -6,10 +7,11 @@ import pytest
 from scipy.optimize import least_squares
 
 import imu_lab
-from imu_lab import IMULabError
+from imu_lab import IMULabError, evaluate
 from imu_lab import magnetometer as mg
+from imu_lab.lessons import lesson05
+from imu_lab.recordings.simulate import BERLIN, ICM20948, hold_indices, sphere_coverage
 from imu_lab.rotations import euler_to_matrix, quat_to_euler
-from imu_lab.simulate import BERLIN, ICM20948, hold_indices, sphere_coverage
 
 SPEC = ICM20948.mag  # the distortion the course recording was made with (simulate_course defaults)
 F = BERLIN.total_uT
@@ -28,7 +30,7 @@ def fibonacci_sphere(n, radius=1.0):
 def sweep(rec):
     """The figure-8 calibration sweep: (segment, distinct indices, distinct raw readings)."""
     f8 = rec.segment("figure8")
-    idx, _, m = mg.distinct_samples(f8)
+    idx, _, m = evaluate.distinct_samples(f8)
     return f8, idx, m
 
 
@@ -214,7 +216,7 @@ def test_coverage_check_warns_raises_or_stays_quiet(hemisphere):
 
 def test_a_level_turn_is_too_little_for_either_method(rec):
     # a level turn: the readings draw one circle, on one plane
-    _, _, ring = mg.distinct_samples(rec.between(69.0, 78.0))
+    _, _, ring = evaluate.distinct_samples(rec.between(69.0, 78.0))
     cov = mg.coverage(ring)
     assert cov.fraction < 0.2 and cov.thickness < 0.05
     with pytest.raises(IMULabError, match=r"cover 17% .*close to one plane"):
@@ -254,16 +256,16 @@ def test_apply_undoes_distort():
 
 
 def test_distortion_demo_defaults():
-    d = mg.distortion_demo()
+    d = lesson05.distortion_demo()
     np.testing.assert_allclose(d["calibration"].h, d["h"], atol=1e-9)  # no shear: the circles reach every pole
     assert d["spread_minmax"] < 1e-3 < d["spread_raw"]
-    sheared = mg.distortion_demo(shear_xy=0.2)
+    sheared = lesson05.distortion_demo(shear_xy=0.2)
     assert sheared["spread_minmax"] > 0.05  # per-axis scaling cannot undo a shear
 
 
 def test_a_sensor_that_was_not_turned_is_refused_not_counted_as_covered(rec):
     # at rest the readings are the noise around one point; seen from their own centre they point every way
-    _, _, still = mg.distinct_samples(rec.segment("rest"))
+    _, _, still = evaluate.distinct_samples(rec.segment("rest"))
     cov = mg.coverage(still)
     assert cov.spread_uT < 1.0 and cov.fraction > 0.9  # the binning alone would call it covered
     assert "hardly change" in cov.summary() and "%" not in cov.summary()
@@ -319,8 +321,8 @@ def test_dip_angle_in_degrees_warns_and_names_the_fix(sweep):
 
 
 def test_circle_shapes_of_the_slider_questions():
-    d = mg.distortion_demo(hx=40.0, hy=-10.0, scale_x=1.3, scale_y=1.0)
-    raw, cal = mg.circle_shapes(d["raw"]), mg.circle_shapes(d["minmax"])
+    d = lesson05.distortion_demo(hx=40.0, hy=-10.0, scale_x=1.3, scale_y=1.0)
+    raw, cal = lesson05.circle_shapes(d["raw"]), lesson05.circle_shapes(d["minmax"])
     # scale x stretches the two curves that have an x axis, along x only; h moves them, the y-z one along y only
     assert np.allclose(raw["x-y"]["centre"], [40, -10]) and np.allclose(raw["x-y"]["half_width"], [65, 50], atol=0.01)
     assert np.allclose(raw["z-x"]["centre"], [0, 40]) and np.allclose(raw["z-x"]["half_width"], [50, 65], atol=0.01)
@@ -328,4 +330,4 @@ def test_circle_shapes_of_the_slider_questions():
     for s in cal.values():  # min/max undoes an axis-aligned distortion: circles of 50 uT about the origin
         assert np.allclose(s["centre"], 0, atol=1e-9) and np.allclose(s["half_width"], 50, atol=0.01)
     with pytest.raises(IMULabError, match=r"circles must have shape \(3, n, 3\)"):
-        mg.circle_shapes(np.zeros((10, 3)))
+        lesson05.circle_shapes(np.zeros((10, 3)))

@@ -1,5 +1,8 @@
+
 import allantools
 import matplotlib
+
+from imu_lab.lessons import lesson02
 
 matplotlib.use("Agg")
 
@@ -8,7 +11,7 @@ import numpy as np
 import pytest
 
 from imu_lab import IMULabError, noise
-from imu_lab.simulate import GyroSpec, gauss_markov, simulate_stationary
+from imu_lab.recordings.simulate import GyroSpec, gauss_markov, simulate_stationary
 
 
 def white(n, density, fs, seed=0, k=None):
@@ -135,9 +138,9 @@ def test_figures_build():
     taus, adev = noise.allan_deviation(x, fs)
     f, p = noise.psd(x, fs)
     figs = [
-        noise.show_allan(taus, adev, model=noise.allan_model(taus, 0.002, 1e-4, 10.0), arw=0.002,
+        lesson02.show_allan(taus, adev, model=noise.allan_model(taus, 0.002, 1e-4, 10.0), arw=0.002,
                          bias_instability=1e-4, title="test"),
-        noise.show_psd(f, p, density=noise.density_from_psd(f, p), title="test"),
+        lesson02.show_psd(f, p, density=noise.density_from_psd(f, p), title="test"),
     ]
     for fig in figs:
         assert isinstance(fig, plt.Figure)

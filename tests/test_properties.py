@@ -11,11 +11,12 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from imu_lab import G, IMULabError, Recording, loaders, tilt
+from imu_lab import G, IMULabError, Recording, tilt
 from imu_lab import heading as hd
 from imu_lab import magnetometer as mg
 from imu_lab import rotations as rot
 from imu_lab.conventions import wrap_angle
+from imu_lab.recordings import files, tables
 
 PROPS = settings(max_examples=60, deadline=None, database=None, suppress_health_check=[HealthCheck.too_slow])
 
@@ -157,13 +158,13 @@ def test_read_table_gives_back_every_number_and_blank(variant, width, data):
     lines = [sep.join(f'"c{j}"' for j in range(width))]
     lines += [sep.join("" if v is None else repr(float(v)).replace(".", decimal) for v in r) for r in rows]
     text = "\n".join(lines) + "\n"
-    header, got = loaders.read_table(text)
+    header, got = tables.read_table(text)
     assert header == [f"c{j}" for j in range(width)]
     np.testing.assert_array_equal(got, want)
     with tempfile.TemporaryDirectory() as d:  # the file path reads the same (numpy's chunked reader when clean)
         path = Path(d) / "t.csv"
         path.write_text(text, encoding="utf-8")
-        np.testing.assert_array_equal(loaders.read_table(path)[1], want)
+        np.testing.assert_array_equal(tables.read_table(path)[1], want)
 
 
 @pytest.mark.parametrize("n", [1, 2, 65_535, 65_536, 65_537])
@@ -172,7 +173,7 @@ def test_read_table_across_block_edges(n):
     x = np.arange(2.0 * n).reshape(n, 2)
     text = "a;b\n" + "\n".join(f"{a:g};" if k % 3 == 0 else f"{a:g};{b:g}" for k, (a, b) in enumerate(x)) + "\n"
     x[::3, 1] = np.nan
-    np.testing.assert_array_equal(loaders.read_table(text)[1], x)
+    np.testing.assert_array_equal(tables.read_table(text)[1], x)
 
 
 # --- the CSV loader on damaged logs: a recording that is right, or the project's clear error -----------------
@@ -206,7 +207,7 @@ def test_load_csv_on_damaged_logs_loads_right_or_refuses_clearly(variant, n, dam
         path = Path(d) / "log.csv"
         path.write_text("\n".join(lines) + "\n", encoding="utf-8")
         try:
-            rec = loaders.load_csv(path, cols, max_gap=None)
+            rec = files.load_csv(path, cols, max_gap=None)
         except IMULabError as e:
             assert str(e) and "Traceback" not in str(e)
             return

@@ -12,6 +12,7 @@ from scipy import signal
 
 from imu_lab import filters, gyro
 from imu_lab import fusion as fu
+from imu_lab.lessons import lesson07
 from imu_lab.rotations import quat_from_rotvec, quat_multiply
 
 PROPS = settings(max_examples=60, deadline=None, database=None, suppress_health_check=[HealthCheck.too_slow])
@@ -82,7 +83,7 @@ def test_lp_plus_hp_is_one_at_any_frequency_for_any_tau(tau, u):
     lp, hp = fu.pair(tau)
     total = lp(1j * omega) + hp(1j * omega)
     np.testing.assert_allclose(total, 1.0, rtol=0, atol=1e-12)
-    r = fu.pair_response(tau, omega)
+    r = lesson07.pair_response(tau, omega)
     np.testing.assert_allclose(r["sum"], 1.0, rtol=0, atol=1e-12)
     np.testing.assert_allclose(r["sum_phase"], 0.0, rtol=0, atol=1e-9)
     np.testing.assert_allclose(r["lp"] ** 2 + r["hp"] ** 2, 1.0, rtol=1e-12)  # first order: |LP|^2 + |HP|^2 = 1 too

@@ -1,7 +1,7 @@
 import numpy as np
 
-from imu_lab.selfcheck import function_verdict as check_function
-from imu_lab.selfcheck import verdict as check
+from imu_lab.lessons.selfcheck import function_verdict as check_function
+from imu_lab.lessons.selfcheck import verdict as check
 
 
 def test_check_verdicts(capsys):

@@ -9,8 +9,8 @@ import pytest
 from scipy.signal import welch
 
 from imu_lab import IMULabError, load_recording
-from imu_lab import simulate as sim
 from imu_lab.conventions import G
+from imu_lab.recordings import simulate as sim
 from imu_lab.rotations import quat_angle, quat_from_rotvec, quat_rotate, quat_to_euler
 
 DATA = Path(__file__).resolve().parent.parent / "data" / "sim_course.npz"
@@ -123,7 +123,7 @@ def test_segments_have_the_course_names_in_order(course):
     assert 120.0 <= course.duration <= 160.0
     assert course.simulated and course.mag_rate == 100.0
     assert course.name == "course session" and course.label == "course session (simulated)"
-    for word in ("ICM-20948", "seed 1", "python -m imu_lab.simulate --seed 1 --out data/sim_course.npz"):
+    for word in ("ICM-20948", "seed 1", "python -m imu_lab.recordings simulate --seed 1 --out data/sim_course.npz"):
         assert word in course.provenance
 
 

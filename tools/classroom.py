@@ -64,6 +64,7 @@ from pathlib import Path
 
 import nbformat
 
+from imu_lab.recordings import phyphox
 from imu_lab.validate import IMULabError
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -544,7 +545,8 @@ def build_student(outdir, notebooks=None, handouts: bool = True, jobs: int | Non
 
 def _load(spec: str | None):
     import imu_lab
-    from imu_lab import datasets, load_recording, loaders
+    from imu_lab import load_recording
+    from imu_lab.recordings import datasets
 
     if spec is None:
         return imu_lab.course_recording()
@@ -556,9 +558,9 @@ def _load(spec: str | None):
     if path.suffix == ".mat":
         return datasets.read_broad_mat(path)
     if path.suffix == ".zip" or path.is_dir():
-        return loaders.load_phyphox(path)
+        return phyphox.load_phyphox(path)
     raise ClassroomError(f"{spec}: give an imu-lab .npz, a BROAD .mat, a phyphox export (.zip or folder) or broad:N; "
-                         "for a CSV file, load it in a notebook and call imu_lab.assess.print_key(lesson, rec)")
+                         "for a CSV file, load it in a notebook and call imu_lab.lessons.assess.print_key(lesson, rec)")
 
 
 def _segment(text: str) -> tuple[str, tuple[float, float]]:
@@ -573,7 +575,7 @@ def _segment(text: str) -> tuple[str, tuple[float, float]]:
 
 
 def print_keys(lessons: list[str], recording: str | None = None, segments: list[str] = ()) -> None:
-    from imu_lab import assess
+    from imu_lab.lessons import assess
 
     rec = _load(recording)
     for text in segments:

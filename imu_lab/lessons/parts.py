@@ -38,7 +38,7 @@ What a real recording lacks
   since ``q_{k+1} = q_{k-1} (x) exp(omega dt / 2)`` for a body rate held over ``dt``. Motion capture
   is far noisier than a gyro once differentiated (about 2 to 3 deg/s per sample on BROAD, against
   0.1 deg/s of its gyro), so the rate is smoothed zero-phase by the course's low-pass with a -3 dB
-  bandwidth of ``SMOOTH_HZ``. ``filters.true_angular_acceleration`` differentiates it once more.
+  bandwidth of ``SMOOTH_HZ``. ``lesson03.true_angular_acceleration`` differentiates it once more.
 * **Linear acceleration** (``extras["lin_acc"]``, m/s^2, world frame) from the reference position
   ``ref_pos``: the second derivative of a Savitzky-Golay fit (cubic, ``POS_WINDOW_S`` wide).
 * **Sensor figures.** The simulator's datasheet (ICM-20948) for a simulated recording; otherwise
@@ -56,15 +56,15 @@ import numpy as np
 from scipy.signal import savgol_filter
 from scipy.spatial.transform import Rotation, Slerp
 
-from . import filters
-from .gyro import detect_stationary
-from .magnetometer import Calibration, calibrate_ellipsoid, sphere_fit
-from .noise import density_from_psd, psd
-from .recording import Recording
-from .rotations import quat_to_euler, quat_to_matrix
-from .simulate import BERLIN, ICM20948, course_script, script_poses
-from .tilt import tilt_exact
-from .validate import IMULabError
+from .. import filters
+from ..gyro import detect_stationary
+from ..magnetometer import Calibration, calibrate_ellipsoid, sphere_fit
+from ..noise import density_from_psd, psd
+from ..recordings.recording import Recording
+from ..recordings.simulate import BERLIN, ICM20948, course_script, script_poses
+from ..rotations import quat_to_euler, quat_to_matrix
+from ..tilt import tilt_exact
+from ..validate import IMULabError
 
 #: The role -> the course recording's segment name.
 COURSE_NAMES = {"rest": "rest", "tilts": "tilts", "accelerating": "accelerating", "yaw_turns": "yaw_turns",

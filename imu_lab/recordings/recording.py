@@ -42,7 +42,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .validate import IMULabError, positive
+from ..units import infer_unit
+from ..validate import IMULabError, positive
 
 FORMAT = "imu-lab recording"
 FORMAT_VERSION = 1
@@ -103,7 +104,7 @@ class Recording:
                 if a.ndim == 2 and a.shape[1] == w and a.shape[0] != n:
                     hint = (
                         ": every channel needs one row per time stamp. A sensor at another rate must be put "
-                        "on this time line first: imu_lab.loaders.resample(t_sensor, values, t) (linear), or "
+                        "on this time line first: imu_lab.recordings.timing.resample(t_sensor, values, t) (linear), or "
                         "with 'hold' for a slower magnetometer (and mag_rate=its rate in Hz)"
                     )
                 raise IMULabError(
@@ -283,11 +284,9 @@ _UNIT_HINTS = {
 def _check_units(name: str, channel: str, x: np.ndarray) -> None:
     """Refuse a channel whose numbers fit another unit (g, deg/s) and not the course's.
 
-    The same test as the loaders' (:func:`imu_lab.loaders.infer_unit`): data that fits
+    The same test as the loaders' (:func:`imu_lab.units.infer_unit`): data that fits
     neither (all zeros, say) passes, since nothing can be said about it.
     """
-    from .loaders import infer_unit  # loaders imports this module
-
     fits = infer_unit(channel, x)
     unit, stat_name, earth, fixes = _UNIT_HINTS[channel]
     if fits is None or fits == unit:

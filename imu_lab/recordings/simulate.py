@@ -65,7 +65,7 @@ rotation (about 15 deg/h, below this gyro's noise floor) is left out, as in the 
 
 Regenerate the course's shipped file (from the checkout)::
 
-    python -m imu_lab.simulate --seed 1 --out data/sim_course.npz
+    python -m imu_lab.recordings simulate --seed 1 --out data/sim_course.npz
 """
 
 from __future__ import annotations
@@ -79,10 +79,10 @@ from pathlib import Path
 import numpy as np
 from scipy.signal import lfilter
 
-from .conventions import G
+from ..conventions import G
+from ..rotations import euler_to_quat, quat_conj, quat_multiply, quat_to_matrix
+from ..validate import IMULabError, positive
 from .recording import Recording
-from .rotations import euler_to_quat, quat_conj, quat_multiply, quat_to_matrix
-from .validate import IMULabError, positive
 
 _DPS = math.pi / 180.0  # one degree per second in rad/s
 
@@ -633,8 +633,8 @@ def _imu_from(overrides: dict, allowed: set[str]) -> tuple[IMUSpec, LocalField]:
 def _command(seed: int, fs: float) -> str:
     """The command line that writes this course recording (only seed 1 at 200 Hz goes to data/)."""
     if seed == 1 and fs == 200.0:
-        return "python -m imu_lab.simulate --seed 1 --out data/sim_course.npz"
-    return f"python -m imu_lab.simulate --seed {seed} --fs {fs:g} --out sim_course_seed{seed}.npz"
+        return "python -m imu_lab.recordings simulate --seed 1 --out data/sim_course.npz"
+    return f"python -m imu_lab.recordings simulate --seed {seed} --fs {fs:g} --out sim_course_seed{seed}.npz"
 
 
 def simulate_script(
@@ -665,7 +665,7 @@ def simulate_script(
         mag=mag,
         ref_quat=ref_quat,
         name=name,
-        provenance=f"SIMULATED by imu_lab.simulate: {imu.part}; seed {seed}, fs {fs:g} Hz",
+        provenance=f"SIMULATED by imu_lab.recordings.simulate: {imu.part}; seed {seed}, fs {fs:g} Hz",
         simulated=True,
         mag_rate=imu.mag.rate,
         segments=spans,
@@ -688,7 +688,7 @@ def simulate_course(seed: int = 1, fs: float = 200.0, **overrides) -> Recording:
     else:
         how = f"regenerate: {_command(seed, fs)}"
     rec.provenance = (
-        f"SIMULATED by imu_lab.simulate.simulate_course: {imu.part}; field {fld.total_uT:g} uT, "
+        f"SIMULATED by imu_lab.recordings.simulate.simulate_course: {imu.part}; field {fld.total_uT:g} uT, "
         f"dip {fld.dip_deg:g} deg ({fld.place}); seed {seed}, fs {fs:g} Hz; {how}"
     )
     return rec
@@ -733,7 +733,7 @@ def simulate_stationary(
         mag=mag,
         ref_quat=np.tile(q, (n, 1)),
         name=f"stationary {duration_s:g} s",
-        provenance=f"SIMULATED by imu_lab.simulate.simulate_stationary: {imu.part}; seed {seed}, {fs:g} Hz",
+        provenance=f"SIMULATED by imu_lab.recordings.simulate.simulate_stationary: {imu.part}; seed {seed}, {fs:g} Hz",
         simulated=True,
         mag_rate=imu.mag.rate if with_mag else None,
         segments={"rest": (0.0, float((n - 1) / fs))},
@@ -771,9 +771,10 @@ def sphere_coverage(vectors: np.ndarray, bin_deg: float = 20.0) -> float:
 # Command line
 # --------------------------------------------------------------------------------------
 def main(argv: list[str] | None = None) -> Path:
-    """``python -m imu_lab.simulate --seed 1 --out data/sim_course.npz``: write the course recording."""
+    """``python -m imu_lab.recordings simulate --seed 1 --out data/sim_course.npz``: write the course recording."""
     ap = argparse.ArgumentParser(
-        prog="python -m imu_lab.simulate", description="Write the SIMULATED course session (ICM-20948 model)."
+        prog="python -m imu_lab.recordings simulate",
+        description="Write the SIMULATED course session (ICM-20948 model).",
     )
     ap.add_argument("--seed", type=int, default=1, help="random seed (default 1)")
     ap.add_argument("--fs", type=float, default=200.0, help="IMU sample rate, Hz (default 200)")

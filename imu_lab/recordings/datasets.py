@@ -75,10 +75,10 @@ from pathlib import Path
 import numpy as np
 import scipy.io
 
-from .loaders import held_rate
+from ..rotations import quat_multiply
+from ..validate import IMULabError
 from .recording import Recording
-from .rotations import quat_multiply
-from .validate import IMULabError
+from .timing import held_rate
 
 #: Where BROAD lives (GitHub repository, branch main).
 BROAD_REPO = "https://github.com/dlaidig/broad"
@@ -199,7 +199,7 @@ def broad_trial(trial: int | str | BroadTrial) -> BroadTrial:
             )
     raise IMULabError(
         f"there is no BROAD trial {trial!r}; give a number from 1 to {len(BROAD_TRIALS)} or a name such as "
-        f"{BROAD_TRIALS[1].name!r} (imu_lab.datasets.broad_names() lists all {len(BROAD_TRIALS)})"
+        f"{BROAD_TRIALS[1].name!r} (imu_lab.recordings.datasets.broad_names() lists all {len(BROAD_TRIALS)})"
     )
 
 
@@ -420,7 +420,7 @@ def read_broad_mat(path) -> Recording:
         have = sorted(k for k in d if not k.startswith("__"))
         raise IMULabError(
             f"{path.name} is not in BROAD's structure: it lacks {', '.join(missing)} (it has {', '.join(have)}); "
-            "for other .mat files use imu_lab.loaders.load_mat with a column mapping"
+            "for other .mat files use imu_lab.load_mat with a column mapping"
         )
     acc = _mat_array(d, "imu_acc", 3, None, path)
     n = acc.shape[0]
@@ -470,7 +470,7 @@ def reference_check(rec: Recording, segment: str = "rest") -> dict:
     direction of that horizontal field, deg from north; 0 if right) and ``nan_fraction``
     (the share of rows without a reference).
     """
-    from .rotations import quat_rotate
+    from ..rotations import quat_rotate
 
     if rec.ref_quat is None or rec.mag is None:
         raise IMULabError(f"recording {rec.name!r} needs a reference (ref_quat) and a magnetometer for this check")

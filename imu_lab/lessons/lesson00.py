@@ -1,0 +1,141 @@
+"""Lesson 00, start here: the frames picture and the tilt slider."""
+
+from __future__ import annotations
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+from ..conventions import G
+from ..recordings.recording import Recording
+from ..rotations import euler_to_matrix
+from ..tilt import tilt_course, tilt_exact
+from .answers import Answer, _answer, _deg, _fmt3, _key_recording, _part
+from .figures import ESTIMATE_COLORS, _cube, draw_frame
+
+
+def axes_picture():
+    """The course's frames: the world (north, west, up) and a tilted body frame."""
+    fig = plt.figure(figsize=(9, 4.2))
+    ax = fig.add_subplot(1, 2, 1, projection="3d")
+    draw_frame(ax, np.eye(3), labels=("x north", "y west", "z up"))
+    ax.quiver(0, 0, 0, 0, 0, -0.8, color="k", arrow_length_ratio=0.12)
+    ax.text(0.05, 0.05, -0.9, "gravity g (pulls down)", color="k")
+    _cube(ax)
+    ax.set_title("world frame I (NWU)")
+    ax = fig.add_subplot(1, 2, 2, projection="3d")
+    draw_frame(ax, np.eye(3), labels=("", "", ""), alpha=0.25, style=":")
+    R = euler_to_matrix(np.radians(25), np.radians(-20), np.radians(30))
+    draw_frame(ax, R, labels=("x_B", "y_B", "z_B"))
+    _cube(ax)
+    ax.set_title("body frame B at roll 25, pitch -20, yaw 30 deg")
+    fig.tight_layout()
+    return fig
+
+
+def tilt_demo(phi_deg: float, theta_deg: float, lin_acc_x: float = 0.0) -> dict:
+    """The numbers behind the tilt slider: what the accelerometer reads and both estimates.
+
+    A body at roll ``phi_deg`` and pitch ``theta_deg`` (yaw 0) accelerates along the
+    world's x axis (north) by ``lin_acc_x`` m/s^2. Returns the reading (m/s^2) and
+    the course and exact estimates (deg).
+    """
+    phi, theta = np.radians(phi_deg), np.radians(theta_deg)
+    R = euler_to_matrix(phi, theta)
+    acc = R.T @ (np.array([lin_acc_x, 0.0, 0.0]) + [0.0, 0.0, G])
+    out = {"acc": acc, "exact": np.degrees(tilt_exact(acc))}
+    try:
+        out["course"] = np.degrees(tilt_course(acc))
+    except ValueError:  # a_z exactly 0
+        out["course"] = (np.nan, np.nan)
+    return out
+
+
+def show_tilt(phi_deg: float = 20.0, theta_deg: float = 15.0, lin_acc_x: float = 0.0):
+    """Draw the tilted body, the accelerometer reading and both estimates."""
+    d = tilt_demo(phi_deg, theta_deg, lin_acc_x)
+    R = euler_to_matrix(np.radians(phi_deg), np.radians(theta_deg))
+    fig = plt.figure(figsize=(9.5, 4.2))
+    ax = fig.add_subplot(1, 2, 1, projection="3d")
+    draw_frame(ax, np.eye(3), labels=("N", "W", "up"), alpha=0.25, style=":")
+    draw_frame(ax, R, labels=("x_B", "y_B", "z_B"))
+    a_world = R @ d["acc"] / G
+    ax.quiver(0, 0, 0, *a_world, color="k", linewidth=2, arrow_length_ratio=0.1)
+    ax.text(*(1.05 * a_world + [0.25, -0.25, 0.0]), "a (reading)", color="k")
+    _cube(ax, 1.2)
+    ax.set_title("body and accelerometer reading")
+    ax2 = fig.add_subplot(1, 2, 2)
+    names = ["roll phi", "pitch theta"]
+    x = np.arange(2)
+    c = ESTIMATE_COLORS
+    ax2.bar(x - 0.25, [phi_deg, theta_deg], 0.25, label="true", color=c["true"])
+    ax2.bar(x, d["course"], 0.25, label="course (atan)", color=c["course"])
+    ax2.bar(x + 0.25, d["exact"], 0.25, label="exact (atan2)", color=c["exact"])
+    ax2.set_xticks(x, names)
+    ax2.set_ylabel("angle (deg)")
+    ax2.axhline(0, color="k", lw=0.5)
+    ax2.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8, frameon=False)
+
+    def err(est, true):
+        e = est - true
+        return f"{0.0 if abs(e) < 0.005 else e:+.2f}"  # no "-0.00"
+
+    ax2.set_title(
+        "a_B = [{:.2f}, {:.2f}, {:.2f}] m/s^2\n".format(*d["acc"])
+        + f"errors (roll / pitch): course {err(d['course'][0], phi_deg)} / {err(d['course'][1], theta_deg)} deg, "
+        + f"exact {err(d['exact'][0], phi_deg)} / {err(d['exact'][1], theta_deg)} deg",
+        fontsize=9,
+    )
+    fig.tight_layout()
+    return fig
+
+
+def tilt_explorer():
+    """Sliders for roll, pitch and a forward acceleration, drawing :func:`show_tilt`."""
+    from .widgets import explorer, slider
+
+    return explorer(
+        show_tilt,
+        phi_deg=slider(20.0, -180.0, 180.0, 1.0, "roll phi", "deg"),
+        theta_deg=slider(15.0, -90.0, 90.0, 1.0, "pitch theta", "deg"),
+        lin_acc_x=slider(0.0, -5.0, 5.0, 0.25, "acceleration north", "m/s^2"),
+    )
+
+
+# --------------------------------------------------------------------------------------
+# 00 Start here
+# --------------------------------------------------------------------------------------
+def key(rec: Recording) -> dict[str, Answer]:
+    """Lesson 00: what the recording holds; what a still accelerometer and gyroscope read."""
+    _key_recording(rec)
+
+    def q1(notes):
+        segs = {k: (round(a, 2), round(b, 2)) for k, (a, b) in rec.segments.items()}
+        lines = [f"{len(rec)} samples, {rec.duration:.1f} s at {rec.fs:.1f} Hz; "
+                 + (f"magnetometer at {rec.mag_rate:.1f} Hz" if rec.mag_rate else
+                    ("magnetometer on every row" if rec.mag is not None else "no magnetometer")),
+                 "simulated (the digital twin)" if rec.simulated else "real data",
+                 "segments (s): " + (", ".join(f"{k} {a:g}-{b:g}" for k, (a, b) in segs.items()) or "none"),
+                 "ground truth (ref_quat): " + ("yes" if rec.ref_quat is not None else "no")]
+        return lines, {"n": len(rec), "duration_s": rec.duration, "fs_hz": rec.fs, "mag_rate_hz": rec.mag_rate,
+                       "simulated": rec.simulated, "segments": segs}
+
+    def q2(notes):
+        rest = _part(rec, "rest", notes, fallback=False)
+        a = rest.acc.mean(axis=0)
+        up = int(np.argmax(np.abs(a)))
+        lines = [f"mean reading over {rest.duration:.1f} s at rest: {_fmt3(a, '+.3f')} m/s^2, "
+                 f"|a| = {np.linalg.norm(a):.3f} m/s^2 (g = {G:.5f})",
+                 f"the up axis is {'+-'[int(a[up] < 0)]}{'xyz'[up]}: at rest the accelerometer reads the reaction to "
+                 "gravity, +g on the axis that points up"]
+        return lines, {"acc_mean": a, "acc_norm": float(np.linalg.norm(a)), "up_axis": up}
+
+    def q3(notes):
+        rest = _part(rec, "rest", notes, fallback=False)
+        w = _deg(rest.gyr.mean(axis=0))
+        lines = [f"mean gyro reading at rest: {_fmt3(np.round(w, 3), '+.3f')} deg/s; the body is still, so this is "
+                 "the gyro's bias (lesson 02 removes it)"]
+        return lines, {"gyr_mean_dps": w}
+
+    return {"Q1": _answer("What the recording holds", q1),
+            "Q2": _answer("The accelerometer at rest", q2),
+            "Q3": _answer("The gyroscope at rest", q3)}

@@ -1,0 +1,401 @@
+"""Lesson 02, gyro integration and drift: the drift experiment, bias tuning, Allan and spectrum figures."""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.ticker import FuncFormatter
+
+from .. import gyro, noise
+from .. import heading as hd
+from ..gyro import (
+    _DPS,
+    _density,
+    _seconds,
+    _times,
+    bias_drift,
+    crossover_time,
+    integrate,
+    random_walk_drift,
+    total_drift,
+)
+from ..noise import FLICKER_FLOOR, allan_white
+from ..recordings.recording import Recording
+from ..rotations import quat_angle, quat_to_euler
+from ..validate import IMULabError, finite, numbers, positive
+from . import parts as lessons
+from .answers import (
+    Answer,
+    _answer,
+    _chooser,
+    _deg,
+    _finite_ref,
+    _fmt3,
+    _key_recording,
+    _Missing,
+    _needs_reference,
+    _role,
+    _said,
+)
+
+
+@lru_cache(maxsize=8)
+def _unit_walks(n_runs: int, n: int, fs: float, seed: int) -> np.ndarray:
+    """Rectangle-rule integrals of white noise of unit density (1 /sqrt(Hz)), (n_runs, n), read-only.
+
+    Cached so that a slider moving the bias or the noise density only rescales them.
+    """
+    rng = np.random.default_rng(seed)
+    walks = np.zeros((n_runs, n))
+    np.cumsum(rng.standard_normal((n_runs, n - 1)) / np.sqrt(fs), axis=1, out=walks[:, 1:])
+    walks.flags.writeable = False
+    return walks
+
+
+def drift_demo(
+    bias: float, noise_density: float, duration: float = 60.0, fs: float = 100.0, n_runs: int = 200, seed: int = 0
+) -> dict:
+    """Integrate a gyro at rest (``y = b + n``) ``n_runs`` times and hold the errors against the prediction.
+
+    The rate is ``bias`` (rad/s) plus white noise of density ``noise_density``
+    (rad/s/sqrt(Hz), per-sample std ``N sqrt(fs)``); each run is integrated from 0 by the
+    rectangle rule. Returns a dict of arrays: ``t`` (s), ``runs`` (n_runs, n) angle
+    errors (rad), ``rms`` and ``mean`` over the runs, and the predictions ``bias_line``
+    (``b t``), ``walk`` (``N sqrt(t)``) and ``total``.
+    """
+    duration, fs = _seconds(duration, "duration"), positive(fs, "fs", "Hz")
+    bias = float(finite(numbers(bias, "bias"), "bias"))
+    noise_density = _density(noise_density)
+    if not isinstance(n_runs, int | np.integer) or n_runs < 2:
+        raise IMULabError(f"n_runs must be a whole number of runs, at least 2; got {n_runs!r}")
+    n = int(round(duration * fs)) + 1
+    t = np.arange(n) / fs
+    # integral of y = b + n is b t + N W(t), W the walk of unit density (drawn once per seed)
+    runs = bias * t + noise_density * _unit_walks(n_runs, n, float(fs), seed)
+    return {
+        "t": t,
+        "runs": runs,
+        "rms": np.sqrt(np.mean(runs**2, axis=0)),
+        "mean": runs.mean(axis=0),
+        "bias_line": bias_drift(t, bias),
+        "walk": random_walk_drift(t, noise_density),
+        "total": total_drift(t, bias, noise_density),
+    }
+
+
+def fit_bias(t, rate, reference) -> float:
+    """The constant bias (rad/s) that makes the integrated rate follow a reference angle best.
+
+    Least squares on ``I(t) - b (t - t0) = ref(t) - ref(t0)``, with ``I`` the trapezoid
+    integral of ``rate`` (rad/s, (N,)) and ``reference`` the true angle (rad, (N,),
+    unwrapped)::
+
+        b = sum((I - ref + ref_0) (t - t0)) / sum((t - t0)^2)
+
+    This is what tuning the offset by hand until the curves lie on top of each other
+    converges to.
+    """
+    w = numbers(rate, "rate")
+    ref = numbers(reference, "reference")
+    if w.ndim != 1 or ref.shape != w.shape:
+        raise IMULabError(f"rate and reference must be 1-D arrays of equal length; got {w.shape} and {ref.shape}")
+    finite(ref, "reference")
+    t = _times(t, w.size)
+    s = t - t[0]
+    resid = integrate(w, t) - (ref - ref[0])
+    return float(np.sum(resid * s) / np.sum(s * s))
+
+
+def bias_tuning(t, rate, reference, bias: float) -> dict:
+    """Integrate ``rate - bias`` (rad/s) from the reference's first value; compare with the reference (rad).
+
+    Returns ``t``, ``angle``, ``reference`` (rad, unwrapped), ``error`` (rad) and the
+    ``final_error`` and ``rms_error`` (rad).
+    """
+    ref = np.unwrap(finite(numbers(reference, "reference"), "reference"))
+    bias = float(finite(numbers(bias, "bias"), "bias"))
+    angle = integrate(numbers(rate, "rate") - bias, t, angle0=ref[0])
+    err = angle - ref
+    return {"t": np.asarray(t, float), "angle": angle, "reference": ref, "error": err,
+            "final_error": float(err[-1]), "rms_error": float(np.sqrt(np.mean(err**2)))}
+
+
+# --------------------------------------------------------------------------------------
+# Figures (each returns the matplotlib Figure it drew)
+# --------------------------------------------------------------------------------------
+def show_integration(t, ref_quat, estimates: dict, title: str = ""):
+    """Yaw (deg, unwrapped) and the total attitude error (deg) of integrated quaternions against the truth.
+
+    ``estimates`` maps a label to (N, 4) quaternions on the same times ``t`` as ``ref_quat``.
+    """
+    fig, axs = plt.subplots(1, 2, figsize=(11, 3.8))
+    axs[0].plot(t, np.degrees(np.unwrap(quat_to_euler(ref_quat)[2])), "k", lw=1.5, label="ground truth")
+    for label, q in estimates.items():
+        axs[0].plot(t, np.degrees(np.unwrap(quat_to_euler(q)[2])), lw=0.9, label=label)
+        axs[1].plot(t, np.degrees(quat_angle(q, ref_quat)), lw=0.9, label=label)
+    axs[0].set(xlabel="time (s)", ylabel="yaw psi (deg)", title=f"yaw: {title}" if title else "yaw")
+    axs[1].set(xlabel="time (s)", ylabel="attitude error (deg)", yscale="log",
+               title="angle between estimate and truth")
+    axs[0].legend(fontsize=8, loc="best")
+    axs[1].legend(fontsize=8, loc="best")
+    fig.tight_layout()
+    return fig
+
+
+def show_drift(bias_dps: float = 0.005, noise_dps_rthz: float = 0.015, duration: float = 60.0, seed: int = 0):
+    """The drift slider's figure: runs of an integrated gyro at rest, and rms error against the prediction."""
+    d = drift_demo(bias_dps * _DPS, noise_dps_rthz * _DPS, duration=duration, seed=seed)
+    t = d["t"]
+    fig, axs = plt.subplots(1, 2, figsize=(11, 3.8))
+    step = max(1, t.size // 1500)  # a screen shows no more detail than this
+    axs[0].plot(t[::step], np.degrees(d["runs"][:8, ::step].T), lw=0.6, color="0.6")
+    axs[0].plot(t, np.degrees(d["bias_line"]), "tab:red", lw=1.5, label="b t")
+    for s in (1, -1):
+        axs[0].plot(t, np.degrees(d["bias_line"] + s * d["walk"]), "tab:blue", lw=1.2, ls="--",
+                    label="b t +/- N sqrt(t)" if s == 1 else None)
+    axs[0].set(xlabel="time (s)", ylabel="angle error (deg)",
+               title="8 simulated runs: a gyro at rest, integrated (y = b + n)")
+    axs[0].legend(fontsize=8, loc="upper left")
+    k = np.unique(np.geomspace(1, t.size - 1, 400).astype(int))  # log-spaced points suffice on log axes
+    ax = axs[1]
+    if np.any(d["total"] > 0):
+        ax.loglog(t[k], np.degrees(d["rms"][k]), "k", lw=1.8, label="rms over 200 runs (measured)")
+        ax.loglog(t[k], np.degrees(d["total"][k]), "tab:purple", lw=1.0, ls=":",
+                  label="prediction sqrt((bt)^2 + N^2 t)")
+    else:  # b = 0 and N = 0: every curve is 0, which log axes cannot show (matplotlib would warn)
+        ax.set(xscale="log", yscale="log", xlim=(t[1], t[-1]), ylim=(1e-3, 1.0))
+        ax.text(0.5, 0.5, "b = 0 and N = 0:\nthe error stays 0", transform=ax.transAxes, ha="center",
+                va="center", fontsize=9)
+    if bias_dps:
+        ax.loglog(t[k], np.degrees(np.abs(d["bias_line"][k])), "tab:red", lw=1.0, label="b t  (slope 1)")
+    if noise_dps_rthz:
+        ax.loglog(t[k], np.degrees(d["walk"][k]), "tab:blue", lw=1.0, ls="--", label="N sqrt(t)  (slope 1/2)")
+    tx = crossover_time(bias_dps, noise_dps_rthz) if bias_dps and noise_dps_rthz else np.inf
+    if t[1] < tx < t[-1]:
+        ax.axvline(tx, color="0.5", lw=0.8)
+        ax.text(tx, ax.get_ylim()[0], f" t* = {tx:.3g} s", fontsize=8, va="bottom")
+    ax.set(xlabel="time (s)", ylabel="rms angle error (deg)")
+    ax.set_title(f"200 simulated runs: b = {bias_dps:g} deg/s, N = {noise_dps_rthz:g} deg/s/sqrt(Hz)", fontsize=10)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=8, loc="upper left")
+    ax.minorticks_off()  # hundreds of minor tick artists on log axes cost more than the curves
+    for axis in (ax.xaxis, ax.yaxis):  # plain numbers (0.01, 1, 100): typesetting 10^k labels costs 13 ms a redraw
+        axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+    # fixed margins: tight_layout would measure every log-axis tick label, doubling the redraw time
+    fig.subplots_adjust(left=0.07, right=0.985, bottom=0.14, top=0.91, wspace=0.22)
+    return fig
+
+
+def drift_explorer():
+    """Sliders for the bias (steps of 0.0001 deg/s) and the noise density (0.001 deg/s/sqrt(Hz)), drawing
+    :func:`show_drift`."""
+    from .widgets import explorer, slider
+
+    return explorer(
+        show_drift,
+        bias_dps=_fine(slider(0.005, 0.0, 0.1, 0.0001, "bias b", "deg/s"), ".4f"),
+        noise_dps_rthz=_fine(slider(0.015, 0.0, 0.1, 0.001, "noise density N", "deg/s/sqrt(Hz)"), ".3f"),
+    )
+
+
+def _fine(s, fmt: str):
+    """A slider whose readout shows ``fmt`` (the default ".2f" would show 0.005 as 0.01)."""
+    s.readout_format = fmt
+    return s
+
+
+def show_bias_tuning(t, rate, reference, bias_dps: float = 0.0, title: str = ""):
+    """The exercise's figure: the angle integrated with your bias against the reference, and the error."""
+    d = bias_tuning(t, rate, reference, bias_dps * _DPS)
+    fig, axs = plt.subplots(1, 2, figsize=(11, 3.8))
+    axs[0].plot(d["t"], np.degrees(d["reference"]), "k", lw=1.5, label="reference")
+    axs[0].plot(d["t"], np.degrees(d["angle"]), "tab:orange", lw=1.0, label=f"integrated, bias {bias_dps:.3f} deg/s")
+    axs[0].set(xlabel="time (s)", ylabel="angle (deg)", title=title)
+    axs[0].legend(fontsize=8, loc="best")
+    axs[1].plot(d["t"], np.degrees(d["error"]), "tab:orange", lw=1.0)
+    axs[1].axhline(0, color="k", lw=0.5)
+    # symmetric about 0 and at least +/-1 deg, so that a tenth of a degree of noise does not fill the panel
+    lim = max(1.0, 1.1 * float(np.max(np.abs(np.degrees(d["error"])))))
+    axs[1].set_ylim(-lim, lim)
+    end, rms = np.degrees(d["final_error"]), np.degrees(d["rms_error"])
+    axs[1].set(xlabel="time (s)", ylabel="error (deg)", title=f"error at the end {end:+.2f} deg, rms {rms:.2f} deg")
+    fig.tight_layout()
+    return fig
+
+
+def bias_tuning_explorer(t, rate, reference, title: str = "", limit_dps: float = 5.0):
+    """A bias slider (deg/s, +/- ``limit_dps``) drawing :func:`show_bias_tuning`."""
+    from .widgets import explorer, slider
+
+    def draw(bias_dps):
+        return show_bias_tuning(t, rate, reference, bias_dps, title)
+
+    return explorer(draw, bias_dps=slider(0.0, -limit_dps, limit_dps, 0.01, "your bias", "deg/s"))
+
+
+# --------------------------------------------------------------------------------------
+# Figures (each returns the matplotlib Figure it drew)
+# --------------------------------------------------------------------------------------
+def show_allan(taus, adev, model=None, arw=None, bias_instability=None, title: str = "", axes=("x", "y", "z")):
+    """Allan deviation (deg/s) of gyro rates (rad/s), with the read-offs and an optional model curve.
+
+    ``adev`` is (M,) or (M, k); ``model`` (rad/s, (M,)) is drawn dashed; ``arw`` (rad/s/sqrt(Hz))
+    draws the slope -1/2 line through ``N`` at 1 s; ``bias_instability`` (rad/s) the floor 0.664 B.
+    """
+    taus = np.asarray(taus, float)
+    a = np.degrees(np.asarray(adev, float).reshape(taus.size, -1))
+    fig, ax = plt.subplots(figsize=(7, 4.6))
+    for j in range(a.shape[1]):
+        ax.loglog(taus, a[:, j], "o-", ms=3, lw=1, label=f"gyro {axes[j]}" if a.shape[1] > 1 else "measured")
+    if model is not None:
+        ax.loglog(taus, np.degrees(model), "k--", lw=1.2, label="model of the simulated sensor")
+    if arw is not None:
+        ax.loglog(taus, np.degrees(allan_white(taus, arw)), color="tab:purple", lw=0.9,
+                  label=f"slope -1/2: N = {np.degrees(arw):.4f} deg/s/sqrt(Hz)")
+        ax.plot([1.0], [np.degrees(arw)], "s", color="tab:purple")
+    if bias_instability is not None:
+        ax.axhline(np.degrees(FLICKER_FLOOR * bias_instability), color="tab:brown", lw=0.9,
+                   label=f"floor 0.664 B: B = {np.degrees(bias_instability) * 3600:.1f} deg/h")
+    ax.set(xlabel="cluster time tau (s)", ylabel="Allan deviation (deg/s)", title=title)
+    ax.grid(True, which="both", lw=0.3)
+    ax.legend(fontsize=8, loc="lower left")
+    fig.tight_layout()
+    return fig
+
+
+def show_psd(f, p, density=None, title: str = "", axes=("x", "y", "z")):
+    """Amplitude spectrum ``sqrt(P)`` (deg/s/sqrt(Hz)) of gyro rates (rad/s), with ``sqrt(2) N`` if given."""
+    f = np.asarray(f, float)
+    asd = np.degrees(np.sqrt(np.asarray(p, float).reshape(f.size, -1)))
+    fig, ax = plt.subplots(figsize=(7, 3.8))
+    for j in range(asd.shape[1]):
+        ax.loglog(f[1:], asd[1:, j], lw=0.8, label=f"gyro {axes[j]}" if asd.shape[1] > 1 else "measured")
+    if density is not None:
+        lvl = np.degrees(np.sqrt(2.0) * np.max(np.atleast_1d(density)))
+        ax.axhline(lvl, color="k", ls="--", lw=1, label=f"sqrt(2) N = {lvl:.4f} deg/s/sqrt(Hz)")
+        ax.set_ylim(lvl / 5, lvl * 5)  # a decade around the white level: flat is flat
+    ax.set(xlabel="frequency (Hz)", ylabel="amplitude spectrum (deg/s/sqrt(Hz))", title=title)
+    ax.grid(True, which="both", lw=0.3)
+    ax.legend(fontsize=8, loc="best")
+    fig.tight_layout()
+    return fig
+
+
+# --------------------------------------------------------------------------------------
+# 02 Gyroscope: integration and drift
+# --------------------------------------------------------------------------------------
+def _opening_bias(rec: Recording):
+    found = gyro.detect_stationary(rec.gyr, rec.acc, rec.t)
+    return found, gyro.estimate_bias(rec.gyr, gyro.segments_mask(rec.t, found.segments[:1]))
+
+
+def key(rec: Recording, stretch: tuple[float, float] | None = None) -> dict[str, Answer]:
+    """Lesson 02: the bias from rest, drift with and without it, noise at rest, tuning the bias by hand.
+
+    Question 4 uses the lesson's stretch (:func:`imu_lab.lessons.bias_lab`: 49 s to 81 s of
+    the simulated session, the rest segment of any other recording) unless ``stretch``
+    (t0, t1 in s, a level yaw motion with a reference) or a segment named ``bias_stretch``
+    in the recording is given.
+    """
+    _key_recording(rec)
+    get = _chooser(rec)
+
+    def q1(notes):
+        r, _ = get(notes)
+        found, est = _opening_bias(r)
+        a, b = found.segments[0]
+        lines = [f"first still stretch found: {a:.3f} s to {b:.3f} s ({len(found.segments)} in all)",
+                 f"bias (mean reading there): {_fmt3(np.round(_deg(est.bias), 4), '+.4f')} deg/s, standard error "
+                 f"{_fmt3(np.round(_deg(est.stderr), 4), '.4f')} deg/s (N / sqrt(T))"]
+        return lines, {"stretch_s": (a, b), "bias_dps": _deg(est.bias), "stderr_dps": _deg(est.stderr)}
+
+    def q2(notes):
+        r, part = get(notes)
+        _needs_reference(r)
+        t_rest = _role(r, part, "rest", notes).t[-1]  # the end of the opening rest, as the lesson reads it
+        ok = _finite_ref(r)
+        i0 = int(np.argmax(ok))
+        if i0:
+            notes.append(f"the reference starts at t = {r.t[i0]:.2f} s; the integration starts there")
+        t, ref = r.t[i0:], r.ref_quat[i0:]
+        good = ok[i0:]
+        _, est = _opening_bias(r)
+        out, values = [], {"rest_s": float(t_rest - t[0])}
+        for label, w in (("raw gyro", r.gyr[i0:]), ("bias removed", gyro.remove_bias(r.gyr[i0:], est.bias))):
+            err = _deg(quat_angle(gyro.integrate_quat(w, t, ref[0]), np.where(good[:, None], ref, ref[0])))
+            at10 = float(err[good & (t <= t[0] + 10.0)][-1])
+            at_rest = float(err[good & (t <= t_rest)][-1])
+            end = float(err[good][-1])
+            after_rest = (f", {at_rest:.2f} deg after the opening rest ({t_rest - t[0]:.0f} s)"
+                          if abs(t_rest - t[0] - 10.0) > 0.5 else "")
+            out.append(f"{label:12s}: attitude error {at10:.2f} deg after 10 s{after_rest}, {end:.2f} deg after "
+                       f"{t[good][-1] - t[0]:.0f} s")
+            key = "raw" if label == "raw gyro" else "corrected"
+            values.update({f"{key}_err_10s_deg": at10, f"{key}_err_rest_deg": at_rest, f"{key}_err_end_deg": end})
+        out.append("a bias b grows an error b t; after removing it, what is left is its uncertainty times t plus "
+                   "the angle random walk N sqrt(t), and the bias's slow wander since the rest (if it wanders)")
+        return out, values
+
+    def q3(notes):
+        r, part = get(notes)
+        rest = _role(r, part, "rest", notes)
+        f, P = noise.psd(rest.gyr, rest.fs, seconds=1.0)
+        dens = _deg(noise.density_from_psd(f, P))
+        std = _deg(rest.gyr.std(axis=0))
+        p2p = _deg(noise.peak_to_peak(rest.gyr))
+        peak = _deg(np.abs(rest.gyr - rest.gyr.mean(axis=0)).max(axis=0))
+        lines = [f"noise density from the spectrum: {_fmt3(np.round(dens, 4), '.4f')} deg/s/sqrt(Hz)",
+                 f"standard deviation at rest:      {_fmt3(np.round(std, 3), '.3f')} deg/s",
+                 f"peak-to-peak at rest:            {_fmt3(np.round(p2p, 3), '.3f')} deg/s",
+                 f"peak amplitude |w - mean|:       {_fmt3(np.round(peak, 3), '.3f')} deg/s",
+                 "the spectrum at rest is flat: white rate noise, which integrates to an angle random walk"]
+        return lines, {"density_dps_rthz": dens, "std_dps": std, "p2p_dps": p2p, "peak_dps": peak}
+
+    def q4(notes):
+        r, part = get(notes)
+        span = r.segments.get("bias_stretch", stretch)
+        if span is None:  # the lesson's own stretch
+            lab, yaw = _said(notes, lessons.bias_lab, r, part)
+        else:
+            _needs_reference(r)
+            t0, t1 = span
+            if r.t[0] > t0 or r.t[-1] < t1:
+                raise _Missing(f"needs the stretch {t0:g} s to {t1:g} s; this recording spans "
+                               f"{r.t[0]:.1f} s to {r.t[-1]:.1f} s")
+            lab = r.between(t0, t1)
+            yaw = np.unwrap(quat_to_euler(lab.ref_quat)[2])
+        t, rate = lab.t, lab.gyr[:, 2]
+        best = float(_deg(fit_bias(t, rate, yaw)))
+        untuned = bias_tuning(t, rate, yaw, 0.0)
+        by_end = float(_deg(untuned["final_error"])) / lab.duration
+        tuned = bias_tuning(t, rate, yaw, np.radians(by_end))
+        if lab.ref_quat is not None:
+            tilt = float(_deg(hd.tilt_angle(*quat_to_euler(lab.ref_quat)[:2])).max())
+            if tilt > 5.0:
+                notes.append(f"the body tilts by up to {tilt:.0f} deg in this stretch: the integral of r alone is the "
+                             "yaw only while level, so choose a level stretch (--segment bias_stretch=T0:T1)")
+        else:
+            notes.append("no reference: the yaw is taken to stay put over the stretch (the rest), as the lesson does")
+        lines = [f"stretch {t[0]:.1f} s to {t[-1]:.1f} s: with no bias removed the yaw is "
+                 f"{_deg(untuned['final_error']):.2f} deg off at the end -> bias {by_end:.3f} deg/s "
+                 f"(least-squares fit: {best:.3f} deg/s)",
+                 f"with it the RMS error over the stretch is {_deg(tuned['rms_error']):.2f} deg (with no bias "
+                 f"removed: {_deg(untuned['rms_error']):.1f} deg)",
+                 "tuned by hand: move the offset until the integrated angle lies on the reference and the error "
+                 "stays flat; the final error divided by the duration is the bias"]
+        try:
+            _, est = _opening_bias(r)
+            lines.append(f"the bias from the opening rest: {_deg(est.bias[2]):.3f} deg/s (found without a reference)")
+        except IMULabError:
+            pass
+        return lines, {"bias_fit_dps": best, "bias_end_dps": by_end,
+                       "final_error_deg": float(_deg(untuned["final_error"])),
+                       "rms_tuned_deg": float(_deg(tuned["rms_error"])),
+                       "rms_untuned_deg": float(_deg(untuned["rms_error"]))}
+
+    return {"Q1": _answer("The gyro bias from a still stretch", q1),
+            "Q2": _answer("How far the integrated attitude drifts, with and without the bias", q2),
+            "Q3": _answer("The gyro's noise at rest", q3),
+            "Q4": _answer("How closely the integrated yaw follows the reference, and the bias that makes it", q4)}

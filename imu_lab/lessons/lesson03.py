@@ -1,0 +1,555 @@
+"""Lesson 03, the filter's bandwidth: the cut-off study on a recording, its slider, Bode comparisons and spectra."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import control as ct
+import matplotlib.pyplot as plt
+import numpy as np
+from scipy import signal
+
+from .. import filters
+from ..filters import (
+    _fs,
+    _num,
+    _nyquist,
+    _plain,
+    _positive,
+    _signal,
+    apply,
+    apply_zero_phase_acausal,
+    bandwidth,
+    discretize,
+    group_delay,
+    lowpass,
+    measured_delay,
+    noise_gain,
+    phase,
+    wn_for_bandwidth,
+)
+from ..recordings.recording import Recording
+from ..validate import IMULabError, finite, numbers
+from .answers import Answer, _answer, _chooser, _key_recording, _role
+
+if TYPE_CHECKING:
+    import ipywidgets as widgets
+    from matplotlib.figure import Figure
+
+#: The range of cutoffs the hardware lab explores, rad/s.
+LAB_WN_RANGE = (10.0, 200.0)
+
+
+def spectrum(x, fs: float, nperseg: int = 512) -> tuple[np.ndarray, np.ndarray]:
+    """One-sided power spectral density by Welch's method: ``(f in Hz, P in unit^2/Hz)``.
+
+    For white noise of std ``sigma`` per sample the level is ``2 sigma^2 / fs``.
+    ``x`` (N,) or (N, 3): one column of P per axis.
+    """
+    x = _signal(x)
+    fs = _fs(fs)
+    if isinstance(nperseg, bool) or not isinstance(nperseg, int | np.integer) or nperseg < 8:
+        raise IMULabError("nperseg must be a whole number of samples per Welch segment, 8 or more; "
+                          f"got {_plain(nperseg)!r}")
+    if x.shape[0] < 8:
+        raise IMULabError(f"a spectrum needs at least 8 samples; got {x.shape[0]}. Pass a longer stretch")
+    n = int(min(nperseg, x.shape[0]))  # a shorter signal makes one segment of itself
+    return signal.welch(x, fs=fs, nperseg=n, axis=0)
+
+
+def band_edge(f, p_signal, p_noise, factor: float = 2.0) -> float:
+    """Where a signal's spectrum first sinks into the noise floor (same unit as ``f``).
+
+    The floor is the mean of ``p_noise`` over frequency, DC left out (a white noise has a
+    flat PSD, and its mean is unbiased however short the rest segment). The edge is the first
+    frequency above DC at which ``p_signal`` falls below ``factor`` times the floor: with
+    ``factor = 2`` the motion's own power there equals the noise's. Raises
+    :class:`IMULabError` when there is no such edge (the signal stays above the floor up to
+    the highest frequency, or is below it from the lowest), rather than guess one.
+    """
+    f = finite(numbers(f, "f"), "f")
+    ps = finite(numbers(p_signal, "p_signal"), "p_signal")
+    pn = finite(numbers(p_noise, "p_noise"), "p_noise")
+    if ps.ndim != 1 or ps.shape != f.shape or pn.shape != f.shape or f.size < 3:
+        raise IMULabError(f"f, p_signal and p_noise must be 1-D and alike (one axis, 3 or more frequencies); got "
+                          f"{f.shape}, {ps.shape}, {pn.shape}")
+    factor = _positive(factor, "factor", "times the noise floor", "2 puts the edge where signal and noise are equal")
+    floor = float(np.mean(pn[1:]))
+    if not floor > 0:
+        raise IMULabError("the noise spectrum is zero; pass the PSD of a recording at rest")
+    below = np.flatnonzero(ps[1:] < factor * floor) + 1  # skip DC, where a bias dominates
+    if below.size == 0:
+        raise IMULabError(f"no band edge: the signal stays above {factor:g} times the noise floor up to the highest "
+                          f"frequency, {f[-1]:.3g}; sample faster, or check that the noise segment is at rest")
+    if below[0] == 1:
+        raise IMULabError(f"no band edge: the signal is already below {factor:g} times the noise floor at the lowest "
+                          f"frequency, {f[1]:.3g}; is the motion segment moving? Or pass a longer segment")
+    return float(f[below[0]])
+
+
+AXES = ("p (roll rate)", "q (pitch rate)", "r (yaw rate)")
+
+
+_PLAIN = plt.FuncFormatter(lambda v, _: f"{v:g}")
+
+
+@dataclass(frozen=True)
+class LessonData:
+    """One gyro axis of a recording and what the lessons need from it, prepared once.
+
+    Slices index the full timeline ``t``: ``motion`` and ``rest`` are the two segments
+    (``rest`` without its first ``settle_s`` seconds, while a filter settles),
+    ``window`` the stretch of motion shown in the time plots (centred where the rate
+    changes fastest), ``rest_window`` one second of rest for the noise plot.
+    """
+
+    label: str
+    fs: float  # Hz
+    axis: int
+    t: np.ndarray  # (N,) s
+    gyr: np.ndarray  # (N,) rad/s, measured
+    true_gyr: np.ndarray | None  # (N,) rad/s, if the recording has a truth
+    true_alpha: np.ndarray | None  # (N,) rad/s^2
+    motion: slice
+    rest: slice
+    window: slice
+    rest_window: slice
+    noise_std: float  # std of the measured rate over ``rest``, rad/s
+    omega: np.ndarray  # frequency grid of the Bode plots, rad/s, up to just below Nyquist
+
+    @property
+    def nyquist(self) -> float:
+        """Nyquist frequency, rad/s."""
+        return _nyquist(1.0 / self.fs)
+
+
+def _span(rec: Recording, name: str, role: str) -> tuple[float, float]:
+    if not isinstance(rec, Recording):
+        raise IMULabError(f"rec must be a Recording (imu_lab.course_recording() or a loader's result); got "
+                          f"{type(rec).__name__}")
+    if name not in rec.segments:
+        raise IMULabError(f"recording {rec.name!r} has no segment {name!r} to use as the {role} segment; it has: "
+                          + (", ".join(rec.segments) or "none") + f". Pass {role}=... with one of them")
+    return rec.segments[name]
+
+
+def _slice(t: np.ndarray, t0: float, t1: float) -> slice:
+    i0, i1 = np.searchsorted(t, [t0, t1], side="left")
+    return slice(int(i0), int(max(i1, i0 + 2)))
+
+
+def prepare(rec: Recording, motion: str = "figure8", rest: str = "rest", axis: int = 0, window_s: float = 1.0,
+            settle_s: float = 2.0, n_omega: int = 300) -> LessonData:
+    """Take gyro axis ``axis`` (0, 1, 2 = p, q, r) of ``rec`` and prepare it for the lessons.
+
+    ``motion`` and ``rest`` name segments of ``rec``; ``window_s`` is the length (s) of the
+    time plots; ``settle_s`` the start of the rest segment left out of noise figures.
+    """
+    if axis not in (0, 1, 2):
+        raise IMULabError(f"axis must be 0, 1 or 2 (p, q, r); got {_plain(axis)!r}")
+    m0, m1 = _span(rec, motion, "motion")
+    r0, r1 = _span(rec, rest, "rest")
+    if r1 - r0 < settle_s + 2.0:
+        raise IMULabError(f"the rest segment {rest!r} lasts {r1 - r0:.1f} s; it needs at least settle_s + 2 s")
+    t, fs = rec.t, rec.fs
+    gyr = rec.gyr[:, axis].copy()
+    mot = _slice(t, m0, m1)
+    half = int(round(window_s * fs / 2))
+    if mot.stop - mot.start <= 2 * half + 2:
+        raise IMULabError(f"the motion segment {motion!r} is shorter than window_s = {window_s} s; shorten the window")
+    smooth = apply_zero_phase_acausal(discretize(lowpass(20.0), fs), gyr[mot])  # only to find the steepest part
+    c = mot.start + half + int(np.argmax(np.abs(np.diff(smooth))[half:-half - 1]))
+    rst = _slice(t, r0 + settle_s, r1)
+    has_truth = "true_gyr" in rec.extras
+    return LessonData(
+        label=rec.label, fs=fs, axis=axis, t=t, gyr=gyr,
+        true_gyr=rec.extras["true_gyr"][:, axis].copy() if has_truth else None,
+        true_alpha=true_angular_acceleration(rec)[:, axis] if has_truth else None,
+        motion=mot, rest=rst, window=slice(c - half, c + half),
+        rest_window=slice(rst.start, min(rst.stop, rst.start + int(round(fs)))),
+        noise_std=float(np.std(gyr[rst])), omega=np.geomspace(1.0, 0.995 * _nyquist(1.0 / fs), n_omega),
+    )
+
+
+def _mag_phase_deg(sys, omega) -> tuple[np.ndarray, np.ndarray]:
+    r = ct.frequency_response(sys, omega)
+    return 20 * np.log10(np.maximum(r.magnitude, 1e-15)), np.degrees(r.phase)
+
+
+def _rms(x) -> float:
+    return float(np.sqrt(np.mean(np.square(x))))
+
+
+def _log_axis(ax) -> None:
+    ax.set_xscale("log")
+    ax.xaxis.set_major_locator(plt.FixedLocator([1, 10, 100]))
+    ax.xaxis.set_major_formatter(_PLAIN)
+    ax.xaxis.set_minor_locator(plt.NullLocator())
+    ax.grid(True, lw=0.4)
+
+
+def cutoff_study(data: LessonData, wn: float = 50.0, zeta: float = 1.0, method: str = "tustin") -> dict:
+    """Everything lesson 03 shows for one cutoff: bandwidths, delays, noise, and the curves.
+
+    Numbers: ``bandwidth`` (continuous) and ``bandwidth_discrete`` (rad/s, -3 dB);
+    ``delay_theory`` = ``2 zeta / wn``, ``delay_discrete`` (group delay of the discrete
+    filter at 0) and ``delay_measured`` (least-squares shift of filtered against measured over
+    the motion segment, :func:`measured_delay`, searched up to 3 times ``2 zeta / wn``), in s;
+    ``noise_raw`` and ``noise_filtered`` (std at rest, rad/s),
+    ``noise_ratio`` (their ratio) and ``noise_gain`` (the same from the filter alone);
+    ``rms_error`` (filtered against the truth over the motion, rad/s) when there is a truth.
+    """
+    _lesson_data(data, "cutoff_study")
+    H = lowpass(wn, zeta)
+    Hd = discretize(H, data.fs, method)
+    y = apply(Hd, data.gyr)
+    mag_c, ph_c = _mag_phase_deg(H, data.omega)
+    mag_d, ph_d = _mag_phase_deg(Hd, data.omega)
+    bw_d = bandwidth(Hd)
+    noise_f = float(np.std(y[data.rest]))
+    out = {
+        "wn": float(wn), "zeta": float(zeta), "method": method, "H": H, "Hd": Hd,
+        "bandwidth": bandwidth(H), "bandwidth_discrete": bw_d, "phase_at_bandwidth": float(np.degrees(phase(Hd, bw_d))),
+        "delay_theory": 2.0 * float(zeta) / float(wn), "delay_discrete": group_delay(Hd, 0.0),
+        "delay_measured": _delay_on_motion(data, y, wn, zeta),
+        "noise_raw": data.noise_std, "noise_filtered": noise_f, "noise_ratio": noise_f / data.noise_std,
+        "noise_gain": noise_gain(Hd),
+        "omega": data.omega, "mag_c": mag_c, "phase_c": ph_c, "mag_d": mag_d, "phase_d": ph_d,
+        "t": data.t[data.window], "raw": data.gyr[data.window], "filtered": y[data.window],
+        "truth": None if data.true_gyr is None else data.true_gyr[data.window],
+    }
+    if data.true_gyr is not None:
+        out["rms_error"] = _rms((y - data.true_gyr)[data.motion])
+    return out
+
+
+def _delay_on_motion(data: LessonData, y: np.ndarray, wn: float, zeta: float) -> float:
+    """The measured delay of the filtered ``y`` over the motion segment, searched to 3 times ``2 zeta / wn``.
+
+    The search reaches at least 0.5 s and at most a quarter of the motion segment; a delay
+    that does not fit twice into that is refused with advice (raise ``wn``).
+    """
+    x, ym = data.gyr[data.motion], y[data.motion]
+    tau = 2.0 * float(zeta) / float(wn)
+    lag = min(max(0.5, 3.0 * tau), x.size / (4.0 * data.fs))
+    problem = None
+    if lag < 2.0 * tau:
+        problem = f"a quarter of the {_num(x.size / data.fs)} s motion segment, {_num(lag)} s, is too short to search"
+    else:
+        try:
+            return measured_delay(x, ym, data.fs, max_lag_s=lag)
+        except IMULabError as err:
+            if "edge of the search" not in str(err):
+                raise
+            problem = f"the best match lies at the edge of the {_num(lag)} s searched"
+    raise IMULabError(
+        f"the delay of the filtered rate cannot be measured: wn = {_num(float(wn))} rad/s delays it by about "
+        f"2 zeta/wn = {_num(tau)} s, and {problem}. Raise wn (the lab's range is {LAB_WN_RANGE[0]:g} to "
+        f"{LAB_WN_RANGE[1]:g} rad/s) or prepare a longer motion segment"
+    )
+
+
+def _color_key(fig, label: str, entries, y: float = 0.975) -> None:
+    """A one-line key above the panels: the recording's label, then each entry in its line's colour.
+
+    Plain texts at fixed places, instead of a legend (a legend costs a quarter of a redraw).
+    """
+    fig.text(0.01, y, label, ha="left", va="top", fontsize=9)
+    char = 0.065 / fig.get_figwidth()  # about one character of 9 pt text, as a fraction of the width
+    x = 0.3
+    for text, color in entries:
+        fig.text(x, y, text, color=color, ha="left", va="top", fontsize=9)
+        x += (len(text) + 4) * char
+
+
+def _lean_time_axis(ax) -> None:
+    ax.xaxis.set_major_locator(plt.MaxNLocator(4))
+    ax.yaxis.set_major_locator(plt.MaxNLocator(4))
+
+
+def show_cutoff(data: LessonData, wn: float = 50.0, zeta: float = 1.0, method: str = "tustin",
+                with_phase: bool = True) -> Figure:
+    """Lesson 03's figure: Bode plot of H (continuous and discrete) with the -3 dB point, and the
+    filtered gyro while moving, with its delay; the noise left at rest is in the title.
+
+    ``with_phase=False`` leaves out the phase panel (the phase at the bandwidth stays in the
+    title): a lighter figure, for the slider.
+    """
+    _lesson_data(data, "show_cutoff")
+    res = cutoff_study(data, wn, zeta, method)
+    fig = plt.figure(figsize=(10, 4.4))
+    gs = fig.add_gridspec(2, 2, left=0.07, right=0.985, bottom=0.11, top=0.83, wspace=0.2, hspace=0.12)
+    axm = fig.add_subplot(gs[0, 0] if with_phase else gs[:, 0])
+    axp = fig.add_subplot(gs[1, 0], sharex=axm) if with_phase else None
+    axt = fig.add_subplot(gs[:, 1])
+    w, bw = res["omega"], res["bandwidth_discrete"]
+    for ax in (axm, axp) if with_phase else (axm,):
+        _log_axis(ax)
+        ax.axvline(data.nyquist, color="k", lw=0.8, ls=":")
+        ax.axvline(bw, color="tab:red", lw=0.6)
+    axm.plot(w, res["mag_c"], color="tab:blue")
+    axm.plot(w, res["mag_d"], "--", color="tab:orange")
+    axm.plot([bw], [-3.0103], "o", color="tab:red", ms=5)
+    axm.set_ylim(-60, 6)
+    axm.set_yticks([-60, -40, -20, 0])
+    axm.set_ylabel("magnitude (dB)")
+    axm.set_title(f"wn = {wn:g} rad/s, zeta = {zeta:g}: -3 dB at {bw:.1f} rad/s (red)\n"
+                  f"phase there {res['phase_at_bandwidth']:.0f} deg; Nyquist {data.nyquist:.0f} rad/s dotted",
+                  fontsize=9, y=1.0)
+    if with_phase:
+        axm.tick_params(labelbottom=False)
+        axp.plot(w, res["phase_c"], color="tab:blue")
+        axp.plot(w, res["phase_d"], "--", color="tab:orange")
+        axp.plot([bw], [res["phase_at_bandwidth"]], "o", color="tab:red", ms=5)
+        axp.set_ylim(-200, 10)
+        axp.set_yticks([-180, -90, 0])
+        axp.set_ylabel("phase (deg)")
+    (axp if with_phase else axm).set_xlabel("frequency (rad/s)")
+    t, tau = res["t"], res["delay_measured"]
+    axt.plot(t, res["raw"], color="0.72", lw=3.2, solid_capstyle="butt")  # wide, so the truth cannot hide it
+    lt = axt.plot(t, res["truth"], "k--", lw=0.9) if res["truth"] is not None else []
+    axt.plot(t, res["filtered"], color="tab:orange", lw=1.4)
+    c = t.size // 2
+    k = min(t.size - 1, c + int(round(tau * data.fs)))
+    axt.annotate("", xy=(t[k], res["filtered"][k]), xytext=(t[c], res["filtered"][k]),
+                 arrowprops={"arrowstyle": "->", "color": "tab:red", "lw": 1.8, "shrinkA": 0, "shrinkB": 0})
+    axt.set_title(f"moving: delay {1e3 * tau:.1f} ms (red arrow), 2 zeta/wn = {1e3 * res['delay_theory']:.1f} ms\n"
+                  f"at rest: noise {1e3 * res['noise_filtered']:.2f} of {1e3 * res['noise_raw']:.2f} mrad/s "
+                  f"({100 * res['noise_ratio']:.0f} % left)", fontsize=9, y=1.0)
+    axt.set_ylabel(f"{AXES[data.axis]} (rad/s)")
+    axt.set_xlabel("time (s)")
+    _lean_time_axis(axt)
+    entries = [("── H(s)", "tab:blue"), (f"- - H(z), {method}", "tab:orange"), ("━━ measured (wide grey)", "0.55"),
+               ("- - truth", "k"), ("── filtered", "tab:orange")]
+    _color_key(fig, data.label, entries if lt else entries[:3] + entries[4:])
+    return fig
+
+
+def cutoff_explorer(data: LessonData) -> widgets.interactive:
+    """Sliders for wn (over the lab's range) and zeta, redrawing :func:`show_cutoff`.
+
+    The slider's figure leaves out the phase panel (the phase at the -3 dB point stays in
+    its title): one panel less keeps a redraw under 100 ms.
+    """
+    _lesson_data(data, "cutoff_explorer")
+    from .widgets import explorer, slider
+
+    return explorer(
+        lambda wn, zeta: show_cutoff(data, wn, zeta, with_phase=False),
+        wn=slider(50.0, LAB_WN_RANGE[0], LAB_WN_RANGE[1], 5.0, "wn", "rad/s"),
+        zeta=slider(1.0, 0.4, 2.0, 0.05, "zeta"),
+    )
+
+
+def bode_compare(
+    wn: float = 200.0, fs: float = 200.0, zeta: float = 1.0, prewarp: float | None = None
+) -> ct.ControlPlot:
+    """Bode plot (python-control) of ``H``: continuous, Tustin (prewarped too, if given) and ZOH, up to Nyquist.
+
+    Returns the ``ControlPlot``; assign it (``_ = bode_compare()``) in a notebook.
+    """
+    H = lowpass(wn, zeta)
+    systems = [H, discretize(H, fs, "tustin"), discretize(H, fs, "zoh")]
+    labels = ["continuous", "Tustin", "ZOH"]
+    if prewarp is not None:
+        systems.insert(2, discretize(H, fs, "tustin", prewarp=prewarp))
+        labels.insert(2, f"Tustin, prewarped at {prewarp:.1f} rad/s")
+    omega = np.geomspace(1.0, 0.995 * _nyquist(1.0 / fs), 400)
+    fig, axs = plt.subplots(2, 1, figsize=(7.5, 5.2), sharex=True)
+    cplt = ct.bode_plot(systems, omega=omega, dB=True, label=labels, ax=axs[:, None], legend_loc="lower left")
+    axs[0].set_ylim(-40, 5)
+    axs[0].axhline(-3.0103, color="0.5", lw=0.6, ls="--")
+    for ax in axs:  # python-control marks Nyquist once per discrete system, in its colour: one black line instead
+        for line in ax.get_lines():
+            if line.get_label().startswith("_nyq"):
+                line.set(color="k", ls=":", lw=0.9)
+    cplt.set_plot_title(f"H(s), wn = {wn:g} rad/s, at fs = {fs:g} Hz (Nyquist {np.pi * fs:.0f} rad/s: black dotted; "
+                        "-3 dB: grey dashed)")
+    return cplt
+
+
+def tradeoff(data: LessonData, wn_values, zeta: float = 1.0, method: str = "tustin") -> dict:
+    """Delay against residual noise over ``wn_values`` (rad/s), from the filter and measured.
+
+    Arrays: ``wn``; ``delay`` (group delay of the discrete filter at 0, s) and
+    ``delay_measured`` (least-squares shift on the motion segment, s); ``noise_gain``
+    (:func:`noise_gain`) and ``noise_ratio`` (filtered over raw std at rest).
+    """
+    _lesson_data(data, "tradeoff")
+    wn_values = np.asarray(wn_values, dtype=float)
+    out = {k: np.empty(wn_values.size) for k in ("delay", "delay_measured", "noise_gain", "noise_ratio")}
+    for i, wn in enumerate(wn_values):
+        Hd = discretize(lowpass(wn, zeta), data.fs, method)
+        y = apply(Hd, data.gyr)
+        out["delay"][i] = group_delay(Hd, 0.0)
+        out["delay_measured"][i] = _delay_on_motion(data, y, wn, zeta)
+        out["noise_gain"][i] = noise_gain(Hd)
+        out["noise_ratio"][i] = np.std(y[data.rest]) / data.noise_std
+    out["wn"] = wn_values
+    return out
+
+
+def plot_tradeoff(res: dict, fs: float, label: str = "", mark=(10, 20, 50, 100, 200)) -> Figure:
+    """Residual noise (% of raw) against delay (ms), one point per wn, with the curve ``r^2 tau = 1/(2 fs)``."""
+    fig, ax = plt.subplots(figsize=(6.8, 4.2))
+    d = 1e3 * res["delay"]
+    ax.plot(d, 100 * res["noise_gain"], "-", color="tab:blue", label="from the filter (noise_gain)")
+    ax.plot(1e3 * res["delay_measured"], 100 * res["noise_ratio"], "o", ms=4, color="tab:orange",
+            label="measured on the recording")
+    tau = np.linspace(d.min(), d.max(), 200) / 1e3
+    ax.plot(1e3 * tau, 100 * np.sqrt(1 / (2 * fs * tau)), ":", color="k", label="r^2 tau = 1/(2 fs)")
+    for wn in mark:
+        i = int(np.argmin(np.abs(res["wn"] - wn)))
+        ax.annotate(f"wn = {res['wn'][i]:g}", (d[i], 100 * res["noise_gain"][i]), textcoords="offset points",
+                    xytext=(6, 4), fontsize=8)
+    ax.set_xlabel("delay at low frequency (ms)")
+    ax.set_ylabel("residual noise (% of raw)")
+    ax.set_title("lower wn: less noise, more delay" + (f"; {label}" if label else ""), fontsize=9, y=1.0)
+    ax.legend(fontsize=8)
+    ax.grid(True, lw=0.4)
+    fig.tight_layout()
+    return fig
+
+
+def cutoff_from_spectrum(data: LessonData, factor: float = 2.0, nperseg: int = 1024, zeta: float = 1.0) -> dict:
+    """Choose a cutoff as a lab would: where the motion's spectrum sinks into the noise floor.
+
+    Welch PSDs of the measured rate while moving and at rest; the band edge is
+    :func:`band_edge`; the suggested ``wn`` puts the filter's -3 dB bandwidth there.
+    Returns ``f`` (Hz), ``p_motion``, ``p_rest`` ((rad/s)^2/Hz), ``floor`` (the noise
+    floor), ``edge_hz``, ``edge`` (rad/s) and ``wn`` (rad/s). Both spectra use Welch segments
+    of ``nperseg`` samples, or of the shorter stretch's length if that is shorter, so that they
+    share one frequency grid.
+    """
+    _lesson_data(data, "cutoff_from_spectrum")
+    moving, still = data.gyr[data.motion], data.gyr[data.rest]
+    n = min(nperseg, moving.shape[0], still.shape[0]) if isinstance(nperseg, int | np.integer) else nperseg
+    f, pm = spectrum(moving, data.fs, n)
+    _, pr = spectrum(still, data.fs, n)
+    edge = band_edge(f, pm, pr, factor)
+    return {"f": f, "p_motion": pm, "p_rest": pr, "floor": float(np.mean(pr[1:])), "edge_hz": edge,
+            "edge": 2 * np.pi * edge,
+            "wn": wn_for_bandwidth(2 * np.pi * edge, zeta), "factor": factor}
+
+
+def show_spectra(data: LessonData, factor: float = 2.0, nperseg: int = 1024) -> Figure:
+    """The measured rate's PSD while moving and at rest, against frequency in rad/s, with the band edge."""
+    _lesson_data(data, "show_spectra")
+    res = cutoff_from_spectrum(data, factor, nperseg)
+    w = 2 * np.pi * res["f"]
+    fig, ax = plt.subplots(figsize=(7, 4))
+    ax.loglog(w[1:], res["p_motion"][1:], color="tab:blue", lw=1, label="moving (motion segment)")
+    ax.loglog(w[1:], res["p_rest"][1:], color="0.5", lw=1, label="at rest: the noise floor")
+    ax.axhline(factor * res["floor"], color="k", lw=0.8, ls=":", label=f"{factor:g} x the noise floor")
+    ax.axvline(res["edge"], color="tab:red", lw=1, ls="--", label=f"band edge {res['edge']:.1f} rad/s")
+    ax.axvspan(*LAB_WN_RANGE, color="0.92", zorder=0, label="lab's range of wn")
+    ax.set_xlabel("frequency (rad/s)")
+    ax.set_ylabel(f"PSD of {AXES[data.axis].split()[0]} ((rad/s)^2/Hz)")
+    ax.set_title(data.label, fontsize=9, y=1.0)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def _lesson_data(data, caller: str) -> None:
+    if not isinstance(data, LessonData):
+        what = "a Recording" if isinstance(data, Recording) else type(data).__name__
+        raise IMULabError(f"{caller} takes the prepared data of one gyro axis (a LessonData), not {what}: "
+                          "pass lesson03.prepare(rec, ...), for example data = lesson03.prepare(rec, motion='figure8', "
+                          f"rest='rest', axis=1), then {caller}(data, ...)")
+
+
+def true_angular_acceleration(rec: Recording) -> np.ndarray:
+    """The true angular acceleration (rad/s^2, body axes), (N, 3), from a simulated recording.
+
+    Central differences of the noise-free body rate ``rec.extras["true_gyr"]``; the course's
+    simulated motion is smooth, so this is accurate to far better than the sensor's noise.
+    """
+    if "true_gyr" not in rec.extras:
+        raise IMULabError(f"recording {rec.name!r} has no true body rate (extras['true_gyr']); "
+                          "only a simulated recording carries it")
+    return np.gradient(rec.extras["true_gyr"], rec.t, axis=0)
+
+
+# --------------------------------------------------------------------------------------
+# 03 Filter bandwidth
+# --------------------------------------------------------------------------------------
+def _key_data(get, notes: list[str], axis: int, window_s: float = 1.0) -> LessonData:
+    """The lesson's data for lessons 03 and 04: the sweep (figure-8) and the rest, as the notebooks prepare it."""
+    r, part = get(notes)
+    _role(r, part, "sweep", notes)
+    _role(r, part, "rest", notes)
+    return prepare(r, motion=part.sweep, rest=part.rest, axis=axis, window_s=window_s)
+
+
+def key(rec: Recording) -> dict[str, Answer]:
+    """Lesson 03 (roll rate p in the figure-8): where to cut, the filter and its effect, the trade, a delay budget."""
+    _key_recording(rec)
+    get = _chooser(rec)
+
+    def q1(notes):
+        data = _key_data(get, notes, axis=0)
+        spec = cutoff_from_spectrum(data)
+        lines = [f"noise floor at rest {spec['floor']:.2e} (rad/s)^2/Hz (2 sigma^2 / fs = "
+                 f"{2 * data.noise_std**2 / data.fs:.2e})",
+                 f"the motion's spectrum sinks into it at {spec['edge']:.1f} rad/s ({spec['edge_hz']:.2f} Hz): above "
+                 "that the readings are mostly noise, so attenuate there",
+                 f"-> wn = {spec['wn']:.1f} rad/s (bandwidth 0.644 wn at the edge), "
+                 f"delay {1e3 * 2 / spec['wn']:.0f} ms"]
+        return lines, {"floor": spec["floor"], "edge_rad_s": spec["edge"], "edge_hz": spec["edge_hz"],
+                       "wn_rad_s": spec["wn"]}
+
+    def q2(notes):
+        data = _key_data(get, notes, axis=0)
+        wn = 50.0
+        res = cutoff_study(data, wn=wn)
+        lines = [f"H(s) = wn^2 / (s^2 + 2 zeta wn s + wn^2), zeta = 1, wn = {wn:g} rad/s: "
+                 f"{wn**2:g} / (s^2 + {2 * wn:g} s + {wn**2:g}); Tustin at {data.fs:g} Hz",
+                 f"-3 dB bandwidth: continuous {res['bandwidth']:.2f} rad/s, discrete {res['bandwidth_discrete']:.2f} "
+                 "rad/s: the spectrum above it is cut by 12 dB per octave",
+                 f"delay: measured {1e3 * res['delay_measured']:.1f} ms, filter {1e3 * res['delay_discrete']:.1f} ms, "
+                 f"2 zeta/wn {1e3 * res['delay_theory']:.1f} ms",
+                 f"noise at rest: {1e3 * res['noise_raw']:.2f} -> {1e3 * res['noise_filtered']:.2f} mrad/s "
+                 f"({100 * res['noise_ratio']:.0f} % left; the filter alone predicts {100 * res['noise_gain']:.0f} %)"]
+        values = {"bandwidth": res["bandwidth"], "bandwidth_discrete": res["bandwidth_discrete"],
+                  "delay_measured_ms": 1e3 * res["delay_measured"], "delay_discrete_ms": 1e3 * res["delay_discrete"],
+                  "noise_raw": res["noise_raw"], "noise_filtered": res["noise_filtered"],
+                  "noise_ratio_pct": 100 * res["noise_ratio"], "noise_gain_pct": 100 * res["noise_gain"]}
+        if "rms_error" in res:
+            notes += [line for line in get(notes)[1].standins if line.startswith("true body rate:")]
+            raw = _rms((data.gyr - data.true_gyr)[data.motion])
+            lines.append(f"RMS error against the truth while moving: measured {1e3 * raw:.1f} mrad/s, filtered "
+                         f"{1e3 * res['rms_error']:.1f} mrad/s")
+            values.update(rms_raw=raw, rms_filtered=res["rms_error"])
+        return lines, values
+
+    def q3(notes):
+        data = _key_data(get, notes, axis=0)
+        wns = (10.0, 20.0, 50.0, 100.0, 200.0)
+        trade = tradeoff(data, wns)
+        lines = []
+        for i, wn in enumerate(wns):
+            lines.append(f"wn {wn:5.1f} rad/s: delay {1e3 * trade['delay'][i]:5.1f} ms (measured "
+                         f"{1e3 * trade['delay_measured'][i]:5.1f}), noise left {100 * trade['noise_gain'][i]:4.1f} % "
+                         f"(measured {100 * trade['noise_ratio'][i]:4.1f} %)")
+        lines.append("lowering wn removes more noise and delays more: r^2 tau = T/2, so halving the noise costs "
+                     "four times the delay; raising it does the opposite")
+        return lines, {"wn": np.array(wns), "delay_ms": 1e3 * trade["delay"],
+                       "delay_measured_ms": 1e3 * trade["delay_measured"], "noise_gain_pct": 100 * trade["noise_gain"],
+                       "noise_ratio_pct": 100 * trade["noise_ratio"]}
+
+    def q4(notes):
+        data = _key_data(get, notes, axis=0)
+        wn = filters.wn_for_delay(0.025)
+        Hd = filters.discretize(filters.lowpass(wn), data.fs)
+        left = filters.noise_gain(Hd)
+        measured = cutoff_study(data, wn)["noise_ratio"]
+        lines = [f"delay budget 25 ms: wn = 2 zeta / 0.025 s = {wn:.1f} rad/s (delay "
+                 f"{1e3 * filters.group_delay(Hd, 0):.1f} ms), noise left {left:.3f} (measured at rest {measured:.3f})"]
+        return lines, {"wn_rad_s": wn, "noise_left": left, "noise_left_measured": measured}
+
+    return {"Q1": _answer("Which part of the spectrum to attenuate, and why", q1),
+            "Q2": _answer("The transfer function used and its effect", q2),
+            "Q3": _answer("What lowering or raising the cut-off trades", q3),
+            "Q4": _answer("The largest noise reduction within 25 ms of delay", q4)}

@@ -1,0 +1,306 @@
+"""Lesson 04, angular acceleration: the filtered derivative against the raw difference, on a recording."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import control as ct
+import matplotlib.pyplot as plt
+import numpy as np
+from scipy import optimize
+
+from ..filters import (
+    _nyquist,
+    apply,
+    backward_difference,
+    differentiator,
+    discretize,
+    finite_difference,
+    group_delay,
+    lowpass,
+    noise_gain,
+    response,
+)
+from ..recordings.recording import Recording
+from ..validate import IMULabError
+from .answers import Answer, _answer, _chooser, _key_recording, _Missing
+from .lesson03 import (
+    AXES,
+    LAB_WN_RANGE,
+    LessonData,
+    _color_key,
+    _key_data,
+    _lean_time_axis,
+    _lesson_data,
+    _log_axis,
+    _rms,
+)
+
+if TYPE_CHECKING:
+    import ipywidgets as widgets
+    from matplotlib.figure import Figure
+
+
+def derivative_study(data: LessonData, wn: float = 80.0, zeta: float = 1.0, method: str = "tustin") -> dict:
+    """Everything lesson 04 shows for one wn: raw and filtered angular acceleration, and the truth.
+
+    Numbers (rad/s^2 unless said): ``noise_raw`` and ``noise_filtered`` (std at rest of
+    the backward difference and of ``s H``), ``noise_gain_ratio`` (the same ratio from the
+    filters alone), ``delay`` (s, group delay of the discrete ``s H`` at low frequency);
+    with a truth, ``rms_raw`` and ``rms_filtered`` (error over the motion segment).
+    Curves: gains (dB) of ``s``, the raw difference, ``s H`` continuous and discrete on
+    ``omega``; the time series on the window.
+    """
+    _lesson_data(data, "derivative_study")
+    D = differentiator(wn, zeta)
+    Dd = discretize(D, data.fs, method)
+    B = backward_difference(data.fs)
+    fd = finite_difference(data.gyr, data.fs)
+    y = apply(Dd, data.gyr)
+
+    def db(sys):
+        return 20 * np.log10(np.maximum(np.abs(response(sys, data.omega)), 1e-15))
+
+    out = {
+        "wn": float(wn), "zeta": float(zeta), "method": method, "D": D, "Dd": Dd,
+        "noise_raw": float(np.std(fd[data.rest])), "noise_filtered": float(np.std(y[data.rest])),
+        "noise_gain_ratio": noise_gain(Dd) / noise_gain(B), "delay": group_delay(Dd, 0.0),
+        "omega": data.omega, "mag_s": 20 * np.log10(data.omega), "mag_fd": db(B), "mag_c": db(D), "mag_d": db(Dd),
+        "t": data.t[data.window], "raw": fd[data.window], "filtered": y[data.window],
+        "truth": None if data.true_alpha is None else data.true_alpha[data.window],
+    }
+    if data.true_alpha is not None:
+        out["rms_raw"] = _rms((fd - data.true_alpha)[data.motion])
+        out["rms_filtered"] = _rms((y - data.true_alpha)[data.motion])
+    return out
+
+
+def show_derivative(data: LessonData, wn: float = 80.0, zeta: float = 1.0, method: str = "tustin") -> Figure:
+    """Lesson 04's figure: the gains of s, the raw difference and s H(s); the angular acceleration in time."""
+    _lesson_data(data, "show_derivative")
+    res = derivative_study(data, wn, zeta, method)
+    fig = plt.figure(figsize=(10, 4.2))
+    gs = fig.add_gridspec(1, 2, left=0.07, right=0.985, bottom=0.12, top=0.8, wspace=0.2, width_ratios=(1, 1.25))
+    axb = fig.add_subplot(gs[0, 0])
+    axt = fig.add_subplot(gs[0, 1])
+    w = res["omega"]
+    _log_axis(axb)
+    axb.plot(w, res["mag_s"], color="k", lw=1)
+    axb.plot(w, res["mag_fd"], color="0.55", lw=1.3)
+    axb.plot(w, res["mag_c"], color="tab:blue")
+    axb.plot(w, res["mag_d"], "--", color="tab:orange")
+    axb.axvline(wn, color="tab:blue", lw=0.6, ls=":")
+    axb.axvline(data.nyquist, color="k", lw=0.8, ls=":")
+    axb.set_ylim(-10, 60)
+    axb.set_yticks([0, 20, 40, 60])
+    axb.set_xlabel("frequency (rad/s); dotted: wn and Nyquist")
+    axb.set_ylabel("gain (dB; 0 dB = 1 per s)")
+    axb.set_title(f"wn = {wn:g} rad/s, zeta = {zeta:g}, at {data.fs:g} Hz", fontsize=9, y=1.0)
+    t = res["t"]
+    axt.plot(t, res["raw"], color="0.55", lw=0.6)
+    ref = res["truth"] if res["truth"] is not None else res["filtered"]
+    if res["truth"] is not None:
+        axt.plot(t, res["truth"], "k--", lw=1.0)
+    axt.plot(t, res["filtered"], color="tab:orange", lw=1.4)
+    lim = 1.6 * float(np.max(np.abs(ref)))
+    axt.set_ylim(-lim, lim)
+    title = f"at rest: noise raw {res['noise_raw']:.2f}, filtered {res['noise_filtered']:.3f} rad/s^2"
+    if "rms_raw" in res:
+        title += f"\nmoving: RMS error raw {res['rms_raw']:.2f}, filtered {res['rms_filtered']:.3f} rad/s^2"
+    axt.set_title(title, fontsize=9, y=1.0)
+    axt.set_xlabel("time (s)")
+    axt.set_ylabel(f"d{AXES[data.axis].split()[0]}/dt (rad/s^2)")
+    _lean_time_axis(axt)
+    entries = [("── s", "k"), ("── raw difference", "0.45"), ("── s H(s)", "tab:blue"),
+               ("- - s H(z); ── its output", "tab:orange")]
+    if res["truth"] is not None:
+        entries.append(("- - truth", "k"))
+    _color_key(fig, data.label, entries)
+    return fig
+
+
+def derivative_explorer(data: LessonData) -> widgets.interactive:
+    """Sliders for wn (over the lab's range) and zeta, redrawing :func:`show_derivative`."""
+    _lesson_data(data, "derivative_explorer")
+    from .widgets import explorer, slider
+
+    return explorer(
+        lambda wn, zeta: show_derivative(data, wn, zeta),
+        wn=slider(80.0, LAB_WN_RANGE[0], LAB_WN_RANGE[1], 5.0, "wn", "rad/s"),
+        zeta=slider(1.0, 0.4, 2.0, 0.05, "zeta"),
+    )
+
+
+def derivative_bode(wn: float = 80.0, fs: float = 200.0, zeta: float = 1.0) -> ct.ControlPlot:
+    """Bode plot (python-control) of s, the raw backward difference and s H(s), continuous and Tustin.
+
+    Returns the ``ControlPlot``; assign it (``_ = derivative_bode()``) in a notebook.
+    """
+    D = differentiator(wn, zeta)
+    systems = [ct.tf("s"), backward_difference(fs), D, discretize(D, fs)]
+    labels = ["s (ideal)", "backward difference", "s H(s)", "s H(z), Tustin"]
+    omega = np.geomspace(1.0, 0.995 * _nyquist(1.0 / fs), 400)
+    fig, axs = plt.subplots(2, 1, figsize=(7.5, 5.2), sharex=True)
+    cplt = ct.bode_plot(systems, omega=omega, dB=True, wrap_phase=True, label=labels, ax=axs[:, None],
+                        legend_loc="lower left")
+    axs[0].set_ylim(-10, 60)
+    cplt.set_plot_title(f"differentiators, wn = {wn:g} rad/s, at fs = {fs:g} Hz (Nyquist dashed)")
+    return cplt
+
+
+def derivative_landmarks(wn: float = 80.0, fs: float = 200.0, zeta: float = 1.0, method: str = "tustin") -> dict:
+    """Where the band-limited differentiator leaves the ideal ``s``, and where its discrete form leaves it.
+
+    On a fine grid from 0.1 rad/s to just below Nyquist (``pi fs``): ``below_s_1db`` and
+    ``below_s_3db`` (rad/s), the first frequencies where the continuous ``|s H(jw)|`` is 1
+    and 3 dB (a factor 1/sqrt(2)) under ``|s| = w`` (for ``zeta = 1`` the 3 dB point is
+    H's bandwidth, ``0.644 wn``); ``peak_gain`` (per s) and ``peak_omega`` (rad/s), the largest
+    ``|s H|`` (``wn / 2`` at ``wn`` for ``zeta = 1``) and ``peak_over_s`` (the largest
+    ``|s H| / w``, above 1 when ``zeta`` is low enough for a resonance); ``discrete_1db``
+    (rad/s), the first frequency where the discrete ``s H(z)`` differs from ``s H(s)`` by
+    1 dB; ``near_nyquist_c_db`` and ``near_nyquist_d_db``, both gains (dB) at
+    0.995 Nyquist (Tustin maps Nyquist to infinite frequency, so its gain goes to 0 there);
+    ``step_overshoot_pct``, how far the low-pass ``H`` overshoots a step (python-control
+    ``step_info``; ``100 exp(-pi zeta / sqrt(1 - zeta^2))`` for ``zeta < 1``, 0 from 1 up).
+    """
+    D = differentiator(wn, zeta)
+    Dd = discretize(D, fs, method)
+    w = np.geomspace(0.1, 0.995 * _nyquist(1.0 / fs), 20000)
+    gc, gd = np.abs(response(D, w)), np.abs(response(Dd, w))
+    rel = 20 * np.log10(gc / w)
+    apart = np.abs(20 * np.log10(np.maximum(gd, 1e-15) / gc))
+
+    def first(f, values) -> float:
+        """The first grid frequency where ``values`` exceeds 0, refined between grid points (brentq on ``f``)."""
+        k = int(np.argmax(values > 0))
+        if not values[k] > 0:
+            return float("nan")
+        return float(optimize.brentq(f, w[k - 1], w[k], xtol=1e-10)) if k else float(w[0])
+
+    def under_s(db):
+        return lambda x: -20 * np.log10(abs(response(D, x)) / x) - db
+
+    def off_discrete(x):
+        return abs(20 * np.log10(max(abs(response(Dd, x)), 1e-15) / abs(response(D, x)))) - 1.0
+
+    k = int(np.argmax(gc))
+    three = 10 * np.log10(2.0)  # 3.01 dB, a factor 1/sqrt(2)
+    return {"wn": float(wn), "zeta": float(zeta), "fs": float(fs),
+            "below_s_1db": first(under_s(1.0), -rel - 1.0), "below_s_3db": first(under_s(three), -rel - three),
+            "peak_gain": float(gc[k]), "peak_omega": float(w[k]), "peak_over_s": float(np.max(gc / w)),
+            "discrete_1db": first(off_discrete, apart - 1.0),
+            "near_nyquist_c_db": float(20 * np.log10(gc[-1])), "near_nyquist_d_db": float(20 * np.log10(gd[-1])),
+            "step_overshoot_pct": float(ct.step_info(lowpass(wn, zeta))["Overshoot"])}
+
+
+def derivative_errors(data: LessonData, wn_values, zeta: float = 1.0, method: str = "tustin") -> dict:
+    """RMS error against the truth (motion segment) and noise at rest of ``s H`` over ``wn_values``.
+
+    Arrays (rad/s^2): ``wn``, ``rms`` and ``noise``. Needs a recording with a truth.
+    """
+    _lesson_data(data, "derivative_errors")
+    if data.true_alpha is None:
+        raise IMULabError("this recording has no truth (extras['true_gyr']); the error against it cannot be computed")
+    wn_values = np.asarray(wn_values, dtype=float)
+    rms, noise = np.empty(wn_values.size), np.empty(wn_values.size)
+    for i, wn in enumerate(wn_values):
+        y = apply(discretize(differentiator(wn, zeta), data.fs, method), data.gyr)
+        rms[i] = _rms((y - data.true_alpha)[data.motion])
+        noise[i] = np.std(y[data.rest])
+    return {"wn": wn_values, "rms": rms, "noise": noise}
+
+
+def plot_derivative_errors(res: dict, rms_raw: float | None = None, label: str = "") -> Figure:
+    """RMS error against the truth and noise at rest of the filtered derivative, against wn."""
+    fig, ax = plt.subplots(figsize=(6.8, 4.0))
+    ax.semilogy(res["wn"], res["rms"], "o-", ms=3, color="tab:orange", label="RMS error while moving")
+    ax.semilogy(res["wn"], res["noise"], "s-", ms=3, color="0.5", label="noise at rest (std)")
+    if rms_raw is not None:
+        ax.axhline(rms_raw, color="k", lw=0.8, ls="--", label="raw difference, RMS error")
+    ax.set_xlabel("wn (rad/s)")
+    ax.set_ylabel("rad/s^2")
+    ax.set_title("filtered angular acceleration" + (f"; {label}" if label else ""), fontsize=9, y=1.0)
+    ax.grid(True, which="both", lw=0.4)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def show_rest_derivative(data: LessonData, wn: float = 80.0, zeta: float = 1.0, method: str = "tustin") -> Figure:
+    """One second at rest: the raw difference of the gyro against ``s H(s)``: noise, amplified or not."""
+    _lesson_data(data, "show_rest_derivative")
+    Dd = discretize(differentiator(wn, zeta), data.fs, method)
+    fd = finite_difference(data.gyr, data.fs)
+    y = apply(Dd, data.gyr)
+    rw = data.rest_window
+    fig, ax = plt.subplots(figsize=(7.5, 3.4))
+    ax.plot(data.t[rw], fd[rw], color="0.55", lw=0.8, label=f"raw difference, std {np.std(fd[data.rest]):.2f} rad/s^2")
+    ax.plot(data.t[rw], y[rw], color="tab:orange", lw=1.4,
+            label=f"s H(z) run on the data, wn = {wn:g} rad/s, std {np.std(y[data.rest]):.3f} rad/s^2")
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel(f"d{AXES[data.axis].split()[0]}/dt (rad/s^2)")
+    ax.set_title(f"at rest: the derivative of the gyro's noise; {data.label}", fontsize=9)
+    ax.legend(fontsize=8, loc="upper right")
+    ax.grid(True, lw=0.4)
+    fig.tight_layout()
+    return fig
+
+
+# --------------------------------------------------------------------------------------
+# 04 Angular acceleration
+# --------------------------------------------------------------------------------------
+def key(rec: Recording) -> dict[str, Answer]:
+    """Lesson 04 (pitch rate q): noise of the raw and filtered derivative, the cut-off's trade, the best cut-off."""
+    _key_recording(rec)
+    get = _chooser(rec)
+
+    def q1(notes):
+        data = _key_data(get, notes, axis=1, window_s=3.0)
+        sigma = data.noise_std
+        s80 = derivative_study(data, wn=80.0)
+        lines = [f"gyro noise at rest sigma = {1e3 * sigma:.2f} mrad/s per sample",
+                 f"raw difference: std {s80['noise_raw']:.3f} rad/s^2 (sqrt 2 fs sigma = "
+                 f"{np.sqrt(2) * data.fs * sigma:.3f})",
+                 f"s H(s), wn 80: std {s80['noise_filtered']:.3f} rad/s^2, "
+                 f"{s80['noise_raw'] / s80['noise_filtered']:.1f} times less",
+                 "differentiating multiplies each frequency by omega: the white noise's top end grows most"]
+        return lines, {"sigma": sigma, "noise_raw": s80["noise_raw"], "noise_filtered": s80["noise_filtered"],
+                       "ratio": s80["noise_raw"] / s80["noise_filtered"]}
+
+    def q2(notes):
+        data = _key_data(get, notes, axis=1, window_s=3.0)
+        lines, values = [], {}
+        for wn in (10.0, 50.0, 100.0):
+            s = derivative_study(data, wn)
+            lines.append(f"wn {wn:5.1f} rad/s: noise at rest {s['noise_filtered']:.3f} rad/s^2, delay "
+                         f"{1e3 * s['delay']:5.1f} ms")
+            values[f"noise_{wn:g}"] = s["noise_filtered"]
+            values[f"delay_{wn:g}_ms"] = 1e3 * s["delay"]
+        ratio = values["noise_100"] / values["noise_50"]
+        lines.append(f"noise ratio wn 100 / wn 50: {ratio:.2f}; 2^(3/2) = {2**1.5:.2f}: raising wn lets noise in "
+                     "(as wn^1.5), lowering it adds delay and cuts the peaks")
+        values["ratio_100_50"] = ratio
+        return lines, values
+
+    def q3(notes):
+        r, part = get(notes)
+        if "true_gyr" not in r.extras:
+            raise _Missing("needs the true body rate to measure the error: extras['true_gyr'] (the simulated "
+                           "session) or a reference attitude to derive it from (a BROAD trial); this recording has "
+                           "neither")
+        notes += [line for line in part.standins if line.startswith("true body rate:")]
+        data = _key_data(get, notes, axis=1, window_s=3.0)
+        s80 = derivative_study(data, wn=80.0)
+        grid = derivative_errors(data, np.arange(10.0, 201.0, 5.0))
+        k = int(np.argmin(grid["rms"]))
+        improvement = s80["rms_raw"] / grid["rms"][k]
+        lines = [f"RMS error against the truth while moving: raw difference {s80['rms_raw']:.3f} rad/s^2, s H(s) "
+                 f"with wn 80 {s80['rms_filtered']:.3f} rad/s^2",
+                 f"best wn on 10, 15, ..., 200 rad/s: {grid['wn'][k]:.0f} rad/s, RMS error {grid['rms'][k]:.3f} "
+                 f"rad/s^2; the raw difference's error is {improvement:.1f} times that"]
+        return lines, {"rms_raw": s80["rms_raw"], "rms_filtered_80": s80["rms_filtered"],
+                       "best_wn": float(grid["wn"][k]), "best_rms": float(grid["rms"][k]), "improvement": improvement}
+
+    return {"Q1": _answer("Noise of the raw and the filtered derivative at rest", q1),
+            "Q2": _answer("What raising or lowering the cut-off does", q2),
+            "Q3": _answer("The best cut-off against the truth", q3)}

@@ -1,0 +1,687 @@
+"""Lesson 07, the complementary filter: its Bode plot, the crossover study and slider, the tau trade-off."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import TYPE_CHECKING, NamedTuple
+
+import control as ct
+import matplotlib.pyplot as plt
+import numpy as np
+
+from .. import evaluate, fusion
+from .. import magnetometer as mag
+from ..conventions import G, wrap_angle
+from ..evaluate import GROUPS, _recording, _resolve_bias, rms_errors, segment_mask, truth
+from ..fusion import _TWO_PI, TAU, pair, recursive, rest_bias, time_constant
+from ..recordings.recording import Recording
+from ..tilt import tilt_exact
+from ..validate import IMULabError, finite, numbers
+from . import parts as lessons
+from .answers import Answer, _answer, _chooser, _deg, _fmt3, _key_recording, _needs_reference, _role, _said
+from .selfcheck import FAIL, NOT_DONE, PASS, is_todo, say
+
+if TYPE_CHECKING:
+    import ipywidgets as widgets
+    from matplotlib.figure import Figure
+
+#: The lesson's exercise: the largest RMS roll error (deg) allowed in each group, with the raw gyro.
+CROSSOVER_LIMITS_DEG = {"accelerating": 1.0, "quiet": 1.2}
+
+
+# --------------------------------------------------------------------------------------
+# Figures and the slider
+# --------------------------------------------------------------------------------------
+_PLAIN = plt.FuncFormatter(lambda v, _: f"{v:g}")
+
+
+def bode(tau: float = TAU, fs: float | None = None, omega=None) -> ct.ControlPlot:
+    """Bode plot (python-control) of LP, HP and their sum, with the crossover ``1/tau`` marked.
+
+    With ``fs`` (Hz) the discrete (Tustin) pair is drawn instead, up to just below Nyquist.
+    Returns the ``ControlPlot``: assign it (``_ = bode()``).
+    """
+    lp, hp = pair(tau, fs)
+    if omega is None:
+        top = 0.9 * math.pi * fs if fs else 100.0 / tau
+        omega = np.geomspace(0.01 / tau, top, 400)
+    fig, axs = plt.subplots(2, 1, figsize=(7.5, 5.0), sharex=True)
+    cplt = ct.bode_plot([lp, hp, lp + hp], omega=omega, dB=True, wrap_phase=True, ax=axs[:, None],
+                        legend_loc="lower left",
+                        label=["LP: 1/(tau s + 1), on the absolute angle", "HP: tau s/(tau s + 1), on the integrated "
+                               "rate", "LP + HP"])
+    for ax in axs:
+        ax.axvline(1.0 / tau, color="0.4", lw=0.8, ls=":")
+    axs[0].set_ylim(-70, 5)
+    axs[1].set_ylim(-100, 100)
+    axs[1].set_yticks([-90, -45, 0, 45, 90])
+    kind = f"discrete (Tustin) at {fs:g} Hz" if fs else "continuous"
+    cplt.set_plot_title(f"complementary pair, tau = {tau:g} s ({kind}); crossover 1/tau = {1 / tau:.3g} rad/s")
+    return cplt
+
+
+def pair_response(tau: float, omega) -> dict:
+    """``|LP|``, ``|HP|``, ``|LP + HP|`` and their phases (deg) at ``omega`` (rad/s), from python-control."""
+    lp, hp = pair(tau)
+    w = finite(numbers(omega, "omega"), "omega")
+    if np.any(w < 0):
+        raise IMULabError("omega must be frequencies >= 0 in rad/s")
+    out = {"omega": w}
+    for key, sys in (("lp", lp), ("hp", hp), ("sum", lp + hp)):
+        r = ct.frequency_response(sys, out["omega"])
+        out[key] = np.asarray(r.magnitude).ravel()
+        out[key + "_phase"] = np.degrees(np.asarray(r.phase).ravel())
+    return out
+
+
+def plot_estimates(rec: Recording, estimates, t0: float | None = None, t1: float | None = None,
+                   heading: bool = True) -> Figure:
+    """Roll, pitch (and heading) of several Estimates (deg) over ``t0 .. t1`` (s), against the truth if
+    the recording has one (a phone's recording has none: the estimates alone, compared with each other)."""
+    _recording(rec)
+    true = truth(rec) if rec.ref_quat is not None else (None, None, None)
+    sel = np.ones(len(rec), bool)
+    if t0 is not None:
+        sel &= rec.t >= t0
+    if t1 is not None:
+        sel &= rec.t <= t1
+    rows = 3 if heading else 2
+    fig, axs = plt.subplots(rows, 1, figsize=(11, 2.2 * rows + 0.6), sharex=True)
+    t = rec.t[sel]
+    names = ("roll phi", "pitch theta", "heading psi")
+    for i, ax in enumerate(axs):
+        if true[i] is not None:
+            ax.plot(t, np.degrees(_gapped(true[i][sel], i != 1)), "k", lw=1.6, label="ground truth")
+        for est in estimates:
+            x = (est.phi, est.theta, est.psi)[i]
+            if x is not None:
+                ax.plot(t, np.degrees(_gapped(x[sel], i != 1)), lw=0.8, label=est.name)
+        ax.set_ylabel(f"{names[i]} (deg)")
+        ax.grid(True, lw=0.3)
+    axs[0].legend(fontsize=8, loc="upper right", ncol=2)
+    axs[0].set_title(rec.label + ("" if true[0] is not None else ": no ground truth, the estimates alone"),
+                     fontsize=10)
+    axs[-1].set_xlabel("time (s)")
+    fig.tight_layout()
+    return fig
+
+
+def _gapped(x, wraps: bool) -> np.ndarray:
+    # no line across the +/-180 deg cut
+    if not wraps:
+        return x
+    return np.where(np.r_[False, np.abs(np.diff(x)) > math.pi], np.nan, x)
+
+
+class SliderData(NamedTuple):
+    """What the crossover slider needs, computed once (nothing here depends on the slider).
+
+    The filter runs from the recording's start (as :func:`on_recording` and :func:`tradeoff`
+    run it), so the slider's RMS errors are the same numbers as theirs and as
+    :func:`check_crossover`'s; the figure shows ``shown`` (s), the span of the groups' segments.
+    """
+
+    label: str  # the recording's label
+    fs: float
+    t: np.ndarray  # (n,) s, from the recording's start to the end of the groups' last segment
+    acc: np.ndarray  # (n, 3)
+    gyr: np.ndarray  # (n, 3) raw readings
+    bias: np.ndarray  # (3,) rad/s, from the opening rest of the whole recording
+    true_phi: np.ndarray | None  # None: the recording has no ground truth
+    true_theta: np.ndarray | None
+    acc_theta: np.ndarray  # the accelerometer's pitch, rad
+    masks: dict  # group -> (n,) bool, the samples of its segments
+    moving: str  # the group shaded in the figure (the accelerating moves)
+    spans: tuple  # ((t0, t1), ...) s: the moving group's segments
+    shown: tuple  # (t0, t1) s: the stretch drawn
+    omega: np.ndarray  # Bode frequency grid, rad/s
+
+
+def prepare(rec: Recording, groups: dict | None = None, moving: str = "accelerating") -> SliderData:
+    """The slider's data: ``rec`` from its start to the end of the last segment of ``groups``.
+
+    ``groups``: label -> segment names, as :func:`rms_table` and :func:`check_crossover` take
+    them (default :data:`GROUPS`; ``lessons.choose`` gives ``part.groups``); ``moving``: the
+    group shaded in the figure. A recording without ground truth works too (no RMS errors).
+    """
+    _recording(rec)
+    groups = dict(GROUPS if groups is None else groups)
+    if moving not in groups:
+        raise IMULabError(f"moving must be one of the groups ({', '.join(groups)}); got {moving!r}")
+    for names in groups.values():
+        segment_mask(rec, names)  # names a missing segment
+    spans = [rec.segments[s] for names in groups.values() for s in names]
+    t0, t1 = min(a for a, _ in spans), max(b for _, b in spans)
+    bias = rest_bias(rec.gyr, rec.acc, rec.t)
+    part = rec.between(rec.t[0], t1)
+    phi_t, theta_t = truth(part)[:2] if part.ref_quat is not None else (None, None)
+    _, theta_a = tilt_exact(part.acc)
+    masks = {g: segment_mask(part, names) for g, names in groups.items()}
+    return SliderData(rec.label, part.fs, part.t, part.acc, part.gyr, bias, phi_t, theta_t, theta_a, masks, moving,
+                      tuple(rec.segments[s] for s in groups[moving]), (float(t0), float(t1)),
+                      np.geomspace(1e-3, 30.0, 200))
+
+
+def crossover_study(data: SliderData, tau: float = TAU, remove_bias: bool = True) -> dict:
+    """The numbers behind the slider: the filter (tilt only) on the stretch, and its RMS errors (rad).
+
+    Keys: ``theta`` (estimate, rad), ``rms`` (group -> (roll, pitch) RMS error, rad; NaN
+    without ground truth), ``rms_acc`` (the accelerometer alone, pitch RMS in the ``moving``
+    group), and the pair's frequency response (``lp``, ``hp``, ``sum``, magnitudes).
+    """
+    est = recursive(data.acc, data.gyr, data.fs, tau, bias=data.bias if remove_bias else None)
+    resp = pair_response(tau, data.omega)
+    if data.true_theta is None:
+        rms = {g: np.full(2, np.nan) for g in data.masks}
+        rms_acc = math.nan
+    else:
+        e = np.column_stack([wrap_angle(est.phi - data.true_phi), est.theta - data.true_theta])
+        rms = {g: rms_errors(e, m) for g, m in data.masks.items()}
+        m = data.masks[data.moving]
+        rms_acc = float(np.sqrt(np.mean((data.acc_theta - data.true_theta)[m] ** 2)))
+    return {"tau": float(tau), "theta": est.theta, "rms": rms, "rms_acc": rms_acc,
+            "lp": resp["lp"], "hp": resp["hp"], "sum": resp["sum"]}
+
+
+def show_crossover(data: SliderData, tau: float = TAU, remove_bias: bool = True) -> Figure:
+    """The slider's figure: the pair's magnitude with the crossover (and 2 pi rad/s, a one-second move),
+    and pitch against the truth (the accelerometer's and the filter's alone without one)."""
+    res = crossover_study(data, tau, remove_bias)
+    fig = plt.figure(figsize=(11, 3.9))
+    gs = fig.add_gridspec(1, 2, width_ratios=(1, 2.4), left=0.065, right=0.99, bottom=0.13, top=0.8, wspace=0.16)
+    axb, axt = fig.add_subplot(gs[0]), fig.add_subplot(gs[1])
+    w = data.omega
+    axb.semilogx(w, 20 * np.log10(res["lp"]), color="tab:blue")
+    axb.semilogx(w, 20 * np.log10(res["hp"]), color="tab:orange")
+    axb.semilogx(w, 20 * np.log10(res["sum"]), color="k", lw=1.2)
+    axb.axvline(1.0 / tau, color="tab:red", lw=0.8)
+    axb.axvline(_TWO_PI, color="0.5", lw=0.8, ls="--")
+    axb.set_ylim(-40, 5)
+    axb.set_yticks([-40, -20, -3, 0])
+    axb.set_xlabel("frequency (rad/s)")
+    axb.set_ylabel("magnitude (dB)")
+    axb.xaxis.set_major_locator(plt.FixedLocator([1e-3, 1e-2, 1e-1, 1, _TWO_PI]))
+    axb.xaxis.set_major_formatter(plt.FuncFormatter(lambda v, _: "2π" if abs(v - _TWO_PI) < 1e-9 else f"{v:g}"))
+    axb.xaxis.set_minor_locator(plt.NullLocator())
+    axb.grid(True, axis="x", lw=0.3)
+    axb.set_title(f"LP (blue), HP (orange), sum (black); 2π rad/s dashed\ncrossover 1/tau = {1 / tau:.3g} rad/s "
+                  "(red)", fontsize=9)
+    k = slice(None, None, 4)  # 50 points a second are plenty on screen, and draw four times faster
+    shown = (data.t >= data.shown[0]) & (data.t <= data.shown[1])
+    t = data.t[shown][k]
+    axt.plot(t, np.degrees(data.acc_theta[shown][k]), color="0.65", lw=0.6)
+    if data.true_theta is not None:
+        axt.plot(t, np.degrees(data.true_theta[shown][k]), "k", lw=1.4)
+    axt.plot(t, np.degrees(res["theta"][shown][k]), color="tab:orange", lw=1.0)
+    for a, b in data.spans:
+        axt.axvspan(a, b, color="0.93", zorder=0)
+    # +/-45 deg, or wider where the filter or the truth goes further (a long tau with the raw gyro drifts off)
+    seen = [np.abs(np.degrees(res["theta"][shown]))]
+    if data.true_theta is not None:
+        seen.append(np.abs(np.degrees(data.true_theta[shown])))
+    top = float(np.nanmax(np.concatenate(seen))) if np.any(np.isfinite(np.concatenate(seen))) else 0.0
+    lim = 45.0 if top <= 40.0 else min(95.0, 10.0 * np.ceil((top + 5.0) / 10.0))
+    axt.set_ylim(-lim, lim)
+    axt.set_yticks(np.arange(-(lim // 20) * 20, (lim // 20) * 20 + 1, 20))
+    axt.xaxis.set_major_locator(plt.MaxNLocator(6))
+    axt.set_xlabel("time (s)")
+    axt.set_ylabel("pitch (deg)")
+    how = f"tau = {tau:g} s, gyro bias {'removed' if remove_bias else 'NOT removed'}"
+    if data.true_theta is None:
+        axt.set_title(f"{how}; no ground truth in this recording\npitch: filter (orange), accelerometer (grey; "
+                      f"{data.moving} shaded)", fontsize=9)
+    else:
+        rms = "; ".join(f"{g} {np.degrees(r[0]):.2f} / {np.degrees(r[1]):.2f}" for g, r in res["rms"].items())
+        axt.set_title(f"{how}. RMS roll / pitch (deg): {rms}\npitch: truth (black), filter (orange), accelerometer "
+                      f"(grey, {np.degrees(res['rms_acc']):.1f} deg RMS in the shaded {data.moving} moves)",
+                      fontsize=9)
+    fig.text(0.01, 0.97, f"{data.label}, {data.shown[0]:g} to {data.shown[1]:g} s", fontsize=9, va="top")
+    return fig
+
+
+def crossover_explorer(data: SliderData) -> widgets.interactive:
+    """A tau slider (0.1 .. 20 s) and a bias check box, redrawing :func:`show_crossover`."""
+    import ipywidgets as ipw
+
+    from .widgets import explorer, slider
+
+    return explorer(lambda tau, remove_bias: show_crossover(data, tau, remove_bias),
+                    tau=slider(TAU, 0.1, 20.0, 0.1, "crossover time constant tau", "s"),
+                    remove_bias=ipw.Checkbox(value=True, description="remove the gyro bias measured at rest"))
+
+
+# --------------------------------------------------------------------------------------
+# The exercise's check: the filter at the student's tau, against the limits
+# --------------------------------------------------------------------------------------
+def crossover_errors(rec: Recording, tau: float, groups: dict | None = None, bias=None) -> dict[str, np.ndarray]:
+    """RMS (roll, pitch) error (rad) of the filter at ``tau`` (s) in each group of segments.
+
+    The filter as :func:`on_recording` runs it (tilt only, from the recording's start;
+    ``bias`` None: the raw gyro), so these are the numbers of :func:`rms_table` on its
+    estimate. ``groups`` default :data:`GROUPS`.
+    """
+    res = tradeoff(rec, [time_constant(tau)], bias=bias, groups=groups)
+    return {g: v[0] for g, v in res.items() if g != "tau"}
+
+
+def crossover_roll_deg(rec: Recording, tau, groups: dict | None = None, limits_deg: dict | None = None,
+                       bias=None) -> np.ndarray:
+    """RMS roll error (deg) at ``tau`` in each group of ``limits_deg`` (default :data:`CROSSOVER_LIMITS_DEG`:
+    accelerating, then quiet), the raw gyro unless ``bias``: the exercise's second answer.
+
+    NaN for a ``tau`` that is not yet a positive number (``...`` in the exercise cell), so a
+    self-check can be built before the student has answered.
+    """
+    _recording(rec)
+    limits = CROSSOVER_LIMITS_DEG if limits_deg is None else limits_deg
+    try:
+        value = (float(np.asarray(tau, dtype=float).reshape(-1)[0])
+                 if np.size(tau) == 1 and not isinstance(tau, (str, bytes)) else math.nan)
+    except (TypeError, ValueError):
+        value = math.nan
+    if not (math.isfinite(value) and value > 0 and 1.0 / value < math.pi * rec.fs):
+        return np.full(len(limits), np.nan)
+    rms = crossover_errors(rec, value, groups, bias)
+    return np.array([np.degrees(rms[g][0]) for g in limits])
+
+
+def _deg_text(value: float, limit: float) -> str:
+    """``value`` (deg) at 2 decimals, or 3 where 2 would read as the limit itself."""
+    return f"{value:.3f}" if f"{value:.2f}" == f"{limit:.2f}" else f"{value:.2f}"
+
+
+def crossover_verdict(rec: Recording, tau, limits_deg: dict | None = None, groups: dict | None = None,
+                      bias=None, column: int = 0) -> tuple[str, str]:
+    """The verdict of :func:`check_crossover` and its detail, without printing: ``(verdict, detail)``.
+
+    ``verdict`` is one of :data:`imu_lab.lessons.selfcheck.PASS`, ``FAIL``, ``NOT_DONE``.
+    """
+    if is_todo(tau):
+        return NOT_DONE, "replace the ... in the exercise cell with your tau (s), then run this check again"
+    if isinstance(tau, (str, bytes)):
+        return FAIL, f"your tau is text ({tau!r}); give a number of seconds, without quotes"
+    if np.size(tau) != 1:
+        return FAIL, f"give one tau (a number of seconds); got {np.size(tau)} values"
+    try:
+        value = float(np.asarray(tau, dtype=float).reshape(-1)[0])
+    except (TypeError, ValueError):
+        return FAIL, f"give tau as a number of seconds; got {tau!r}"
+    if not math.isfinite(value) or value <= 0:
+        return FAIL, f"tau must be a positive number of seconds; got {value:g}"
+    if 1.0 / value >= math.pi * rec.fs:
+        return FAIL, f"tau = {value:g} s is shorter than a sample allows (1/tau above Nyquist); tau is in seconds"
+    limits = dict(CROSSOVER_LIMITS_DEG if limits_deg is None else limits_deg)
+    rms = crossover_errors(rec, value, groups, bias)
+    angle = ("roll", "pitch")[column]
+    missing = [g for g in limits if g not in rms]
+    if missing:
+        raise IMULabError(f"no group {missing[0]!r} in groups; they are: {', '.join(rms)}")
+    got = {g: float(np.degrees(rms[g][column])) for g in limits}
+    bad = [g for g in limits if not got[g] < limits[g]]
+    if not bad:
+        return PASS, f"at tau = {value:g} s {angle} RMS is " + " and ".join(
+            f"{_deg_text(got[g], limits[g])} deg {g} (< {limits[g]:g} deg)" for g in limits)
+    # which way to move: the filter once more at a slightly longer tau says whether the broken errors fall
+    longer = crossover_errors(rec, 1.2 * value, groups, bias)
+    falls = [np.degrees(longer[g][column]) < got[g] for g in bad]
+    it = "them" if len(bad) > 1 else "it"
+    why = (f"a longer tau lowers {it}: a short tau lets the accelerations in" if all(falls) else
+           f"a shorter tau lowers {it}: a long tau lets the gyro bias drift in (b tau)" if not any(falls) else
+           "a longer tau lowers one and raises the other: no tau near this one meets both")
+    return FAIL, f"at tau = {value:g} s " + " and ".join(
+        f"{g} {angle} is {_deg_text(got[g], limits[g])} deg > {limits[g]:g} deg" for g in bad) + f"; {why}"
+
+
+def check_crossover(name: str, rec: Recording, tau, limits_deg: dict | None = None, groups: dict | None = None,
+                    bias=None, column: int = 0) -> None:
+    """Run the filter at the student's ``tau`` (s) and print one verdict, as :mod:`imu_lab.lessons.selfcheck` does.
+
+    Correct when the RMS roll error (``column`` 1: pitch) of every group is under its limit
+    (``limits_deg``: group -> deg, default :data:`CROSSOVER_LIMITS_DEG`), with the raw gyro
+    (``bias=None``) unless a bias is given; otherwise the verdict names each limit broken and
+    what that says about tau. :func:`crossover_verdict` gives the verdict without printing it.
+    """
+    say(name, *crossover_verdict(rec, tau, limits_deg, groups, bias, column))
+
+
+def tradeoff(rec: Recording, taus, bias="rest", groups: dict | None = None) -> dict:
+    """RMS roll and pitch error (rad) of the recursive filter against ``tau`` (s), per group of segments.
+
+    Runs the filter (tilt only) on the recording from the start to the end of the last
+    segment of ``groups`` (default :data:`GROUPS`). Returns ``tau`` (n,) and, per group,
+    an (n, 2) array of (roll, pitch) RMS errors.
+    """
+    _recording(rec)
+    groups = dict(GROUPS if groups is None else groups)
+    ends = [rec.segments[s][1] for names in groups.values() for s in names if s in rec.segments]
+    if not ends:
+        raise IMULabError(f"recording {rec.name!r} has none of the segments of groups {groups}; it has: "
+                          + (", ".join(rec.segments) or "none") + ". Pass groups={label: (segment names)}")
+    end = max(ends)
+    taus = numbers(taus, "taus")
+    if taus.ndim != 1 or taus.size == 0:
+        raise IMULabError(f"taus must be a 1-D list of time constants (s); got shape {taus.shape}")
+    b = _resolve_bias(rec, bias, warn=False)
+    part = rec.between(rec.t[0], end)
+    phi_t, theta_t, _ = truth(part)
+    masks = {g: segment_mask(part, names) for g, names in groups.items()}
+    out = {"tau": taus, **{g: np.empty((taus.size, 2)) for g in groups}}
+    for i, tau in enumerate(taus):
+        est = recursive(part.acc, part.gyr, part.fs, tau, bias=b)
+        e = np.column_stack([wrap_angle(est.phi - phi_t), est.theta - theta_t])
+        for g, m in masks.items():
+            out[g][i] = rms_errors(e, m)
+    return out
+
+
+def tau_window(curves: dict, limits: dict, column: int = 0) -> tuple[float, float]:
+    """The range of tau (s) over which every group's RMS error stays under its limit (rad).
+
+    ``curves``: a :func:`tradeoff` result; ``limits``: group -> largest RMS error (rad);
+    ``column``: 0 roll, 1 pitch. The edges are interpolated linearly in log(tau) between
+    the grid points. Raises :class:`IMULabError` when no tau on the grid meets all limits.
+    """
+    tau = np.asarray(curves["tau"], float)
+    ok = np.ones(tau.size, bool)
+    for g, lim in limits.items():
+        if g not in curves:
+            have = ", ".join(k for k in curves if k != "tau")
+            raise IMULabError(f"no curve for group {g!r}; the curves have: {have}")
+        ok &= curves[g][:, column] < lim
+    if not ok.any():
+        raise IMULabError("no tau on the grid keeps every error under its limit; loosen the limits or widen the grid")
+    i0, i1 = int(np.argmax(ok)), int(tau.size - 1 - np.argmax(ok[::-1]))
+    if not ok[i0:i1 + 1].all():
+        raise IMULabError("the taus that meet the limits are not one range; use a finer grid")
+
+    def edge(i, j):  # where the binding curve crosses its limit between grid points i (ok) and j (not ok)
+        if j < 0 or j >= tau.size:
+            return tau[i]
+        frac = []
+        for g, lim in limits.items():
+            a, b = curves[g][i, column] - lim, curves[g][j, column] - lim
+            if b >= 0 > a:
+                frac.append(a / (a - b))
+        f = min(frac) if frac else 0.0
+        return float(np.exp(np.log(tau[i]) + f * (np.log(tau[j]) - np.log(tau[i]))))
+
+    return edge(i0, i0 - 1), edge(i1, i1 + 1)
+
+
+def plot_tradeoff(curves: dict, label: str = "", mark: float | None = TAU) -> Figure:
+    """RMS error (deg) against tau (s, log axis): one panel per curve set (e.g. raw and bias-corrected gyro).
+
+    ``curves``: panel title -> :func:`tradeoff` result.
+    """
+    fig, axs = plt.subplots(1, len(curves), figsize=(5.2 * len(curves), 3.8), sharey=True, squeeze=False)
+    styles = {"quiet": "tab:blue", "accelerating": "tab:red"}
+    for ax, (title, res) in zip(axs[0], curves.items(), strict=True):
+        for g in (k for k in res if k != "tau"):
+            c = styles.get(g, None)
+            ax.plot(res["tau"], np.degrees(res[g][:, 0]), "-", color=c, label=f"{g}: roll")
+            ax.plot(res["tau"], np.degrees(res[g][:, 1]), "--", color=c, label=f"{g}: pitch")
+        if mark:
+            ax.axvline(mark, color="0.4", lw=0.8, ls=":")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("crossover time constant tau (s)")
+        ax.set_title(title, fontsize=10)
+        ax.grid(True, which="both", lw=0.3)
+        ax.xaxis.set_major_formatter(_PLAIN)
+        ax.yaxis.set_major_formatter(_PLAIN)
+    axs[0, 0].set_ylabel("RMS error (deg)")
+    axs[0, 0].legend(fontsize=8)
+    if label:
+        fig.suptitle(label, fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+# --------------------------------------------------------------------------------------
+# 07 The complementary filter
+# --------------------------------------------------------------------------------------
+#: Lesson 07's crossover grids (s): its trade-off sweep, and the exercise's finer sweep.
+TAUS_07 = np.geomspace(0.1, 30.0, 14)
+
+
+TAUS_07_FINE = np.geomspace(1.0, 4.0, 13)
+
+
+def key(rec: Recording) -> dict[str, Answer]:
+    """Lesson 07: the crossover, what tau trades, each sensor against the filter, the best tau, the bias, the exercise.
+
+    The filter is the lesson's (``evaluate.on_recording``: tau = ``fusion.TAU`` for roll and pitch,
+    ``fusion.TAU_HEADING`` for heading, the gyro bias from the opening rest), on the recording and
+    segments :func:`imu_lab.lessons.choose` gives, the magnetometer calibrated by the ellipsoid fit
+    on the sweep (lesson 05). Errors are RMS against the reference, in degrees.
+    """
+    _key_recording(rec)
+    get = _chooser(rec)
+    done: dict[str, object] = {}
+
+    def once(name: str, make: Callable[[], object]):
+        if name not in done:
+            done[name] = make()
+        return done[name]
+
+    def calibration(notes, required: bool = True) -> mag.Calibration | None:
+        """The lesson's calibration; ``required=False``: None (noted) where the lesson's cell would stop."""
+        r, part = get(notes)
+        if r.mag is None:
+            notes.append("no magnetometer: roll and pitch only, the heading from the gyro alone")
+            return None
+
+        def make():
+            _, _, m8 = evaluate.distinct_samples(_role(r, part, "sweep", notes))
+            return mag.calibrate_ellipsoid(m8, field_uT=_said(notes, lessons.field_strength, r, m8))
+
+        try:
+            return once("cal", make)
+        except IMULabError as err:
+            if required:
+                raise
+            notes.append(f"the magnetometer calibration failed ({err}); roll and pitch only")
+            return None
+
+    def curves(notes) -> dict[str, dict]:
+        r, part = get(notes)
+        _needs_reference(r)
+        return once("curves", lambda: {
+            "raw gyro": tradeoff(r, TAUS_07, bias=None, groups=part.groups),
+            "bias from the opening rest removed": tradeoff(r, TAUS_07, bias="rest", groups=part.groups)})
+
+    def q1(notes):
+        tau = fusion.TAU
+        wc, fc = fusion.crossover(tau), fusion.crossover_hz(tau)
+        resp = pair_response(tau, np.array([0.1, 1.0, 10.0]) / tau)
+        lp_db, hp_db = 20 * np.log10(resp["lp"]), 20 * np.log10(resp["hp"])
+        lines = [f"tau = {tau:g} s: crossover w_c = 1/tau = {wc:.2f} rad/s, f_c = 1/(2 pi tau) = {fc:.4f} Hz"]
+        for i, w in enumerate(resp["omega"]):
+            lines.append(f"omega = {w:5.2f} rad/s: |LP| = {lp_db[i]:6.2f} dB ({resp['lp_phase'][i]:6.1f} deg), "
+                         f"|HP| = {hp_db[i]:6.2f} dB ({resp['hp_phase'][i]:5.1f} deg), "
+                         f"|LP + HP| = {resp['sum'][i]:.6f}")
+        move = {t: float(pair_response(t, [2 * np.pi])["lp"][0]) for t in (0.5, tau)}
+        k = 1.0 - np.exp(-1.0 / (tau * rec.fs))
+        lines += ["at the crossover LP and HP are both at -3 dB, phases -45 and +45 deg; a decade away one passes and "
+                  "the other is down 20 dB; their sum is 1 at every frequency, so the true angle passes unchanged",
+                  f"a one-second move (omega = 2 pi rad/s) passes LP at {move[0.5]:.2f} for tau 0.5 s and "
+                  f"{move[tau]:.3f} for tau {tau:g} s: that share of the accelerometer's error reaches the estimate",
+                  f"at this recording's {rec.fs:.1f} Hz the recursive filter moves each angle k = 1 - exp(-dt/tau) "
+                  f"= {k:.2e} of the way to the absolute one per sample"]
+        return lines, {"tau_s": tau, "crossover_rad_s": wc, "crossover_hz": fc, "omega": resp["omega"],
+                       "lp_db": lp_db, "hp_db": hp_db, "lp_phase_deg": resp["lp_phase"],
+                       "hp_phase_deg": resp["hp_phase"], "sum": resp["sum"], "lp_move_0.5": move[0.5],
+                       "lp_move_5": move[tau], "k_per_sample": float(k)}
+
+    def q2(notes):
+        r, part = get(notes)
+        v = _said(notes, lessons.peak_speed, _role(r, part, "accelerating", notes))
+        if v is not None:
+            notes += [line for line in part.standins if line.startswith("linear acceleration:")]
+        sigma = _said(notes, lessons.noise_density, r, part, "acc") * np.sqrt(r.fs) / G
+        n_gyr = _said(notes, lessons.noise_density, r, part)
+        taus = np.array([0.5, 1.0, 2.0, 5.0, 10.0])
+        bias = np.array([fusion.bias_error(BIAS_07_DPS, t) for t in taus])  # deg/s times s: deg
+        left = _deg([fusion.noise_left(sigma, r.fs, t) for t in taus])
+        walk = _deg([fusion.random_walk_cap(n_gyr, t) for t in taus])
+        leak = (_deg([fusion.acceleration_leak(v, t) if t >= MOVE_07_S else np.nan for t in taus])
+                if v is not None else None)  # n/a where tau is shorter than the move
+        lines = [(f"peak speed of the moves v = {v:.2f} m/s; " if v is not None else "")
+                 + f"accelerometer tilt noise {_deg(sigma):.2f} deg per sample",
+                 f"tau (s) | bias {BIAS_07_DPS:g} deg/s: b tau | tilt noise left | random walk cap | "
+                 "acceleration leak v/(g tau)"]
+        for i, t in enumerate(taus):
+            lines.append(f"{t:7.1f} | {bias[i]:14.2f} deg | {left[i]:11.3f} deg | {walk[i]:11.3f} deg | "
+                         + (f"{leak[i]:10.2f} deg" if leak is not None and np.isfinite(leak[i]) else "       n/a"))
+        values = {"tau_s": taus, "speed_m_s": v, "tilt_noise_deg": float(_deg(sigma)), "bias_error_deg": bias,
+                  "noise_left_deg": left, "random_walk_deg": walk, "leak_deg": leak}
+        if v is not None:
+            balance = float(np.sqrt(v / (G * np.radians(BIAS_07_DPS))))  # b tau = v / (g tau)
+            lines.append(f"lowering tau lets the acceleration leak in (as 1/tau), raising it the bias (as tau); the "
+                         f"two balance at tau = sqrt(v / (g b)) = {balance:.1f} s; noise and random walk stay below "
+                         f"{max(left.max(), walk.max()):.2f} deg")
+            values["balance_tau_s"] = balance
+        return lines, values
+
+    def q3(notes):
+        r, part = get(notes)
+        _needs_reference(r)
+        cal = calibration(notes)
+        comp = evaluate.on_recording(r, cal, tau=fusion.TAU, tau_heading=fusion.TAU_HEADING, bias="rest")
+        ests = [evaluate.accelerometer_only(r, cal), evaluate.gyro_only(r, cal, bias=None),
+                evaluate.gyro_only(r, cal, bias="rest"), comp]
+        table = evaluate.rms_table(ests, r, part.groups)
+        acc, raw, c = table[ests[0].name], table[ests[1].name], table[comp.name]
+        lines = evaluate.format_table(table).split("\n") + [
+            f"the filter (tau {fusion.TAU:g} s, bias from rest) over the whole recording: roll {c['all'][0]:.2f}, "
+            f"pitch {c['all'][1]:.2f}, heading {c['all'][2]:.2f} deg RMS; while accelerating "
+            f"{c['accelerating'][0]:.2f} / {c['accelerating'][1]:.2f} / {c['accelerating'][2]:.2f} deg",
+            f"the accelerometer alone while accelerating: roll {acc['accelerating'][0]:.2f}, pitch "
+            f"{acc['accelerating'][1]:.2f} deg (it reads the acceleration as tilt); the raw gyro over the recording: "
+            f"heading {raw['all'][2]:.2f} deg (its bias integrates)"]
+        if part.groups["quiet"] == part.groups["accelerating"]:
+            notes.append(f"this recording's one motion segment ({part.accelerating!r}) stands for both groups, quiet "
+                         "and accelerating")
+        return lines, {"table": table, "names": [e.name for e in ests]}
+
+    def q4(notes):
+        r, part = get(notes)
+        lines, values = [], {}
+        for name, cv in curves(notes).items():
+            worst = np.maximum(cv["quiet"], cv["accelerating"]).max(axis=1)
+            i, k = int(np.argmin(worst)), int(np.argmin(np.abs(cv["tau"] - fusion.TAU)))
+            lines += [f"{name:35s}: best tau on the grid {cv['tau'][i]:5.2f} s, worst RMS (roll or pitch, quiet or "
+                      f"accelerating) {_deg(worst[i]):.2f} deg",
+                      f"{'':35s}  at tau {cv['tau'][k]:.2f} s: quiet {_fmt3(_deg(cv['quiet'][k]), '.2f')}, "
+                      f"accelerating {_fmt3(_deg(cv['accelerating'][k]), '.2f')} deg (roll, pitch)"]
+            key = "raw" if name == "raw gyro" else "rest"
+            values.update({f"best_tau_{key}_s": float(cv["tau"][i]), f"worst_{key}_deg": float(_deg(worst[i])),
+                           f"tau_near_{key}_s": float(cv["tau"][k]), f"quiet_{key}_deg": _deg(cv["quiet"][k]),
+                           f"accelerating_{key}_deg": _deg(cv["accelerating"][k]),
+                           f"worst_{key}_curve_deg": _deg(worst)})
+        rest, k = values["worst_rest_curve_deg"], int(np.argmin(np.abs(TAUS_07 - fusion.TAU)))
+        cv = curves(notes)["bias from the opening rest removed"]
+        tau_err = cv["tau"] * _deg(cv["accelerating"][:, 1])  # constant if the error fell as 1/tau
+        values["tau_times_pitch_error_deg_s"] = tau_err
+        lines += ["bias removed, accelerating pitch: tau times the RMS error (deg s) "
+                  + ", ".join(f"{tau_err[k]:.2f} at {cv['tau'][k]:.2f} s" for k in (0, 5, 7, 9)),
+                  f"left of the best tau the acceleration leak dominates (it falls as tau grows, though more slowly "
+                  f"than the 1/tau of first-order theory: tau times it grows), right of it the gyro "
+                  f"bias (b tau): with the raw gyro they balance at {values['best_tau_raw_s']:.2f} s",
+                  f"with the bias removed: worst error {rest[k]:.2f} deg at {TAUS_07[k]:.2f} s, {rest[-1]:.2f} deg at "
+                  f"{TAUS_07[-1]:g} s; " + ("the curve flattens, but a bias the rest missed, or one that wanders, "
+                                            "would cost b tau" if rest[-1] < 1.5 * rest[k] else
+                                            "it rises again: the bias measured at rest was not exact or wandered, and "
+                                            "what is left of it costs b tau")
+                  + f"; so the lesson takes tau = {fusion.TAU:g} s"]
+        cal = calibration(notes, required=False)
+        if cal is not None:
+            for t_h in (1.0, 5.0, 20.0):
+                e = evaluate.on_recording(r, cal, tau_heading=t_h)
+                values[f"heading_{t_h:g}_deg"] = psi = float(evaluate.rms_table([e], r, part.groups)[e.name]["all"][2])
+                lines.append(f"tau_heading {t_h:4.1f} s: heading RMS {psi:.2f} deg")
+        return lines, values
+
+    def q5(notes):
+        r, part = get(notes)
+        b = _deg(fusion.rest_bias(r.gyr, r.acc, r.t))
+        lines = [f"gyro bias from the opening rest: {_fmt3(np.round(b, 3), '+.3f')} deg/s; left in, it costs about "
+                 f"b tau = {abs(b[0]) * fusion.TAU:.2f} deg in roll and {abs(b[1]) * fusion.TAU:.2f} deg in pitch at "
+                 f"tau {fusion.TAU:g} s (and b t without end in the gyro alone)"]
+        values: dict[str, object] = {"rest_bias_dps": b}
+        cal = calibration(notes, required=False)
+        after = r.between(r.segments[part.rest][1], r.t[-1])  # as if there had been no rest at the start
+        learned = evaluate.on_recording(after, cal, bias=None, tau_bias=4 * fusion.TAU)
+        values["learned_bias_dps"] = lb = _deg(learned.bias[-1])
+        lines.append(f"learned without a rest (raw gyro from the end of the opening rest, {after.t[0]:.0f} s; "
+                     f"tau_bias = 4 tau = {4 * fusion.TAU:g} s), at the end: "
+                     f"{_fmt3(np.round(lb, 2), '+.2f')} deg/s (from the rest: {_fmt3(np.round(b, 2), '+.2f')})")
+        if not part.truth:
+            notes.append("no ground truth: the errors with and without the bias are left out")
+            return lines, values
+        data = prepare(r, part.groups)
+        for t_, unbiased in ((0.1, True), (2.0, True), (5.0, True), (20.0, True), (1.0, False), (20.0, False)):
+            res = crossover_study(data, t_, unbiased)
+            rq, rm = _deg(res["rms"]["quiet"]), _deg(res["rms"]["accelerating"])
+            how = "removed" if unbiased else "not removed"
+            lines.append(f"tau {t_:4.1f} s, bias {how}: RMS roll / pitch quiet {rq[0]:.2f} / {rq[1]:.2f} deg, "
+                         f"accelerating {rm[0]:.2f} / {rm[1]:.2f} deg")
+            values[f"study_{t_:g}_{'removed' if unbiased else 'kept'}_deg"] = np.concatenate([rq, rm])
+        end = {"rest_end": (part.rest_end,)} if part.rest_end else {}
+        row = evaluate.rms_table([learned], after, end)[learned.name]
+        lines.append(f"raw gyro, bias learned: RMS roll / pitch / heading {row['all'][0]:.2f} / {row['all'][1]:.2f} / "
+                     f"{row['all'][2]:.2f} deg from the end of the rest on"
+                     + (f", {row['rest_end'][0]:.2f} / {row['rest_end'][1]:.2f} / {row['rest_end'][2]:.2f} deg at the "
+                        "closing rest" if end else ""))
+        lines.append("removing the bias measured at rest lets tau grow without the bias pulling the estimate off; "
+                     "learning it (a PI filter) needs no rest, but takes a few tau_bias to settle")
+        values["learned_deg"] = row
+        return lines, values
+
+    def q6(notes):
+        r, part = get(notes)
+        _needs_reference(r)
+        limits = {g: np.radians(lim) for g, lim in LIMITS_07.items()}
+        fine = tradeoff(r, TAUS_07_FINE, bias=None, groups=part.groups)
+        ratio = np.maximum(fine["accelerating"][:, 0] / limits["accelerating"], fine["quiet"][:, 0] / limits["quiet"])
+        i = int(np.argmin(ratio))
+        tau = float(fine["tau"][i])
+        acc, quiet = _deg(fine["accelerating"][i, 0]), _deg(fine["quiet"][i, 0])
+        # the notebook's self-check on that tau: the filter run at it, against the limits
+        verdict, detail = crossover_verdict(r, tau, LIMITS_07, part.groups)
+        lines = [f"the worked solution's tau (the finer sweep, smallest error as a share of its limit): "
+                 f"tau = {tau:.2f} s: roll RMS {acc:.2f} deg accelerating, {quiet:.2f} deg in quiet motion"
+                 + ("" if ratio[i] < 1 else " (above a limit: no tau meets both here)"),
+                 f"the self-check on it: [tau without a bias] {verdict}: {detail}",
+                 f"any tau that keeps roll under {LIMITS_07['accelerating']:g} deg accelerating and "
+                 f"{LIMITS_07['quiet']:g} deg quiet passes (the check runs the filter at the student's tau); too short "
+                 "lets the accelerations in, too long lets the bias drift in (b tau): the answer is the window between "
+                 "the two"]
+        ok = ratio < 1
+        if ok.any():
+            lines.append(f"on the finer grid, tau from {fine['tau'][ok].min():.2f} to {fine['tau'][ok].max():.2f} s "
+                         "meets both")
+        values = {"tau_s": tau, "roll_accelerating_deg": float(acc), "roll_quiet_deg": float(quiet),
+                  "meets": bool(ratio[i] < 1), "check_verdict": verdict, "check_detail": detail}
+        return lines, values
+
+    return {"Q1": _answer("The crossover of the lesson's tau", q1),
+            "Q2": _answer("What lowering or raising tau trades (first-order theory, this sensor)", q2),
+            "Q3": _answer("Each sensor alone and the filter against the reference", q3),
+            "Q4": _answer("The best tau from the trade-off sweep, and why it sits there", q4),
+            "Q5": _answer("What the gyro bias does, removed at rest or learned", q5),
+            "Q6": _answer("A crossover without the bias (the exercise)", q6)}
+
+
+#: The exercise's limits on the roll RMS error without the bias removed (deg), per group of segments.
+LIMITS_07 = CROSSOVER_LIMITS_DEG
+
+
+#: How long each move of the course session's accelerating segment lasts (s, simulate.course_script):
+#: the acceleration leak v / (g tau) assumes a longer tau.
+MOVE_07_S = 1.0
+
+
+#: The gyro bias of the lesson's first-order table (deg/s: the y axis of the simulated session's gyro).
+BIAS_07_DPS = 0.3

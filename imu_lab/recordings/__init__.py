@@ -1,0 +1,28 @@
+"""Recordings and where they come from.
+
+Every source becomes one :class:`~imu_lab.recordings.recording.Recording` (time in s,
+accelerometer m/s^2, gyroscope rad/s, magnetometer uT, in the course's frames), so every
+lesson takes any of them:
+
+==================  ============================================================
+module              what it holds
+==================  ============================================================
+``recording``       the ``Recording`` shape and the course's ``.npz`` file format
+``phyphox``         phyphox phone exports (zip or folder), and writing that format
+``files``           generic CSV and MATLAB files, with a column map and units
+``datasets``        the BROAD benchmark: download, hash check, ``.mat`` reader
+``simulate``        the course's digital twin (a simulated ICM-20948)
+``tables``          reading delimited text (separators, decimal commas, encodings)
+``timing``          time lines, resampling, sample rates and segments
+==================  ============================================================
+
+Units and their checks are in :mod:`imu_lab.units`. Nothing here imports an estimator:
+recordings are data, the estimators are mathematics on arrays.
+"""
+
+from .datasets import load_broad, read_broad_mat
+from .files import load_csv, load_mat
+from .phyphox import load_phyphox
+from .recording import Recording, load_recording
+
+__all__ = ["Recording", "load_broad", "load_csv", "load_mat", "load_phyphox", "load_recording", "read_broad_mat"]
