@@ -63,7 +63,7 @@ constant ``omega`` and ``y`` this is the discrete low-pass ``x_k = a (x_{k-1} + 
 (1 - a) y_k`` with pole ``a = exp(-dt / tau)``, the zero-order-hold pole of LP.
 
 Gyro bias: ``bias=`` a known bias, or ``"rest"``: the mean reading over the opening
-stationary segment (:func:`imu_lab.gyro.detect_stationary`, :func:`imu_lab.gyro.estimate_bias`).
+stationary segment (:func:`imu_lab.drift.detect_stationary`, :func:`imu_lab.drift.estimate_bias`).
 ``tau_bias=`` adds a slow integral term that keeps learning the bias from the corrections,
 ``b_hat <- b_hat - (1 / tau_bias) W^-1 [k e_phi, k e_theta, k_m e_psi]``: with ``tau_bias
 >= 4 tau`` (and ``4 tau_heading``) the loop is a critically or over-damped second-order
@@ -90,7 +90,7 @@ from scipy import signal
 from scipy.integrate import cumulative_trapezoid
 
 from .conventions import wrap_angle
-from .gyro import detect_stationary, estimate_bias
+from .drift import detect_stationary, estimate_bias
 from .tilt import tilt_exact
 from .units import rad_per_s
 from .validate import IMULabError, UnitWarning, finite, nonnegative, numbers, positive, vectors
@@ -344,7 +344,7 @@ def _bias3(bias, warn: bool = True) -> np.ndarray:
 def rest_bias(gyr, acc, t) -> np.ndarray:
     """The gyro bias (rad/s, 3 values) as the mean reading over the **opening** stationary segment.
 
-    Stationary samples by :func:`imu_lab.gyro.detect_stationary`; refuses a recording that does
+    Stationary samples by :func:`imu_lab.drift.detect_stationary`; refuses a recording that does
     not start with a stretch at rest (record a few seconds still before moving).
     """
     st = detect_stationary(gyr, acc, t)

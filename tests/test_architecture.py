@@ -11,8 +11,8 @@ import pytest
 PACKAGE = Path(__file__).resolve().parent.parent / "imu_lab"
 
 CORE = {"imu_lab.validate", "imu_lab.units", "imu_lab.conventions", "imu_lab.rotations"}
-ESTIMATORS = {f"imu_lab.{m}" for m in
-              ("tilt", "gyro", "drift", "noise", "filters", "frequency", "magnetometer", "heading", "fusion")}
+ESTIMATORS = {f"imu_lab.{m}" for m in (
+    "tilt", "gyro", "drift", "noise", "filters", "frequency", "magnetometer", "coverage", "heading", "fusion")}
 
 
 def _module(path: Path) -> str:

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 import imu_lab
-from imu_lab import G, IMULabError, Recording, evaluate, tilt
+from imu_lab import G, IMULabError, Recording, coverage, evaluate, tilt
 from imu_lab import heading as hd
 from imu_lab import magnetometer as mg
 from imu_lab import rotations as rot
@@ -497,7 +497,7 @@ PER_SAMPLE = [
     ("tilt_correct", lambda m: hd.tilt_correct(m, 0.1, -0.2), MAG5),
     ("apply_calibration", lambda m: mg.apply_calibration(m, CAL), MAG5),
     ("distort", lambda m: mg.distort(m, h=(1.0, 2.0, 3.0)), MAG5),
-    ("dip_angle", lambda m: mg.dip_angle(m, 0.1, -0.2), MAG5),
+    ("dip_angle", lambda m: coverage.dip_angle(m, 0.1, -0.2), MAG5),
     ("quat_to_matrix", rot.quat_to_matrix, Q5),
     ("quat_to_euler", rot.quat_to_euler, Q5),
     ("quat_normalize", rot.quat_normalize, Q5),
@@ -511,10 +511,10 @@ MANY_SAMPLES = [  # functions that need many readings: a transposed array is sti
     ("calibrate_minmax", lambda m: mg.calibrate_minmax(m, check="off")),
     ("calibrate_ellipsoid", lambda m: mg.calibrate_ellipsoid(m, check="off")),
     ("hard_iron_minmax", mg.hard_iron_minmax),
-    ("coverage", mg.coverage),
-    ("magnitude_spread", mg.magnitude_spread),
+    ("coverage", coverage.coverage),
+    ("magnitude_spread", coverage.magnitude_spread),
     ("fit_ellipsoid", mg.fit_ellipsoid),
-    ("sphere_fit", mg.sphere_fit),
+    ("sphere_fit", coverage.sphere_fit),
     ("calibrate_course_order", lambda m: hd.calibrate_course_order(m, 0.0, 0.0)),
 ]
 
@@ -564,7 +564,7 @@ def test_one_sample_is_too_few_for_a_calibration(name, fn):
         (lambda: hd.tilt_correct(MAG5, np.zeros(3), np.zeros(3)),
          r"phi must be a scalar or one value per reading \(5\), in rad; got shape \(3,\)"),
         (lambda: hd.heading_from_body(MAG5, np.zeros(5), np.zeros(4)), r"theta must be a scalar or one value per"),
-        (lambda: mg.dip_angle(MAG5, np.zeros(2), 0.0), r"phi must be a scalar or one value per reading \(5\)"),
+        (lambda: coverage.dip_angle(MAG5, np.zeros(2), 0.0), r"phi must be a scalar or one value per reading \(5\)"),
         (lambda: hd.heading_error(np.zeros(3), np.zeros(4)), r"psi_est and psi_true must have one shape"),
         (lambda: hd.initial_heading(np.arange(5.0), np.zeros(4)), r"t and psi must be 1-D arrays of one length"),
         (lambda: mg.distort(MAG5, h=[1.0, 2.0]), r"the hard iron h must have 3 values \(uT, one per axis\)"),
@@ -645,7 +645,8 @@ def test_upside_down_exact_form_is_right_and_the_course_form_fails_as_documented
         (lambda: hd.heading([0.0, 0.0, -45.0]), r"no horizontal component"),
         (lambda: mg.calibrate_ellipsoid(np.zeros((50, 3))),
          r"every reading is the same point \(all zero\?\), so they show no direction: is the magnetometer switched on"),
-        (lambda: mg.magnitude_spread(np.zeros((5, 3))), r"all readings are zero; the spread of \|m\| is undefined"),
+        (lambda: coverage.magnitude_spread(np.zeros((5, 3))),
+         r"all readings are zero; the spread of \|m\| is undefined"),
     ],
     ids=["tilt_exact", "tilt_course", "quat_to_matrix", "quat_angle", "heading zero", "heading vertical",
          "calibration zeros", "magnitude_spread"],
@@ -711,7 +712,8 @@ def test_too_few_points_are_refused_with_the_minimum():
 
 
 def test_few_points_warn_with_the_coverage_they_reach():
-    with pytest.warns(mg.CoverageWarning, match=r"the readings cover 1\d% of the sphere of directions \(20-deg bins\), "
+    with pytest.warns(coverage.CoverageWarning,
+                      match=r"the readings cover 1\d% of the sphere of directions \(20-deg bins\), "
                                                 r"below the 40% this method needs; .*Record a figure-8 sweep"):
         cal = mg.calibrate_ellipsoid(sphere(12) + H)
     np.testing.assert_allclose(cal.h, H, atol=1e-6)  # noiseless points: still right, but it says why to doubt it
@@ -720,7 +722,8 @@ def test_few_points_warn_with_the_coverage_they_reach():
 def test_one_side_of_the_sphere_warns_min_max_naming_the_direction_it_misses():
     m = sphere(2000)
     half = m[m[:, 2] > 0] + H
-    with pytest.warns(mg.CoverageWarning, match=r"min/max needs readings near all six axis directions; they miss -z by "
+    with pytest.warns(coverage.CoverageWarning,
+                      match=r"min/max needs readings near all six axis directions; they miss -z by "
                                                 r"90 deg; regions missing: -z\..*or use calibrate_ellipsoid"):
         mg.calibrate_minmax(half)
     with pytest.raises(IMULabError, match=r"min/max needs readings near all six axis directions"):
@@ -747,8 +750,8 @@ def test_a_cap_or_a_plane_is_refused_naming_the_coverage():
                                                               r"magnitude in uT\); got -50"),
         (lambda m: mg.calibrate_minmax(m, field_uT=0.0), r"field_uT must be a positive number"),
         (lambda m: mg.calibrate_ellipsoid(m, n_sigma=0), r"n_sigma must be a positive number"),
-        (lambda m: mg.coverage(m, bin_deg=0), r"bin_deg must be a positive number \(deg\); got 0"),
-        (lambda m: mg.coverage(m, bin_deg=120), r"bin_deg must be at most 90 deg"),
+        (lambda m: coverage.coverage(m, bin_deg=0), r"bin_deg must be a positive number \(deg\); got 0"),
+        (lambda m: coverage.coverage(m, bin_deg=120), r"bin_deg must be at most 90 deg"),
         (lambda m: mg.calibrate_minmax(m, check="loud"), r"action must be 'warn', 'raise' or 'off'; got 'loud'"),
         (lambda m: mg.distinct_indices(np.arange(10.0), np.nan), r"mag_rate must be a positive number \(Hz\); got nan"),
     ],

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import imu_lab
-from imu_lab import G, IMULabError, evaluate, filters, gyro, noise
+from imu_lab import G, IMULabError, drift, evaluate, filters, frequency, gyro, noise
 from imu_lab import fusion as fu
 from imu_lab.lessons import lesson02, lesson03, lesson04, lesson07
 from imu_lab.validate import UnitWarning
@@ -83,7 +83,7 @@ def test_a_discrete_cutoff_at_or_above_nyquist_names_nyquist_and_the_largest_wn(
     with pytest.raises(IMULabError, match=pattern):
         filters.lowpass_filter(np.zeros(10), fs, wn)
     with quiet():  # just below is allowed (if unwise)
-        assert abs(filters.response(filters.discretize(filters.lowpass(0.99 * nyq), fs), 0.0)) == pytest.approx(1.0)
+        assert abs(frequency.response(filters.discretize(filters.lowpass(0.99 * nyq), fs), 0.0)) == pytest.approx(1.0)
 
 
 @pytest.mark.parametrize(
@@ -174,7 +174,7 @@ def test_nan_in_a_signal_is_refused_with_its_place():
                                               r"interpolate those samples first"):
             call(x)
     with pytest.raises(IMULabError, match=r"y has 1 NaN or inf values \(first at index \(7,\)\)"):
-        filters.measured_delay(HAND[:, 2], x[:, 2], FS, 0.5)
+        frequency.measured_delay(HAND[:, 2], x[:, 2], FS, 0.5)
 
 
 def test_measured_delay_refuses_a_lag_window_as_long_as_the_signal():
@@ -182,18 +182,18 @@ def test_measured_delay_refuses_a_lag_window_as_long_as_the_signal():
     with pytest.raises(IMULabError, match=r"max_lag_s = 3 s is as long as the signal or longer \(400 samples = 2 s at "
                                           r"200 Hz\).*Pass a max_lag_s below 1 s \(half the signal\) or a longer "
                                           r"stretch"):
-        filters.measured_delay(x, x, FS, max_lag_s=3.0)
+        frequency.measured_delay(x, x, FS, max_lag_s=3.0)
     with pytest.raises(IMULabError, match=r"max_lag_s = 0\.001 s is shorter than one sample \(1/fs = 0\.005 s\); pass "
                                           r"the longest delay you expect"):
-        filters.measured_delay(x, x, FS, max_lag_s=0.001)
+        frequency.measured_delay(x, x, FS, max_lag_s=0.001)
     with pytest.raises(IMULabError, match=r"max_lag_s must be a positive number \(s\); got nan"):
-        filters.measured_delay(x, x, FS, max_lag_s=np.nan)
+        frequency.measured_delay(x, x, FS, max_lag_s=np.nan)
     # a delay longer than the window searched: an error, not the window's edge as the answer
     with pytest.raises(IMULabError, match=r"the cross-correlation peaks at the edge of the search \(lag \+0\.1 s, "
                                           r"max_lag_s = 0\.1 s\): the delay may be longer still\. Pass a larger "
                                           r"max_lag_s"):
-        filters.measured_delay(x[40:], x[:-40], FS, max_lag_s=0.1)  # y is x 40 samples (0.2 s) late
-    assert filters.measured_delay(x[40:], x[:-40], FS, max_lag_s=0.5) == pytest.approx(0.2, abs=1 / FS)
+        frequency.measured_delay(x[40:], x[:-40], FS, max_lag_s=0.1)  # y is x 40 samples (0.2 s) late
+    assert frequency.measured_delay(x[40:], x[:-40], FS, max_lag_s=0.5) == pytest.approx(0.2, abs=1 / FS)
 
 
 def test_band_edge_without_an_edge_is_an_error_not_a_number():
@@ -239,7 +239,7 @@ def test_band_edge_without_an_edge_is_an_error_not_a_number():
 )
 def test_gyro_time_stamps_must_match_the_rates_and_increase(t, pattern):
     for call in (lambda: gyro.integrate(HAND[:, 2], t), lambda: gyro.integrate_quat(HAND, t),
-                 lambda: gyro.stationary_mask(NOISE, ACC, t), lambda: gyro.detect_stationary(NOISE, ACC, t),
+                 lambda: drift.stationary_mask(NOISE, ACC, t), lambda: drift.detect_stationary(NOISE, ACC, t),
                  lambda: lesson02.fit_bias(t, HAND[:, 2], np.zeros(N)), lambda: fu.rest_bias(NOISE, ACC, t)):
         with pytest.raises(IMULabError, match=pattern):
             call()
@@ -253,8 +253,8 @@ def test_gyro_time_stamps_must_match_the_rates_and_increase(t, pattern):
         (lambda w: gyro.integrate_quat(w, T), "gyr"),
         (lambda w: gyro.rates(w), "gyr"),
         (lambda w: gyro.euler_rates(0.1, 0.2, w), "gyr"),
-        (lambda w: gyro.estimate_bias(w), "gyr"),
-        (lambda w: gyro.stationary_mask(w, ACC, T), "gyr"),
+        (lambda w: drift.estimate_bias(w), "gyr"),
+        (lambda w: drift.stationary_mask(w, ACC, T), "gyr"),
         (lambda w: fu.recursive(ACC, w * [0.0, 0.0, 1.0], FS, 1.0), "gyr"),  # yaw only: no gimbal lock
         (lambda w: fu.tilt_linear(ACC, w, FS, 1.0), "gyr"),
         (lambda w: fu.linear(np.zeros(N), w[:, 2], FS, 1.0), "rate"),
@@ -277,8 +277,8 @@ def test_nan_rates_are_refused_with_their_place():
     w = HAND.copy()
     w[11, 1] = np.inf
     pattern = r"gyr has 1 NaN or inf values \(first at index \(11, 1\)\); drop or interpolate those samples first"
-    for call in (lambda: gyro.integrate_quat(w, T), lambda: gyro.rates(w), lambda: gyro.estimate_bias(w),
-                 lambda: gyro.euler_rates(0.0, 0.0, w), lambda: gyro.detect_stationary(w, ACC, T)):
+    for call in (lambda: gyro.integrate_quat(w, T), lambda: gyro.rates(w), lambda: drift.estimate_bias(w),
+                 lambda: gyro.euler_rates(0.0, 0.0, w), lambda: drift.detect_stationary(w, ACC, T)):
         with pytest.raises(IMULabError, match=pattern):
             call()
     with pytest.raises(IMULabError, match=r"rate has 1 NaN or inf values \(first at index \(11, 1\)\)"):
@@ -344,32 +344,32 @@ def test_estimate_bias_on_a_mask_that_selects_nothing_says_how_to_find_still_sam
     with pytest.raises(IMULabError, match=rf"estimate_bias needs at least 2 still samples; the mask selects "
                                           rf"{selected} of 400\. Find still samples with detect_stationary\(gyr, acc, "
                                           rf"t\)\.mask, or record a few seconds at rest"):
-        gyro.estimate_bias(NOISE, mask)
+        drift.estimate_bias(NOISE, mask)
 
 
 def test_estimate_bias_refuses_sample_indices_for_a_mask():
     with pytest.raises(IMULabError, match=r"mask must be True/False per sample \(dtype bool\); got dtype int64\. "
                                           r"For sample indices idx, pass m = np\.zeros\(len\(gyr\), bool\); "
                                           r"m\[idx\] = True"):
-        gyro.estimate_bias(NOISE, np.arange(10, 50))
+        drift.estimate_bias(NOISE, np.arange(10, 50))
     with pytest.raises(IMULabError, match=r"mask must have one entry per sample, shape \(400,\); got \(399,\)"):
-        gyro.estimate_bias(NOISE, np.ones(N - 1, bool))
+        drift.estimate_bias(NOISE, np.ones(N - 1, bool))
 
 
 def test_crossover_time_with_no_bias_is_inf_and_with_no_noise_is_zero():
-    assert gyro.crossover_time(0.0, 0.01) == np.inf  # the random walk always wins
-    assert gyro.crossover_time(0.001, 0.0) == 0.0  # the bias wins from the start
-    assert gyro.crossover_time(-0.001, 0.01) == gyro.crossover_time(0.001, 0.01) == pytest.approx(100.0)
+    assert drift.crossover_time(0.0, 0.01) == np.inf  # the random walk always wins
+    assert drift.crossover_time(0.001, 0.0) == 0.0  # the bias wins from the start
+    assert drift.crossover_time(-0.001, 0.01) == drift.crossover_time(0.001, 0.01) == pytest.approx(100.0)
     with pytest.raises(IMULabError, match=r"noise_density must be a number >= 0 \(rad/s/sqrt\(Hz\)\); got -0\.01\. "
                                           r"It is the white-noise density N of the datasheet, in rad"):
-        gyro.crossover_time(0.001, -0.01)
+        drift.crossover_time(0.001, -0.01)
     with pytest.raises(IMULabError, match=r"bias is nan; give a finite number"):
-        gyro.crossover_time(np.nan, 0.01)
+        drift.crossover_time(np.nan, 0.01)
     with pytest.raises(IMULabError, match=r"bias must be one number \(rad/s, one axis\); got shape \(3,\): call once "
                                           r"per axis"):
-        gyro.crossover_time([0.001, 0.002, 0.0], 0.01)
+        drift.crossover_time([0.001, 0.002, 0.0], 0.01)
     with pytest.raises(IMULabError, match=r"noise_density must be a number >= 0"):
-        gyro.random_walk_drift(1.0, -0.1)
+        drift.random_walk_drift(1.0, -0.1)
 
 
 @pytest.mark.parametrize("min_duration", [0.0, -1.0, np.nan])
@@ -377,17 +377,17 @@ def test_min_duration_must_be_positive(min_duration):
     pattern = (rf"min_duration must be a positive number \(s\); got {min_duration}\. It is the shortest still run to "
                rf"keep; a bias needs a few seconds, e.g\. 2\.0")
     with pytest.raises(IMULabError, match=pattern):
-        gyro.stationary_segments(np.ones(N, bool), T, min_duration)
+        drift.stationary_segments(np.ones(N, bool), T, min_duration)
     with pytest.raises(IMULabError, match=pattern):
-        gyro.detect_stationary(NOISE, ACC, T, min_duration=min_duration)
+        drift.detect_stationary(NOISE, ACC, T, min_duration=min_duration)
 
 
 def test_stationary_thresholds_and_the_drift_demo_are_checked():
     with pytest.raises(IMULabError, match=r"rate_threshold must be a positive number \(rad/s\); got -0\.5\. For 0\.5 "
                                           r"deg/s pass np\.radians\(0\.5\)"):
-        gyro.stationary_mask(NOISE, ACC, T, rate_threshold=-0.5)
+        drift.stationary_mask(NOISE, ACC, T, rate_threshold=-0.5)
     with pytest.raises(IMULabError, match=r"window must be a positive number \(s\); got 0"):
-        gyro.stationary_mask(NOISE, ACC, T, window=0)
+        drift.stationary_mask(NOISE, ACC, T, window=0)
     with pytest.raises(IMULabError, match=r"duration must be a positive number \(s\); got nan"):
         lesson02.drift_demo(0.001, 0.001, duration=np.nan)
     with pytest.raises(IMULabError, match=r"n_runs must be a whole number of runs, at least 2; got 1"):

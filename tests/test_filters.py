@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from imu_lab import IMULabError, filters
+from imu_lab import IMULabError, filters, frequency
 from imu_lab.lessons import lesson03, lesson04
 from imu_lab.recordings.recording import Recording
 
@@ -23,15 +23,15 @@ def _steady_fit(y, t, w):
 @pytest.mark.parametrize("wn", [10.0, 50.0, 2 * np.pi * 100])
 def test_bandwidth_is_wn_sqrt_sqrt2_minus_1_for_critical_damping(wn):
     H = filters.lowpass(wn)
-    assert filters.bandwidth(H) == pytest.approx(wn * np.sqrt(np.sqrt(2) - 1), rel=1e-10)
+    assert frequency.bandwidth(H) == pytest.approx(wn * np.sqrt(np.sqrt(2) - 1), rel=1e-10)
     # at the bandwidth the magnitude is exactly 1/sqrt(2)
-    assert abs(filters.response(H, filters.bandwidth(H))) == pytest.approx(1 / np.sqrt(2), rel=1e-10)
+    assert abs(frequency.response(H, frequency.bandwidth(H))) == pytest.approx(1 / np.sqrt(2), rel=1e-10)
 
 
 def test_bandwidth_differs_from_python_controls_3db_default():
     # python-control's default drop is -3.000 dB: 403.56 instead of 404.38 rad/s (TOOLING.md)
     H = filters.lowpass(2 * np.pi * 100)
-    ours = filters.bandwidth(H)
+    ours = frequency.bandwidth(H)
     assert ct.bandwidth(H) == pytest.approx(403.56, abs=0.01)
     assert ours == pytest.approx(404.38, abs=0.01)
     # with the exact drop 20 log10(1/sqrt 2) python-control agrees with us
@@ -41,52 +41,53 @@ def test_bandwidth_differs_from_python_controls_3db_default():
 @pytest.mark.parametrize("zeta", [0.3, 0.7, 1.0, 2.0])
 def test_bandwidth_general_zeta_matches_the_closed_form(zeta):
     H = filters.lowpass(40.0, zeta)
-    assert filters.bandwidth(H) == pytest.approx(filters.bandwidth_theory(40.0, zeta), rel=1e-9)
+    assert frequency.bandwidth(H) == pytest.approx(frequency.bandwidth_theory(40.0, zeta), rel=1e-9)
 
 
 def test_discrete_bandwidth_is_the_tustin_warp_of_the_continuous_one():
     for wn in (10.0, 50.0, 200.0):
-        bw_c = filters.bandwidth(filters.lowpass(wn))
+        bw_c = frequency.bandwidth(filters.lowpass(wn))
         Hd = filters.discretize(filters.lowpass(wn), FS, "tustin")
         # Tustin maps w_c to w_d = (2/T) atan(w_c T / 2)
-        assert filters.bandwidth(Hd) == pytest.approx(2 / T * np.arctan(bw_c * T / 2), rel=1e-9)
-        assert abs(filters.response(Hd, filters.bandwidth(Hd))) == pytest.approx(1 / np.sqrt(2), rel=1e-9)
+        assert frequency.bandwidth(Hd) == pytest.approx(2 / T * np.arctan(bw_c * T / 2), rel=1e-9)
+        assert abs(frequency.response(Hd, frequency.bandwidth(Hd))) == pytest.approx(1 / np.sqrt(2), rel=1e-9)
 
 
 def test_bandwidth_of_a_differentiator_is_refused():
     with pytest.raises(IMULabError, match="DC gain"):
-        filters.bandwidth(filters.differentiator(50.0))
+        frequency.bandwidth(filters.differentiator(50.0))
 
 
 # --- delay and phase --------------------------------------------------------------------
 @pytest.mark.parametrize("wn,zeta", [(10.0, 1.0), (50.0, 1.0), (80.0, 0.5), (30.0, 2.0)])
 def test_low_frequency_group_delay_is_2_zeta_over_wn(wn, zeta):
     H = filters.lowpass(wn, zeta)
-    assert filters.group_delay(H, 0.0) == pytest.approx(2 * zeta / wn, rel=1e-12)
+    assert frequency.group_delay(H, 0.0) == pytest.approx(2 * zeta / wn, rel=1e-12)
     # Tustin keeps the delay at DC; ZOH adds half a sample
-    assert filters.group_delay(filters.discretize(H, FS, "tustin"), 0.0) == pytest.approx(2 * zeta / wn, rel=1e-9)
-    assert filters.group_delay(filters.discretize(H, FS, "zoh"), 0.0) == pytest.approx(2 * zeta / wn + T / 2, rel=2e-3)
+    assert frequency.group_delay(filters.discretize(H, FS, "tustin"), 0.0) == pytest.approx(2 * zeta / wn, rel=1e-9)
+    Hd = filters.discretize(H, FS, "zoh")
+    assert frequency.group_delay(Hd, 0.0) == pytest.approx(2 * zeta / wn + T / 2, rel=2e-3)
 
 
 def test_group_delay_matches_theory_and_scipy():
     w = np.array([1.0, 20.0, 50.0, 150.0, 400.0])
     H = filters.lowpass(50.0, 0.8)
-    np.testing.assert_allclose(filters.group_delay(H, w), filters.group_delay_theory(50.0, 0.8, w), rtol=1e-10)
+    np.testing.assert_allclose(frequency.group_delay(H, w), frequency.group_delay_theory(50.0, 0.8, w), rtol=1e-10)
     for sys in (filters.discretize(H, FS), filters.discretize(H, FS, "zoh"),
                 filters.discretize(filters.differentiator(50.0), FS)):
         b, a = filters.coefficients(sys)
         _, gd = signal.group_delay((b, a), w=w * T)  # in samples
-        np.testing.assert_allclose(filters.group_delay(sys, w), gd * T, rtol=1e-7)
+        np.testing.assert_allclose(frequency.group_delay(sys, w), gd * T, rtol=1e-7)
 
 
 def test_phase_lag_of_the_lowpass():
     H = filters.lowpass(50.0)
-    assert filters.phase_lag(H, 50.0) == pytest.approx(np.pi / 2)  # -90 deg at wn
+    assert frequency.phase_lag(H, 50.0) == pytest.approx(np.pi / 2)  # -90 deg at wn
     u = 0.4
-    assert filters.phase_lag(H, u * 50.0) == pytest.approx(np.arctan2(2 * u, 1 - u**2))
+    assert frequency.phase_lag(H, u * 50.0) == pytest.approx(np.arctan2(2 * u, 1 - u**2))
     # ZOH adds about half a sample of delay: its lag passes 180 deg, and must not wrap back
     Hz = filters.discretize(H, FS, "zoh")
-    lags = filters.phase_lag(Hz, np.linspace(1, np.pi * FS, 200))
+    lags = frequency.phase_lag(Hz, np.linspace(1, np.pi * FS, 200))
     assert lags.max() > np.pi + 0.5
     assert np.all(np.abs(np.diff(lags)) < 0.3)  # a wrap would jump by 2 pi
     assert lags[-1] == pytest.approx(np.pi, abs=1e-6)  # H(z = -1) is real and negative
@@ -130,9 +131,9 @@ def test_tustin_prewarp_matches_the_continuous_magnitude_there():
     w0 = 300.0
     plain = filters.discretize(H, FS, "tustin")
     warped = filters.discretize(H, FS, "tustin", prewarp=w0)
-    target = abs(filters.response(H, w0))
-    assert abs(filters.response(warped, w0)) == pytest.approx(target, rel=1e-9)
-    assert abs(abs(filters.response(plain, w0)) / target - 1) > 0.1  # without prewarp it is well off
+    target = abs(frequency.response(H, w0))
+    assert abs(frequency.response(warped, w0)) == pytest.approx(target, rel=1e-9)
+    assert abs(abs(frequency.response(plain, w0)) / target - 1) > 0.1  # without prewarp it is well off
 
 
 def test_zero_phase_variant_has_no_delay_and_squared_magnitude():
@@ -143,7 +144,7 @@ def test_zero_phase_variant_has_no_delay_and_squared_magnitude():
     y = filters.apply_zero_phase_acausal(Hd, x)
     amp, ph = _steady_fit(y[500:-500], t[500:-500], w)
     assert ph == pytest.approx(0.0, abs=1e-3)
-    assert amp == pytest.approx(abs(filters.response(Hd, w)) ** 2, rel=1e-3)
+    assert amp == pytest.approx(abs(frequency.response(Hd, w)) ** 2, rel=1e-3)
 
 
 # --- delay on data ----------------------------------------------------------------------
@@ -153,21 +154,21 @@ def test_cross_correlation_delay_near_the_group_delay():
     # a random signal well below wn (low-passed white noise, start-up dropped), then the filter under test
     slow = filters.apply(filters.discretize(filters.lowpass(4.0), FS), rng.standard_normal(42_000), "zero")[2000:]
     y = filters.lowpass_filter(slow, FS, wn)
-    d = filters.measured_delay(slow[1000:], y[1000:], FS, max_lag_s=0.5)
+    d = frequency.measured_delay(slow[1000:], y[1000:], FS, max_lag_s=0.5)
     # within 5 %: the signal's content above DC is delayed a little less (the group delay falls with frequency)
     assert d == pytest.approx(2 / wn, rel=0.05)
     assert d > 1.5 / wn
     # on white noise the peak is that of the impulse response, t = 1/wn, not the group delay
     white = rng.standard_normal(40_000)
     y = filters.apply(filters.discretize(filters.lowpass(wn), FS), white, "zero")
-    assert filters.measured_delay(white, y, FS) == pytest.approx(1 / wn, abs=T)
+    assert frequency.measured_delay(white, y, FS) == pytest.approx(1 / wn, abs=T)
 
 
 def test_cross_correlation_delay_of_a_pure_shift():
     rng = np.random.default_rng(6)
     x = filters.apply(filters.discretize(filters.lowpass(20.0), FS), rng.standard_normal(5000), "zero")[500:]
-    assert filters.measured_delay(x[:-7], x[7:], FS) == pytest.approx(-7 * T, abs=0.05 * T)
-    assert filters.measured_delay(x[7:], x[:-7], FS) == pytest.approx(7 * T, abs=0.05 * T)
+    assert frequency.measured_delay(x[:-7], x[7:], FS) == pytest.approx(-7 * T, abs=0.05 * T)
+    assert frequency.measured_delay(x[7:], x[:-7], FS) == pytest.approx(7 * T, abs=0.05 * T)
 
 
 # --- the derivative ---------------------------------------------------------------------
@@ -179,7 +180,7 @@ def test_differentiator_on_a_sine_gives_the_derivative_at_low_frequency():
     # d/dt A sin(w t) = A w sin(w t + pi/2); the filter adds its delay 2/wn at low frequency
     assert amp == pytest.approx(A * w, rel=1e-3)
     assert ph == pytest.approx(np.pi / 2 - w * 2 / wn, abs=2e-3)
-    assert amp == pytest.approx(A * abs(filters.response(filters.discretize(filters.differentiator(wn), FS), w)),
+    assert amp == pytest.approx(A * abs(frequency.response(filters.discretize(filters.differentiator(wn), FS), w)),
                                 rel=1e-4)
 
 
@@ -194,30 +195,30 @@ def test_noise_gain_of_differentiator_against_finite_difference():
     n = rng.normal(0.0, sigma, 200_000)
     fd = filters.finite_difference(n, FS)
     assert np.std(fd) == pytest.approx(np.sqrt(2) * FS * sigma, rel=0.01)
-    assert filters.noise_gain(filters.backward_difference(FS)) == pytest.approx(np.sqrt(2) * FS, rel=1e-12)
+    assert frequency.noise_gain(filters.backward_difference(FS)) == pytest.approx(np.sqrt(2) * FS, rel=1e-12)
     for wn in (20.0, 80.0):
         Dd = filters.discretize(filters.differentiator(wn), FS)
         y = filters.apply(Dd, n)
-        assert np.std(y) == pytest.approx(filters.noise_gain(Dd) * sigma, rel=0.02)
+        assert np.std(y) == pytest.approx(frequency.noise_gain(Dd) * sigma, rel=0.02)
         b, a = filters.coefficients(Dd)
         h = signal.lfilter(b, a, np.r_[1.0, np.zeros(20_000)])
-        assert filters.noise_gain(Dd) == pytest.approx(np.sqrt(np.sum(h**2)), rel=1e-9)
+        assert frequency.noise_gain(Dd) == pytest.approx(np.sqrt(np.sum(h**2)), rel=1e-9)
         # the continuous estimate sqrt(wn^3 / (4 zeta fs)) holds while wn T is small
-        theory = filters.noise_gain_theory(wn, FS, derivative=True)
-        assert abs(filters.noise_gain(Dd) / theory - 1) < wn * T / 2 + 0.01
+        theory = frequency.noise_gain_theory(wn, FS, derivative=True)
+        assert abs(frequency.noise_gain(Dd) / theory - 1) < wn * T / 2 + 0.01
         assert np.std(y) < 0.1 * np.std(fd)
 
 
 def test_lowpass_noise_gain_and_the_delay_noise_product():
     for wn, zeta in ((20.0, 1.0), (40.0, 0.7), (10.0, 1.5)):
         Hd = filters.discretize(filters.lowpass(wn, zeta), FS)
-        r = filters.noise_gain(Hd)
+        r = frequency.noise_gain(Hd)
         b, a = filters.coefficients(Hd)
         h = signal.lfilter(b, a, np.r_[1.0, np.zeros(20_000)])
         assert r == pytest.approx(np.sqrt(np.sum(h**2)), rel=1e-9)
-        assert r == pytest.approx(filters.noise_gain_theory(wn, FS, zeta), rel=0.02)
+        assert r == pytest.approx(frequency.noise_gain_theory(wn, FS, zeta), rel=0.02)
         # residual noise r and delay tau obey r^2 tau = T/2 whatever wn and zeta
-        assert r**2 * filters.group_delay(Hd, 0.0) == pytest.approx(T / 2, rel=0.04)
+        assert r**2 * frequency.group_delay(Hd, 0.0) == pytest.approx(T / 2, rel=0.04)
 
 
 def test_finite_difference_forms():
@@ -322,9 +323,9 @@ def test_other_misuse_raises():
     with pytest.raises(IMULabError, match="prewarp"):
         filters.discretize(H, FS, "zoh", prewarp=10.0)
     with pytest.raises(IMULabError, match="Nyquist"):
-        filters.response(Hd, 1000.0)
+        frequency.response(Hd, 1000.0)
     with pytest.raises(IMULabError, match="constant"):
-        filters.measured_delay(np.ones(100), np.arange(100.0), FS)
+        frequency.measured_delay(np.ones(100), np.arange(100.0), FS)
     with pytest.raises(IMULabError, match="improper"):
         filters.discretize(ct.tf("s"), FS)
     with pytest.raises(IMULabError, match="integrator"):
@@ -376,8 +377,8 @@ def test_derivative_landmarks_against_theory(wn):
     assert lm["near_nyquist_d_db"] < lm["near_nyquist_c_db"] - 20  # Tustin's gain falls to 0 at Nyquist
     assert wn < lm["discrete_1db"] < np.pi * FS
     w1 = lm["discrete_1db"]  # the discrete gain is 1 dB off the continuous one there, and less just below
-    gap = [abs(20 * np.log10(abs(filters.response(filters.discretize(filters.differentiator(wn), FS), x))
-                             / abs(filters.response(filters.differentiator(wn), x)))) for x in (w1, 0.99 * w1)]
+    gap = [abs(20 * np.log10(abs(frequency.response(filters.discretize(filters.differentiator(wn), FS), x))
+                             / abs(frequency.response(filters.differentiator(wn), x)))) for x in (w1, 0.99 * w1)]
     assert gap[0] == pytest.approx(1.0, abs=1e-6) and gap[1] < 1.0
 
 
@@ -404,15 +405,15 @@ def test_measured_delay_is_the_filters_delay_on_stretches_other_than_the_full_fi
     # the peak of a "full" cross-correlation gave 0.81 ms on 108-120 s and 1.0 ms on 0-120 s; the filter's is 40 ms
     rec, y = course_p
     sel = (rec.t >= span[0]) & (rec.t < span[1])
-    assert filters.measured_delay(rec.gyr[sel, 0], y[sel], rec.fs, 0.5) == pytest.approx(0.040, abs=0.001)
+    assert frequency.measured_delay(rec.gyr[sel, 0], y[sel], rec.fs, 0.5) == pytest.approx(0.040, abs=0.001)
 
 
 def test_measured_delay_of_a_pure_delay_on_a_slow_drifting_signal():
     rng = np.random.default_rng(3)
     slow = np.cumsum(np.cumsum(rng.standard_normal(6000))) * 1e-4  # non-stationary, like a slow turn
     for k in (3, 8, 25):
-        assert filters.measured_delay(slow[:-k], slow[k:], FS) == pytest.approx(-k * T, abs=0.02 * T)
-        assert filters.measured_delay(slow[k:], slow[:-k], FS) == pytest.approx(k * T, abs=0.02 * T)
+        assert frequency.measured_delay(slow[:-k], slow[k:], FS) == pytest.approx(-k * T, abs=0.02 * T)
+        assert frequency.measured_delay(slow[k:], slow[:-k], FS) == pytest.approx(k * T, abs=0.02 * T)
 
 
 @pytest.mark.parametrize(("wn", "zeta"), [(30.0, 0.7), (80.0, 1.0), (20.0, 1.5)])
@@ -420,13 +421,13 @@ def test_measured_delay_of_a_filtered_slow_signal_is_the_group_delay_2_zeta_over
     rng = np.random.default_rng(4)
     slow = filters.apply(filters.discretize(filters.lowpass(3.0), FS), np.cumsum(rng.standard_normal(8000)))
     y = filters.apply(filters.discretize(filters.lowpass(wn, zeta), FS), slow)
-    assert filters.measured_delay(slow[500:], y[500:], FS, 0.5) == pytest.approx(2 * zeta / wn, rel=0.02)
+    assert frequency.measured_delay(slow[500:], y[500:], FS, 0.5) == pytest.approx(2 * zeta / wn, rel=0.02)
 
 
 def test_measured_delay_refuses_a_window_that_leaves_too_little_to_compare():
     x = np.sin(np.arange(100) / 7.0)
     with pytest.raises(IMULabError, match=r"leaves fewer than 8 samples to compare.*at most 0\.125 s \(a quarter"):
-        filters.measured_delay(x, x, FS, max_lag_s=0.48)
+        frequency.measured_delay(x, x, FS, max_lag_s=0.48)
 
 
 def test_cutoff_study_searches_long_enough_and_gives_advice_it_can_take(course_p):
@@ -443,7 +444,7 @@ def test_discretize_refuses_wn_above_nyquist_without_calling_it_a_cutoff():
     with pytest.raises(IMULabError, match=r"natural frequency 700\.0 rad/s .* cannot be represented faithfully") as err:
         filters.discretize(filters.lowpass(700.0), FS)
     assert "cutoff" not in str(err.value) and "cut-off" not in str(err.value)
-    assert filters.bandwidth(filters.lowpass(700.0)) < np.pi * FS  # its -3 dB point is below Nyquist
+    assert frequency.bandwidth(filters.lowpass(700.0)) < np.pi * FS  # its -3 dB point is below Nyquist
 
 
 def test_wn_for_delay_warns_about_milliseconds():
@@ -452,11 +453,11 @@ def test_wn_for_delay_warns_about_milliseconds():
     from imu_lab import UnitWarning
 
     with pytest.warns(UnitWarning, match=r"delay_s = 25 s .* is it in milliseconds\? .* delay_s = 0\.025"):
-        assert filters.wn_for_delay(25) == pytest.approx(0.08)
+        assert frequency.wn_for_delay(25) == pytest.approx(0.08)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        assert filters.wn_for_delay(0.025) == pytest.approx(80.0)
-        assert filters.wn_for_delay(1.0) == pytest.approx(2.0)
+        assert frequency.wn_for_delay(0.025) == pytest.approx(80.0)
+        assert frequency.wn_for_delay(1.0) == pytest.approx(2.0)
 
 
 def test_bode_compare_draws_nyquist_in_black_not_in_the_zoh_colour():

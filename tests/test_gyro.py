@@ -1,6 +1,7 @@
 
 import matplotlib
 
+from imu_lab import drift
 from imu_lab.lessons import lesson02
 
 matplotlib.use("Agg")
@@ -166,19 +167,19 @@ def test_bias_drift_is_linear_and_noise_drift_grows_as_sqrt_t():
 
 
 def test_drift_formulas():
-    assert gyro.total_drift(100.0, 0.001, 0.01) == pytest.approx(np.hypot(0.1, 0.1))
-    assert gyro.crossover_time(0.001, 0.01) == pytest.approx(100.0)
-    assert gyro.crossover_time(0.0, 0.01) == np.inf
+    assert drift.total_drift(100.0, 0.001, 0.01) == pytest.approx(np.hypot(0.1, 0.1))
+    assert drift.crossover_time(0.001, 0.01) == pytest.approx(100.0)
+    assert drift.crossover_time(0.0, 0.01) == np.inf
     with pytest.raises(IMULabError):
-        gyro.random_walk_drift(-1.0, 0.01)
+        drift.random_walk_drift(-1.0, 0.01)
 
 
 # --- stationary segments and the bias ------------------------------------------------------
 def test_detection_finds_the_simulated_rest_segments(course):
-    found = gyro.detect_stationary(course.gyr, course.acc, course.t)
+    found = drift.detect_stationary(course.gyr, course.acc, course.t)
     # the same thresholds on the noise-free, bias-free truth
-    truth = gyro.stationary_segments(
-        gyro.stationary_mask(course.extras["true_gyr"], course.extras["true_acc"], course.t), course.t)
+    truth = drift.stationary_segments(
+        drift.stationary_mask(course.extras["true_gyr"], course.extras["true_acc"], course.t), course.t)
     assert len(found.segments) == len(truth) == 2
     tol = 3 / course.fs  # three samples
     np.testing.assert_allclose(np.array(found.segments), np.array(truth), atol=tol)
@@ -189,9 +190,9 @@ def test_detection_finds_the_simulated_rest_segments(course):
 
 def test_a_large_bias_needs_the_first_pass():
     rec = simulate_course(seed=2, gyro=GyroSpec(bias=(0.0, 0.0, D(4.0))))
-    one_pass = gyro.stationary_segments(gyro.stationary_mask(rec.gyr, rec.acc, rec.t), rec.t)
+    one_pass = drift.stationary_segments(drift.stationary_mask(rec.gyr, rec.acc, rec.t), rec.t)
     assert one_pass == []  # 4 deg/s reads as motion against a 2 deg/s threshold
-    found = gyro.detect_stationary(rec.gyr, rec.acc, rec.t)
+    found = drift.detect_stationary(rec.gyr, rec.acc, rec.t)
     assert len(found.segments) == 2
     assert abs(found.first_bias[2] - D(4.0)) < D(0.05)
 
@@ -200,7 +201,7 @@ def test_nothing_still_is_reported_clearly():
     t = np.arange(1000) / 100
     w = np.tile([0.0, 0.0, 1.0], (1000, 1))  # turning at 57 deg/s throughout
     with pytest.raises(IMULabError, match="no still stretch"):
-        gyro.detect_stationary(w, np.tile([0, 0, 9.81], (1000, 1)), t)
+        drift.detect_stationary(w, np.tile([0, 0, 9.81], (1000, 1)), t)
 
 
 @pytest.mark.parametrize("bias_instability", [0.0, None])
@@ -209,15 +210,15 @@ def test_bias_estimate_is_within_the_noise_tolerance_of_the_true_bias(bias_insta
     b0 = D(np.array([0.7, -1.9, 3.1]))
     sig = spec0.bias_instability if bias_instability is None else bias_instability
     rec = simulate_course(seed=5, gyro=GyroSpec(bias=tuple(b0), bias_instability=sig))
-    found = gyro.detect_stationary(rec.gyr, rec.acc, rec.t)
-    est = gyro.estimate_bias(rec.gyr, found.mask)
+    found = drift.detect_stationary(rec.gyr, rec.acc, rec.t)
+    est = drift.estimate_bias(rec.gyr, found.mask)
     # white noise: the standard error is N / sqrt(T)
     T = est.n / rec.fs
     np.testing.assert_allclose(est.stderr, spec0.noise_density / np.sqrt(T), rtol=0.1)
     tol = 4 * np.sqrt(est.stderr**2 + sig**2)  # plus the wander of the bias, if any
     assert np.all(np.abs(est.bias - b0) < tol), (np.degrees(est.bias - b0), np.degrees(tol))
     # removing it leaves a mean of zero at rest
-    assert np.all(np.abs(gyro.remove_bias(rec.gyr, est.bias)[found.mask].mean(axis=0)) < 1e-12)
+    assert np.all(np.abs(drift.remove_bias(rec.gyr, est.bias)[found.mask].mean(axis=0)) < 1e-12)
 
 
 def test_fit_bias_recovers_the_offset_that_makes_the_angle_follow():
@@ -291,10 +292,10 @@ def test_body_rates_of_a_turn_about_the_vertical_while_rolled():
 
 def test_detect_stationary_names_the_argument_order(course):
     with pytest.raises(IMULabError, match=r"gyr and acc look swapped.*detect_stationary\(rec\.gyr, rec\.acc, rec\.t\)"):
-        gyro.detect_stationary(course.acc, course.gyr, course.t)
+        drift.detect_stationary(course.acc, course.gyr, course.t)
     with pytest.raises(IMULabError, match=r"t must be 1-D.*t \(\d+, 3\)\. Pass them in the order detect_stationary"):
-        gyro.detect_stationary(course.gyr, course.t, course.acc)
-    assert gyro.detect_stationary(course.gyr, course.acc, course.t).segments  # the right order still works
+        drift.detect_stationary(course.gyr, course.t, course.acc)
+    assert drift.detect_stationary(course.gyr, course.acc, course.t).segments  # the right order still works
 
 
 def test_wander_drift_against_the_double_integral_of_the_covariance():
@@ -303,13 +304,13 @@ def test_wander_drift_against_the_double_integral_of_the_covariance():
     u = np.arange(0.0, 153.0, dt) + dt / 2
     C = s**2 * np.exp(-np.abs(u[:, None] - u[None, :]) / tc)
     w = np.ones(u.size) - (153.0 / rest) * (u < rest)  # integral over [0, T] less T times the mean over the rest
-    assert gyro.wander_drift(153.0, s, tc, rest) == pytest.approx(np.sqrt(w @ C @ w) * dt, rel=1e-3)
+    assert drift.wander_drift(153.0, s, tc, rest) == pytest.approx(np.sqrt(w @ C @ w) * dt, rel=1e-3)
     w0 = np.ones(u.size)
-    assert gyro.wander_drift(153.0, s, tc) == pytest.approx(np.sqrt(w0 @ C @ w0) * dt, rel=1e-3)
+    assert drift.wander_drift(153.0, s, tc) == pytest.approx(np.sqrt(w0 @ C @ w0) * dt, rel=1e-3)
     # limits: a constant bias for t << Tc, a random walk std sqrt(2 Tc t) for t >> Tc
-    assert gyro.wander_drift(0.01, s, tc) == pytest.approx(s * 0.01, rel=1e-4)
-    assert gyro.wander_drift(1e6, s, tc) == pytest.approx(s * np.sqrt(2 * tc * 1e6), rel=1e-3)
-    assert gyro.wander_drift(rest, s, tc, rest) < 0.05 * gyro.wander_drift(rest, s, tc)  # the rest mean removes most
+    assert drift.wander_drift(0.01, s, tc) == pytest.approx(s * 0.01, rel=1e-4)
+    assert drift.wander_drift(1e6, s, tc) == pytest.approx(s * np.sqrt(2 * tc * 1e6), rel=1e-3)
+    assert drift.wander_drift(rest, s, tc, rest) < 0.05 * drift.wander_drift(rest, s, tc)  # the rest mean removes most
 
 
 def test_wander_drift_against_monte_carlo_of_the_simulators_process():
@@ -319,7 +320,7 @@ def test_wander_drift_against_monte_carlo_of_the_simulators_process():
     rng = np.random.default_rng(7)
     b = np.stack([gauss_markov(int(153 * fs), s, tc, fs, rng) for _ in range(100)])  # (runs, n, 3)
     e = np.sum(b - b[:, : int(10 * fs)].mean(axis=1, keepdims=True), axis=1) / fs
-    assert np.sqrt(np.mean(e**2)) == pytest.approx(gyro.wander_drift(153.0, s, tc, 10.0), rel=0.12)
+    assert np.sqrt(np.mean(e**2)) == pytest.approx(drift.wander_drift(153.0, s, tc, 10.0), rel=0.12)
 
 
 def test_drift_figure_without_bias_and_noise_draws_without_warnings():

@@ -7,7 +7,7 @@ import pytest
 from scipy.optimize import least_squares
 
 import imu_lab
-from imu_lab import IMULabError, evaluate
+from imu_lab import IMULabError, coverage, evaluate
 from imu_lab import magnetometer as mg
 from imu_lab.lessons import lesson05
 from imu_lab.recordings.simulate import BERLIN, ICM20948, hold_indices, sphere_coverage
@@ -96,43 +96,43 @@ def test_ellipsoid_fit_agrees_with_a_geometric_least_squares_fit(sweep):
     sol = least_squares(residual, p0)
     S_geo = np.array([[sol.x[3], sol.x[4], sol.x[5]], [sol.x[4], sol.x[6], sol.x[7]], [sol.x[5], sol.x[7], sol.x[8]]])
     assert np.linalg.norm(cal.h - sol.x[:3]) < 0.05  # uT
-    assert mg.soft_iron_error(cal.S, S_geo) < 2e-3
+    assert coverage.soft_iron_error(cal.S, S_geo) < 2e-3
 
 
 def test_ellipsoid_fit_recovers_the_course_distortion(sweep):
     _, _, m = sweep
     cal = mg.calibrate_ellipsoid(m, field_uT=F)
-    assert mg.offset_error(cal.h, SPEC.h, F) < 0.01
-    assert mg.soft_iron_error(cal.S, S_TRUE) < 0.02
+    assert coverage.offset_error(cal.h, SPEC.h, F) < 0.01
+    assert coverage.soft_iron_error(cal.S, S_TRUE) < 0.02
     assert cal.n_rejected == 0 and cal.n_samples == 4001
     # after calibration |m| varies only by the noise, 0.4 uT of 50 (0.8 %); raw it varies by tens of percent
-    assert mg.magnitude_spread(cal.apply(m)) < 0.012
-    assert mg.magnitude_spread(m) > 0.2
+    assert coverage.magnitude_spread(cal.apply(m)) < 0.012
+    assert coverage.magnitude_spread(m) > 0.2
 
 
 def test_dip_angle_is_constant_after_calibration(sweep):
     f8, idx, m = sweep
     phi, theta, _ = quat_to_euler(f8.ref_quat[idx])
     cal = mg.calibrate_ellipsoid(m, field_uT=F)
-    dip = mg.dip_angle(cal.apply(m), phi, theta)
+    dip = coverage.dip_angle(cal.apply(m), phi, theta)
     assert np.degrees(dip.mean()) == pytest.approx(BERLIN.dip_deg, abs=0.2)
-    assert np.degrees(mg.dip_spread(cal.apply(m), phi, theta)) < 1.0
+    assert np.degrees(coverage.dip_spread(cal.apply(m), phi, theta)) < 1.0
     hard_only = mg.apply_calibration(m, mg.Calibration(h=SPEC.h, S=np.eye(3), method="true h only"))
-    assert np.degrees(mg.dip_spread(hard_only, phi, theta)) > 2.0
-    assert np.degrees(mg.dip_spread(m, phi, theta)) > 20.0
+    assert np.degrees(coverage.dip_spread(hard_only, phi, theta)) > 2.0
+    assert np.degrees(coverage.dip_spread(m, phi, theta)) > 20.0
 
 
 # --- min/max ----------------------------------------------------------------------------
 def test_minmax_recovers_the_offset_with_good_coverage(sweep):
     _, _, m = sweep
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore", mg.CoverageWarning)  # the sweep misses +y by 29 deg: min/max warns
+        warnings.simplefilter("ignore", coverage.CoverageWarning)  # the sweep misses +y by 29 deg: min/max warns
         cal = mg.calibrate_minmax(m, field_uT=F)
-    assert mg.offset_error(cal.h, SPEC.h, F) < 0.05
+    assert coverage.offset_error(cal.h, SPEC.h, F) < 0.05
     # on readings that reach all six axis directions it does better still
     rng = np.random.default_rng(5)
     full = mg.distort(fibonacci_sphere(4000, F), SPEC.h, SPEC.D) + rng.normal(0, SPEC.noise_std, (4000, 3))
-    assert mg.offset_error(mg.calibrate_minmax(full).h, SPEC.h, F) < 0.02
+    assert coverage.offset_error(mg.calibrate_minmax(full).h, SPEC.h, F) < 0.02
 
 
 def test_course_soft_iron_formula_on_an_axis_aligned_ellipsoid():
@@ -155,8 +155,8 @@ def test_minmax_cannot_undo_a_turned_soft_iron_but_the_fit_can(sweep):
     _, _, m = sweep
     mm = mg.calibrate_minmax(m, field_uT=F, check="off")
     el = mg.calibrate_ellipsoid(m, field_uT=F)
-    assert mg.soft_iron_error(mm.S, S_TRUE) > 0.03  # the off-diagonal terms are out of its reach
-    assert mg.magnitude_spread(mm.apply(m)) > 3 * mg.magnitude_spread(el.apply(m))
+    assert coverage.soft_iron_error(mm.S, S_TRUE) > 0.03  # the off-diagonal terms are out of its reach
+    assert coverage.magnitude_spread(mm.apply(m)) > 3 * coverage.magnitude_spread(el.apply(m))
 
 
 def test_one_outlier_ruins_minmax_but_not_the_fit(sweep):
@@ -164,32 +164,32 @@ def test_one_outlier_ruins_minmax_but_not_the_fit(sweep):
     bad = m.copy()
     bad[1234] = SPEC.h + [150.0, 0.0, 0.0]  # one glitch, 150 uT off on x
     mm = mg.calibrate_minmax(bad, field_uT=F, check="off")
-    assert mg.offset_error(mm.h, SPEC.h, F) > 0.5
+    assert coverage.offset_error(mm.h, SPEC.h, F) > 0.5
     el = mg.calibrate_ellipsoid(bad, field_uT=F)
     assert el.n_rejected == 1
-    assert mg.offset_error(el.h, SPEC.h, F) < 0.01
-    assert mg.soft_iron_error(el.S, S_TRUE) < 0.02
+    assert coverage.offset_error(el.h, SPEC.h, F) < 0.01
+    assert coverage.soft_iron_error(el.S, S_TRUE) < 0.02
     plain = mg.calibrate_ellipsoid(bad, field_uT=F, reject_outliers=False)
-    assert mg.soft_iron_error(plain.S, S_TRUE) > 3 * mg.soft_iron_error(el.S, S_TRUE)
+    assert coverage.soft_iron_error(plain.S, S_TRUE) > 3 * coverage.soft_iron_error(el.S, S_TRUE)
 
 
 def test_poor_coverage_ruins_minmax_more_than_the_fit(hemisphere):
-    with pytest.warns(mg.CoverageWarning, match=r"cover 49% .*-z by 90 deg"):
+    with pytest.warns(coverage.CoverageWarning, match=r"cover 49% .*-z by 90 deg"):
         mm = mg.calibrate_minmax(hemisphere, field_uT=F)
-    assert mg.offset_error(mm.h, SPEC.h, F) > 0.3
+    assert coverage.offset_error(mm.h, SPEC.h, F) > 0.3
     el = mg.calibrate_ellipsoid(hemisphere, field_uT=F)  # 49 % is enough for a fit: no warning
-    assert mg.offset_error(el.h, SPEC.h, F) < 0.02
-    assert mg.soft_iron_error(el.S, S_TRUE) < 0.02
+    assert coverage.offset_error(el.h, SPEC.h, F) < 0.02
+    assert coverage.soft_iron_error(el.S, S_TRUE) < 0.02
 
 
 # --- coverage -----------------------------------------------------------------------------
 def test_coverage_of_the_full_sphere_and_of_one_hemisphere():
-    full = mg.coverage(fibonacci_sphere(5000, F) + SPEC.h)
+    full = coverage.coverage(fibonacci_sphere(5000, F) + SPEC.h)
     assert full.fraction == 1.0 and full.missing == ()
     np.testing.assert_allclose(full.center, SPEC.h, atol=1e-9)
     assert max(full.pole_gap_deg.values()) < 2.0
     u = fibonacci_sphere(5000, F)
-    half = mg.coverage(u[u[:, 2] > 0] + SPEC.h)
+    half = coverage.coverage(u[u[:, 2] > 0] + SPEC.h)
     assert 0.5 < half.fraction < 0.6  # the equator's band of bins is half in
     assert half.regions["+z"] == 1.0 and half.regions["-z"] == 0.0
     assert "-z" in half.missing and "+z" not in half.missing
@@ -200,28 +200,28 @@ def test_coverage_of_the_full_sphere_and_of_one_hemisphere():
 def test_coverage_agrees_with_the_simulators_binning(sweep):
     f8, idx, m = sweep
     true_dirs = f8.extras["true_mag"][idx]
-    assert mg.coverage(true_dirs, center=np.zeros(3)).fraction == pytest.approx(sphere_coverage(true_dirs))
-    assert mg.coverage(m).fraction == pytest.approx(0.91, abs=0.01)
+    assert coverage.coverage(true_dirs, center=np.zeros(3)).fraction == pytest.approx(sphere_coverage(true_dirs))
+    assert coverage.coverage(m).fraction == pytest.approx(0.91, abs=0.01)
 
 
 def test_coverage_check_warns_raises_or_stays_quiet(hemisphere):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        mg.check_coverage(hemisphere, "ellipsoid")  # good enough for a fit
-        mg.check_coverage(hemisphere, "minmax", action="off")
+        coverage.check_coverage(hemisphere, "ellipsoid")  # good enough for a fit
+        coverage.check_coverage(hemisphere, "minmax", action="off")
     with pytest.raises(IMULabError, match="min/max"):
-        mg.check_coverage(hemisphere, "minmax", action="raise")
-    assert mg.coverage_problem(mg.coverage(fibonacci_sphere(5000, F)), "minmax") == ""
+        coverage.check_coverage(hemisphere, "minmax", action="raise")
+    assert coverage.coverage_problem(coverage.coverage(fibonacci_sphere(5000, F)), "minmax") == ""
 
 
 def test_a_level_turn_is_too_little_for_either_method(rec):
     # a level turn: the readings draw one circle, on one plane
     _, _, ring = evaluate.distinct_samples(rec.between(69.0, 78.0))
-    cov = mg.coverage(ring)
+    cov = coverage.coverage(ring)
     assert cov.fraction < 0.2 and cov.thickness < 0.05
     with pytest.raises(IMULabError, match=r"cover 17% .*close to one plane"):
         mg.calibrate_ellipsoid(ring, field_uT=F)
-    with pytest.warns(mg.CoverageWarning, match="min/max needs readings near all six axis directions"):
+    with pytest.warns(coverage.CoverageWarning, match="min/max needs readings near all six axis directions"):
         mg.calibrate_minmax(ring)
 
 
@@ -243,7 +243,7 @@ def test_bad_input_is_refused_with_a_hint():
     with pytest.raises(IMULabError, match="at least 10"):
         mg.fit_ellipsoid(fibonacci_sphere(9))
     with pytest.raises(IMULabError, match="action"):
-        mg.check_coverage(fibonacci_sphere(100), "minmax", action="loud")
+        coverage.check_coverage(fibonacci_sphere(100), "minmax", action="loud")
 
 
 def test_apply_undoes_distort():
@@ -266,13 +266,13 @@ def test_distortion_demo_defaults():
 def test_a_sensor_that_was_not_turned_is_refused_not_counted_as_covered(rec):
     # at rest the readings are the noise around one point; seen from their own centre they point every way
     _, _, still = evaluate.distinct_samples(rec.segment("rest"))
-    cov = mg.coverage(still)
+    cov = coverage.coverage(still)
     assert cov.spread_uT < 1.0 and cov.fraction > 0.9  # the binning alone would call it covered
     assert "hardly change" in cov.summary() and "%" not in cov.summary()
     for calibrate in (mg.calibrate_minmax, mg.calibrate_ellipsoid):
         with pytest.raises(IMULabError, match=r"hardly change .*not turned. Is this the rest segment"):
             calibrate(still, field_uT=F)
-    assert mg.coverage(fibonacci_sphere(2000, 25.0)).spread_uT > 5.0  # the weakest Earth field, swept
+    assert coverage.coverage(fibonacci_sphere(2000, 25.0)).spread_uT > 5.0  # the weakest Earth field, swept
 
 
 @pytest.mark.parametrize(
@@ -308,7 +308,7 @@ def test_dip_angle_in_degrees_warns_and_names_the_fix(sweep):
     cal = mg.calibrate_ellipsoid(m, F, check="off")
     phi, theta, _ = quat_to_euler(f8.ref_quat[idx])
     with pytest.warns(imu_lab.UnitWarning) as caught:
-        wrong = mg.dip_angle(cal.apply(m), np.degrees(phi), np.degrees(theta))
+        wrong = coverage.dip_angle(cal.apply(m), np.degrees(phi), np.degrees(theta))
     for name in ("phi", "theta"):
         assert any(re.search(rf"{name} looks like degrees, not rad: \|{name}\| reaches .*more than 2 pi rad "
                              rf"\(a full turn\).*pass np\.radians\({name}\)", str(w.message)) for w in caught)
@@ -316,7 +316,7 @@ def test_dip_angle_in_degrees_warns_and_names_the_fix(sweep):
     assert abs(np.degrees(wrong.mean()) - 68.0) > 30  # what it would silently have given
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        right = mg.dip_angle(cal.apply(m), phi, theta)
+        right = coverage.dip_angle(cal.apply(m), phi, theta)
     assert np.degrees(right.mean()) == pytest.approx(BERLIN.dip_deg, abs=0.5)
 
 

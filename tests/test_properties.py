@@ -11,7 +11,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from imu_lab import G, IMULabError, Recording, tilt
+from imu_lab import G, IMULabError, Recording, coverage, tilt
 from imu_lab import heading as hd
 from imu_lab import magnetometer as mg
 from imu_lab import rotations as rot
@@ -85,7 +85,7 @@ def test_the_ellipsoid_fit_undoes_any_hard_and_soft_iron(h, scales, axes, field)
     np.testing.assert_allclose(cal.h, h, atol=1e-6 * field)
     np.testing.assert_allclose(cal.S, np.linalg.inv(D), atol=1e-7)
     assert cal.n_rejected == 0
-    assert mg.magnitude_spread(cal.apply(raw)) < 1e-9
+    assert coverage.magnitude_spread(cal.apply(raw)) < 1e-9
     np.testing.assert_allclose(np.linalg.norm(cal.apply(raw), axis=1), field, rtol=1e-8)
 
 

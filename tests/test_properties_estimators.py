@@ -10,7 +10,7 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 from scipy import signal
 
-from imu_lab import filters, gyro
+from imu_lab import filters, frequency, gyro
 from imu_lab import fusion as fu
 from imu_lab.lessons import lesson07
 from imu_lab.rotations import quat_from_rotvec, quat_multiply
@@ -134,7 +134,7 @@ def test_a_ramp_that_both_sensors_see_comes_through_unchanged(tau, fs, angle0, r
 def test_the_discrete_low_pass_has_dc_gain_one_for_any_wn_below_nyquist(fs, frac, zeta, method, level):
     wn = frac * np.pi * fs  # from a thousandth of Nyquist to just below it
     Hd = filters.discretize(filters.lowpass(wn, zeta), fs, method)
-    assert abs(filters.response(Hd, 0.0) - 1.0) < 1e-8
+    assert abs(frequency.response(Hd, 0.0) - 1.0) < 1e-8
     b, a = filters.coefficients(Hd)
     assert abs(np.sum(b) / np.sum(a) - 1.0) < 1e-8
     # a constant (a gyro bias) comes through unchanged from the first sample

@@ -6,7 +6,7 @@ recording the class used (the simulated session, a BROAD trial, a phone export),
 same package functions and the same steps the lesson notebook uses, so it stays right on any
 recording. This module finds a lesson's key by its number::
 
-    from imu_lab.lessons import assess, lesson03
+    from . import assess, lesson03
     key = lesson03.key(rec)            # {"Q1": Answer, "Q2": Answer, ...}
     print(assess.format_key("03", key, rec))
     assess.print_key("03", rec)         # the same in one call

@@ -8,19 +8,10 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.ticker import FuncFormatter
 
-from .. import gyro, noise
+from .. import drift, gyro, noise
 from .. import heading as hd
-from ..gyro import (
-    _DPS,
-    _density,
-    _seconds,
-    _times,
-    bias_drift,
-    crossover_time,
-    integrate,
-    random_walk_drift,
-    total_drift,
-)
+from ..drift import _density, bias_drift, crossover_time, random_walk_drift, total_drift
+from ..gyro import _DPS, _seconds, _times, integrate
 from ..noise import FLICKER_FLOOR, allan_white
 from ..recordings.recording import Recording
 from ..rotations import quat_angle, quat_to_euler
@@ -287,8 +278,8 @@ def show_psd(f, p, density=None, title: str = "", axes=("x", "y", "z")):
 # 02 Gyroscope: integration and drift
 # --------------------------------------------------------------------------------------
 def _opening_bias(rec: Recording):
-    found = gyro.detect_stationary(rec.gyr, rec.acc, rec.t)
-    return found, gyro.estimate_bias(rec.gyr, gyro.segments_mask(rec.t, found.segments[:1]))
+    found = drift.detect_stationary(rec.gyr, rec.acc, rec.t)
+    return found, drift.estimate_bias(rec.gyr, drift.segments_mask(rec.t, found.segments[:1]))
 
 
 def key(rec: Recording, stretch: tuple[float, float] | None = None) -> dict[str, Answer]:
@@ -323,7 +314,7 @@ def key(rec: Recording, stretch: tuple[float, float] | None = None) -> dict[str,
         good = ok[i0:]
         _, est = _opening_bias(r)
         out, values = [], {"rest_s": float(t_rest - t[0])}
-        for label, w in (("raw gyro", r.gyr[i0:]), ("bias removed", gyro.remove_bias(r.gyr[i0:], est.bias))):
+        for label, w in (("raw gyro", r.gyr[i0:]), ("bias removed", drift.remove_bias(r.gyr[i0:], est.bias))):
             err = _deg(quat_angle(gyro.integrate_quat(w, t, ref[0]), np.where(good[:, None], ref, ref[0])))
             at10 = float(err[good & (t <= t[0] + 10.0)][-1])
             at_rest = float(err[good & (t <= t_rest)][-1])

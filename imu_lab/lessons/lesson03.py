@@ -10,7 +10,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from scipy import signal
 
-from .. import filters
+from .. import filters, frequency
 from ..filters import (
     _fs,
     _num,
@@ -20,15 +20,10 @@ from ..filters import (
     _signal,
     apply,
     apply_zero_phase_acausal,
-    bandwidth,
     discretize,
-    group_delay,
     lowpass,
-    measured_delay,
-    noise_gain,
-    phase,
-    wn_for_bandwidth,
 )
+from ..frequency import bandwidth, group_delay, measured_delay, noise_gain, phase, wn_for_bandwidth
 from ..recordings.recording import Recording
 from ..validate import IMULabError, finite, numbers
 from .answers import Answer, _answer, _chooser, _key_recording, _role
@@ -541,12 +536,13 @@ def key(rec: Recording) -> dict[str, Answer]:
 
     def q4(notes):
         data = _key_data(get, notes, axis=0)
-        wn = filters.wn_for_delay(0.025)
+        wn = frequency.wn_for_delay(0.025)
         Hd = filters.discretize(filters.lowpass(wn), data.fs)
-        left = filters.noise_gain(Hd)
+        left = frequency.noise_gain(Hd)
         measured = cutoff_study(data, wn)["noise_ratio"]
         lines = [f"delay budget 25 ms: wn = 2 zeta / 0.025 s = {wn:.1f} rad/s (delay "
-                 f"{1e3 * filters.group_delay(Hd, 0):.1f} ms), noise left {left:.3f} (measured at rest {measured:.3f})"]
+                 f"{1e3 * frequency.group_delay(Hd, 0):.1f} ms), noise left {left:.3f} "
+                 f"(measured at rest {measured:.3f})"]
         return lines, {"wn_rad_s": wn, "noise_left": left, "noise_left_measured": measured}
 
     return {"Q1": _answer("Which part of the spectrum to attenuate, and why", q1),

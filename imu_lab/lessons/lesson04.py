@@ -9,18 +9,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 from scipy import optimize
 
-from ..filters import (
-    _nyquist,
-    apply,
-    backward_difference,
-    differentiator,
-    discretize,
-    finite_difference,
-    group_delay,
-    lowpass,
-    noise_gain,
-    response,
-)
+from ..filters import _nyquist, apply, backward_difference, differentiator, discretize, finite_difference, lowpass
+from ..frequency import group_delay, noise_gain, response
 from ..recordings.recording import Recording
 from ..validate import IMULabError
 from .answers import Answer, _answer, _chooser, _key_recording, _Missing

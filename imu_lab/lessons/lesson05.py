@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import evaluate
+from .. import coverage, evaluate
 from .. import magnetometer as mag
-from ..magnetometer import _mag, calibrate_ellipsoid, calibrate_minmax, magnitude_spread, offset_error, soft_iron_error
+from ..coverage import _mag, magnitude_spread, offset_error, soft_iron_error
+from ..magnetometer import calibrate_ellipsoid, calibrate_minmax
 from ..recordings.recording import Recording
 from ..rotations import quat_to_euler
 from ..validate import IMULabError, numbers
@@ -267,13 +268,13 @@ def key(rec: Recording) -> dict[str, Answer]:
 
     def q1(notes):
         _, _, m = _sweep(get, notes)
-        cov = mag.coverage(m)
+        cov = coverage.coverage(m)
         worst = max(cov.pole_gap_deg, key=cov.pole_gap_deg.get)
         lines = [f"{len(m)} distinct readings; {cov.summary()}",
                  f"the axis direction reached worst: {worst}, {cov.pole_gap_deg[worst]:.0f} deg from the nearest "
                  "reading (min/max reads each axis's extremes, so it needs all six)",
-                 "min/max: " + (mag.coverage_problem(cov, "minmax") or "good enough"),
-                 "ellipsoid fit: " + (mag.coverage_problem(cov, "ellipsoid") or "good enough")]
+                 "min/max: " + (coverage.coverage_problem(cov, "minmax") or "good enough"),
+                 "ellipsoid fit: " + (coverage.coverage_problem(cov, "ellipsoid") or "good enough")]
         return lines, {"n": len(m), "fraction": cov.fraction, "pole_gap_deg": dict(cov.pole_gap_deg),
                        "worst_direction": worst}
 
@@ -295,7 +296,7 @@ def key(rec: Recording) -> dict[str, Answer]:
         _, _, m = _sweep(get, notes)
         lines, values = [], {}
         for name, mc in stages(m).items():
-            s = 100 * mag.magnitude_spread(mc)
+            s = 100 * coverage.magnitude_spread(mc)
             lines.append(f"{name:15s}: spread of |m| {s:5.2f} %")
             values[name.replace(" ", "_").replace("/", "") + "_spread_pct"] = s
         lines.append("the spread std|m| / mean|m| is the measure of success: the true field has one length")
@@ -312,7 +313,7 @@ def key(rec: Recording) -> dict[str, Answer]:
         phi, theta, _ = quat_to_euler(sweep.ref_quat[idx[ok]])
         lines, values = [], {}
         for name, mc in stages(m).items():
-            dip = _deg(mag.dip_angle(mc[ok], phi, theta))
+            dip = _deg(coverage.dip_angle(mc[ok], phi, theta))
             lines.append(f"{name:15s}: dip {dip.mean():5.1f} deg, spread {dip.std():5.2f} deg")
             key = name.replace(" ", "_").replace("/", "")
             values[f"{key}_dip_deg"], values[f"{key}_dip_spread_deg"] = float(dip.mean()), float(dip.std())

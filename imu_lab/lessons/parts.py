@@ -56,9 +56,10 @@ import numpy as np
 from scipy.signal import savgol_filter
 from scipy.spatial.transform import Rotation, Slerp
 
-from .. import filters
-from ..gyro import detect_stationary
-from ..magnetometer import Calibration, calibrate_ellipsoid, sphere_fit
+from .. import filters, frequency
+from ..coverage import sphere_fit
+from ..drift import detect_stationary
+from ..magnetometer import Calibration, calibrate_ellipsoid
 from ..noise import density_from_psd, psd
 from ..recordings.recording import Recording
 from ..recordings.simulate import BERLIN, ICM20948, course_script, script_poses
@@ -183,7 +184,7 @@ def reference_rates(t, ref_quat, smooth_hz: float | None = SMOOTH_HZ) -> np.ndar
     w[i] = (rot[prev[i]].inv() * rot[nxt[i]]).as_rotvec() / (t[nxt[i]] - t[prev[i]])[:, None]
     if smooth_hz is not None:
         fs = 1.0 / float(np.median(np.diff(t)))
-        low = filters.discretize(filters.lowpass(filters.wn_for_bandwidth(2 * np.pi * smooth_hz)), fs)
+        low = filters.discretize(filters.lowpass(frequency.wn_for_bandwidth(2 * np.pi * smooth_hz)), fs)
         for a, b in _runs(np.all(np.isfinite(w), axis=1)):
             if b - a > 30:  # filtfilt needs a few times the filter's length
                 w[a:b] = filters.apply_zero_phase_acausal(low, w[a:b])
