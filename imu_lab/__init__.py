@@ -9,7 +9,11 @@ from pathlib import Path
 
 from . import (
     conventions,
+    coverage,
+    drift,
+    evaluate,
     filters,
+    frequency,
     fusion,
     gyro,
     heading,
@@ -57,6 +61,10 @@ __all__ = [
     "check_function",
     "course_recording",
     "conventions",
+    "coverage",
+    "drift",
+    "evaluate",
+    "frequency",
     "course_form_error",
     "deg",
     "filters",

@@ -74,6 +74,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy import optimize
 
 from .coverage import _mag, _unit_check, check_coverage
 from .validate import IMULabError, finite, numbers, positive, vectors
@@ -216,7 +217,7 @@ def calibrate_minmax(m, soft: bool = True, field_uT: float | None = None, check:
 
 
 # --------------------------------------------------------------------------------------
-# Ellipsoid fit (Li & Griffiths 2004)
+# Ellipsoid fit
 # --------------------------------------------------------------------------------------
 # The constraint 4J - I^2 = v1^T C1 v1 for v1 = [a11, a22, a33, a23, a13, a12] (k = 4 in Li & Griffiths).
 _C1 = np.array([
@@ -229,53 +230,88 @@ _C1 = np.array([
 ])
 
 
+def _quadric(v: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """Centre and ``M`` of the quadric with coefficients ``v`` (the order of the design matrix), if an ellipsoid."""
+    a11, a22, a33, a23, a13, a12, u1, u2, u3, u0 = v
+    A = np.array([[a11, a12, a13], [a12, a22, a23], [a13, a23, a33]])
+    try:
+        c = -np.linalg.solve(A, np.array([u1, u2, u3]))
+    except np.linalg.LinAlgError:
+        return None
+    k = float(c @ A @ c - u0)
+    if k == 0 or not np.isfinite(k):
+        return None
+    M = A / k
+    return (c, M) if np.all(np.linalg.eigvalsh(M) > 0) else None
+
+
+def _li_griffiths(design: np.ndarray) -> np.ndarray:
+    """The quadric's coefficients under Li & Griffiths' constraint ``4J - I^2 = 1`` (an ellipsoid whenever
+    its shortest axis is at least half its longest)."""
+    scatter = design.T @ design
+    s11, s12, s22 = scatter[:6, :6], scatter[:6, 6:], scatter[6:, 6:]
+    t = -np.linalg.solve(s22, s12.T)
+    eigval, eigvec = np.linalg.eig(np.linalg.solve(_C1, s11 + s12 @ t))
+    v1 = np.real(eigvec[:, int(np.argmax(np.real(eigval)))])
+    return np.concatenate([v1, t @ v1])
+
+
+def _symmetric(p: np.ndarray) -> np.ndarray:
+    return np.array([[p[0], p[3], p[4]], [p[3], p[1], p[5]], [p[4], p[5], p[2]]])
+
+
 def fit_ellipsoid(m) -> tuple[np.ndarray, np.ndarray]:
     """Least-squares ellipsoid through points ``m`` (N, 3): centre ``h`` (3,) and ``M`` (3, 3).
 
-    The fitted surface is ``(m - h)^T M (m - h) = 1`` with M symmetric positive definite.
-    Li & Griffiths (2004): the quadric
-    ``a11 x^2 + a22 y^2 + a33 z^2 + 2 a23 yz + 2 a13 xz + 2 a12 xy + 2 u1 x + 2 u2 y + 2 u3 z + u0 = 0``,
-    that is ``x^T A x + 2 u^T x + u0 = 0``, whose coefficient vector
-    ``v = [a11, a22, a33, a23, a13, a12, u1, u2, u3, u0]`` minimises the algebraic residual
-    ``|X v|^2`` (``X`` the design matrix, one row per reading) subject to ``4J - I^2 = 1``
-    (``I = a11 + a22 + a33``, ``J = a11 a22 + a22 a33 + a33 a11 - a23^2 - a13^2 - a12^2``).
-    Its first six are the eigenvector of the largest eigenvalue of
-    ``C1^-1 (T11 - T12 T22^-1 T21)``, with the scatter matrix ``T = X^T X`` in 6 + 4 blocks
-    (``s11``, ``s12``, ``s22`` in the code); the last four follow as ``-T22^-1 T21`` times them.
-    (The letters differ from the calibration's: ``h`` is the centre, ``D`` the soft iron.)
-    The points are centred and scaled first, for conditioning. Needs at least 10
-    points that are not on one plane or conic.
+    The fitted surface is ``(m - h)^T M (m - h) = 1`` with M symmetric positive definite. Two steps:
+
+    1. **Algebraic start.** The quadric
+       ``a11 x^2 + a22 y^2 + a33 z^2 + 2 a23 yz + 2 a13 xz + 2 a12 xy + 2 u1 x + 2 u2 y + 2 u3 z + u0 = 0``,
+       that is ``x^T A x + 2 u^T x + u0 = 0``, with the coefficient vector
+       ``v = [a11, a22, a33, a23, a13, a12, u1, u2, u3, u0]`` (``|v| = 1``) that minimises the
+       algebraic residual ``|X v|^2`` (``X`` the design matrix, one row per reading): the
+       right singular vector of X with the smallest singular value. Points on any ellipsoid
+       give it exactly. Then ``h = -A^-1 u`` and ``M = A / (h^T A h - u0)``. Where noise or
+       poor coverage make that quadric something other than an ellipsoid, the start is
+       Li & Griffiths' fit instead (Q. Li and J. G. Griffiths, "Least squares ellipsoid
+       specific fitting", Proc. Geometric Modeling and Processing 2004, pp. 335-340): the
+       same residual under ``4J - I^2 = 1`` (``I = tr A``, ``J`` the sum of A's principal 2x2
+       minors), always an ellipsoid but biased once its shortest axis is under half its
+       longest, which is why it is only the fallback start.
+    2. **Geometric refinement.** The symmetric ``R = M^(1/2)`` and ``h`` that minimise
+       ``sum_i (|R (m_i - h)| - 1)^2``, the misfit of the calibrated magnitudes themselves
+       (scipy's ``least_squares``, Levenberg-Marquardt, from the start above).
+
+    The points are centred and scaled first, for conditioning. Needs at least 10 points
+    that are not on one plane or conic.
     """
     a = _mag(m, "points", min_rows=10, what="an ellipsoid fit")
     mu = a.mean(axis=0)
     s = float(np.sqrt(np.mean(np.sum((a - mu) ** 2, axis=1))))
     if s == 0:
         raise IMULabError("all readings are the same point; no ellipsoid can be fitted")
-    x, y, z = ((a - mu) / s).T
+    xyz = (a - mu) / s
+    x, y, z = xyz.T
     design = np.column_stack([x * x, y * y, z * z, 2 * y * z, 2 * x * z, 2 * x * y,
                               2 * x, 2 * y, 2 * z, np.ones_like(x)])
-    scatter = design.T @ design
-    s11, s12, s22 = scatter[:6, :6], scatter[:6, 6:], scatter[6:, 6:]
-    if np.linalg.cond(s22) > 1e12:
+    if np.linalg.cond(design[:, 6:].T @ design[:, 6:]) > 1e12:
         raise IMULabError("the readings lie on a plane (or nearly); an ellipsoid cannot be fitted to them")
-    t = -np.linalg.solve(s22, s12.T)
-    eigval, eigvec = np.linalg.eig(np.linalg.solve(_C1, s11 + s12 @ t))
-    eigval = np.real(eigval)
-    v1 = np.real(eigvec[:, int(np.argmax(eigval))])
-    v2 = t @ v1
-    a11, a22, a33, a23, a13, a12 = v1
-    A = np.array([[a11, a12, a13], [a12, a22, a23], [a13, a23, a33]])
-    u, u0 = v2[:3], v2[3]
-    try:
-        c = -np.linalg.solve(A, u)
-    except np.linalg.LinAlgError:
-        raise IMULabError("the fitted quadric has no centre; the readings do not outline an ellipsoid") from None
-    k = float(c @ A @ c - u0)
-    M = A / k if k != 0 else A * np.nan
-    lam = np.linalg.eigvalsh(M) if np.all(np.isfinite(M)) else np.array([np.nan])
-    if not np.all(lam > 0):
+    start = _quadric(np.linalg.svd(design, full_matrices=False)[2][-1]) or _quadric(_li_griffiths(design))
+    if start is None:
         raise IMULabError("the fitted quadric is not an ellipsoid (the readings cover too little of the sphere, "
                           "or are too noisy); record a wider sweep")
+    c0, M0 = start
+    R0 = _sqrtm_spd(M0)
+
+    def misfit(p):
+        return np.linalg.norm((xyz - p[6:]) @ _symmetric(p[:6]), axis=1) - 1.0
+
+    p0 = np.concatenate([R0[[0, 1, 2, 0, 0, 1], [0, 1, 2, 1, 2, 2]], c0])
+    sol = optimize.least_squares(misfit, p0, method="lm", xtol=1e-12, ftol=1e-12)
+    R, c = _symmetric(sol.x[:6]), sol.x[6:]
+    M = R @ R
+    if not (sol.success and np.all(np.linalg.eigvalsh(M) > 0)):
+        c, M = c0, M0  # the refinement failed: keep the algebraic ellipsoid
     return mu + s * c, M / s**2
 
 
@@ -326,5 +362,5 @@ def calibrate_ellipsoid(
         if np.array_equal(new, keep) or new.sum() < 10:
             break
         keep = new
-    return Calibration(h=h, S=S, method="ellipsoid fit (Li & Griffiths 2004)", field_uT=field_uT,
+    return Calibration(h=h, S=S, method="ellipsoid fit", field_uT=field_uT,
                        n_samples=int(keep.sum()), n_rejected=int((~keep).sum()), coverage=cov.fraction)

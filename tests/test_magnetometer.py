@@ -331,3 +331,31 @@ def test_circle_shapes_of_the_slider_questions():
         assert np.allclose(s["centre"], 0, atol=1e-9) and np.allclose(s["half_width"], 50, atol=0.01)
     with pytest.raises(IMULabError, match=r"circles must have shape \(3, n, 3\)"):
         lesson05.circle_shapes(np.zeros((10, 3)))
+
+
+@pytest.mark.parametrize("axes", [(0.45, 1.0, 1.0), (0.3, 1.0, 1.0), (0.2, 1.0, 3.0)])
+def test_the_ellipsoid_fit_is_exact_beyond_an_axis_ratio_of_two(axes):
+    # Li & Griffiths' constraint alone guarantees an ellipsoid only when the short axis is at least half the
+    # long one; beyond it, it returns a wrong one (11 % error in S for 0.45, 42 % for 0.3). The fit must not.
+    rng = np.random.default_rng(3)
+    u = rng.normal(size=(2000, 3))
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    D, h = np.diag(axes), np.array([10.0, -20.0, 5.0])
+    m = 50.0 * u @ D.T + h
+    cal = mg.calibrate_ellipsoid(m, field_uT=50.0, check="off")
+    assert coverage.soft_iron_error(cal.S, np.linalg.inv(D)) < 1e-9
+    np.testing.assert_allclose(cal.h, h, atol=1e-9)
+    assert coverage.magnitude_spread(cal.apply(m)) < 1e-12
+
+
+def test_the_ellipsoid_fit_recovers_any_positive_definite_soft_iron():
+    rng = np.random.default_rng(4)
+    u = rng.normal(size=(500, 3))
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    worst = 0.0
+    for _ in range(200):
+        Q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+        D = Q @ np.diag(rng.uniform(0.5, 1.5, 3)) @ Q.T
+        cal = mg.calibrate_ellipsoid(50.0 * u @ D.T + rng.normal(size=3) * 20, field_uT=50.0, check="off")
+        worst = max(worst, coverage.soft_iron_error(cal.S, np.linalg.inv(D)))
+    assert worst < 1e-9
