@@ -134,22 +134,39 @@ def stationary_mask(
     changes ``|a|`` only to second order, ``a_h^2 / (2 g)``: a level body sliding on a
     table can look still.
     """
+    w, a, t = _still_inputs(gyr, acc, t)
+    rate_threshold, acc_threshold, window, g = _thresholds(rate_threshold, acc_threshold, window, g)
+    return _stationary_mask(w, a, t, rate_threshold, acc_threshold, window, None if bias is None else _bias3(bias), g)
+
+
+def _still_inputs(gyr, acc, t, argument_order: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``gyr``, ``acc`` (N, 3) and ``t`` (N,) checked once for the functions below (``argument_order``: the
+    swapped-arguments check of :func:`detect_stationary` first)."""
+    if argument_order:
+        _argument_order(gyr, acc, t)
     w, _ = _gyr(gyr)
     a, _ = vectors(acc, "acc")
     finite(a, "acc")
     if a.shape != w.shape:
         raise IMULabError(f"gyr and acc must have the same shape; got {w.shape} and {a.shape}")
     t = _times(t, w.shape[0])
-    rate_threshold = positive(rate_threshold, "rate_threshold", "rad/s", "For 0.5 deg/s pass np.radians(0.5)")
-    acc_threshold = positive(acc_threshold, "acc_threshold", "m/s^2")
-    window, g = _seconds(window, "window"), positive(g, "g", "m/s^2")
     if w.shape[0] < 2:
         raise IMULabError("stationary_mask needs at least 2 samples")
+    return w, a, t
+
+
+def _thresholds(rate_threshold, acc_threshold, window, g) -> tuple[float, float, float, float]:
+    return (positive(rate_threshold, "rate_threshold", "rad/s", "For 0.5 deg/s pass np.radians(0.5)"),
+            positive(acc_threshold, "acc_threshold", "m/s^2"), _seconds(window, "window"), positive(g, "g", "m/s^2"))
+
+
+def _stationary_mask(w, a, t, rate_threshold: float, acc_threshold: float, window: float, bias, g: float):
+    """:func:`stationary_mask` of checked arrays and numbers (``bias`` None or (3,) rad/s)."""
     size = max(1, int(round(window * _fs(t))))
     ws = uniform_filter1d(w, size, axis=0, mode="nearest")
     acs = uniform_filter1d(a, size, axis=0, mode="nearest")
     if bias is not None:
-        ws = ws - _bias3(bias)
+        ws = ws - bias
     return (np.linalg.norm(ws, axis=1) < rate_threshold) & (np.abs(np.linalg.norm(acs, axis=1) - g) < acc_threshold)
 
 
@@ -158,8 +175,11 @@ def stationary_segments(mask, t, min_duration: float = 2.0) -> list[tuple[float,
     m = np.asarray(mask, dtype=bool)
     if m.ndim != 1:
         raise IMULabError(f"mask must be 1-D, one bool per sample; got shape {m.shape}")
-    t = _times(t, m.size)
-    min_duration = _min_duration(min_duration)
+    return _segments(m, _times(t, m.size), _min_duration(min_duration))
+
+
+def _segments(m: np.ndarray, t: np.ndarray, min_duration: float) -> list[tuple[float, float]]:
+    """:func:`stationary_segments` of a checked mask, times and duration."""
     edges = np.diff(np.concatenate([[0], m.astype(np.int8), [0]]))
     starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
     return [(float(t[i]), float(t[j])) for i, j in zip(starts, stops, strict=True) if t[j] - t[i] >= min_duration]
@@ -221,21 +241,27 @@ def detect_stationary(
     still run is long enough, and when the arguments look out of order (``t`` not 1-D, or a
     gyro reading about ``g`` beside an accelerometer reading about 0: acc and gyr swapped).
     """
-    _argument_order(gyr, acc, t)
-    w, _ = _gyr(gyr)
-    t = _times(t, w.shape[0])
+    w, a, t = _still_inputs(gyr, acc, t, argument_order=True)
+    return _detect_stationary(w, a, t, rate_threshold, acc_threshold, min_duration, window, first_pass, g)
+
+
+def _detect_stationary(w, a, t, rate_threshold: float = 0.5 * _DPS, acc_threshold: float = 0.5,
+                       min_duration: float = 2.0, window: float = 0.2, first_pass: float = 10.0 * _DPS,
+                       g: float = G) -> Stationary:
+    """:func:`detect_stationary` of checked arrays (a Recording's, or :func:`_still_inputs`'); checks the numbers."""
     min_duration = _min_duration(min_duration)
     first_pass = positive(first_pass, "first_pass", "rad/s", "For 10 deg/s pass np.radians(10)")
-    loose = segments_mask(t, stationary_segments(
-        stationary_mask(w, acc, t, first_pass, acc_threshold, window, None, g), t, min_duration))
+    rate_threshold, acc_threshold, window, g = _thresholds(rate_threshold, acc_threshold, window, g)
+    loose = segments_mask(t, _segments(
+        _stationary_mask(w, a, t, first_pass, acc_threshold, window, None, g), t, min_duration))
     if not loose.any():
         raise IMULabError(
             f"no still stretch of at least {min_duration:g} s was found (rate below {np.degrees(first_pass):.1f} deg/s "
             f"and | |a| - g | below {acc_threshold:g} m/s^2); record a few seconds at rest or loosen the thresholds"
         )
     first_bias = np.median(w[loose], axis=0)
-    mask = stationary_mask(w, acc, t, rate_threshold, acc_threshold, window, first_bias, g)
-    segs = stationary_segments(mask, t, min_duration)
+    mask = _stationary_mask(w, a, t, rate_threshold, acc_threshold, window, first_bias, g)
+    segs = _segments(mask, t, min_duration)
     return Stationary(segments_mask(t, segs), segs, first_bias)
 
 
@@ -263,6 +289,13 @@ def estimate_bias(gyr, mask=None) -> BiasEstimate:
                               "For sample indices idx, pass m = np.zeros(len(gyr), bool); m[idx] = True")
         if mask.shape != (n,):
             raise IMULabError(f"mask must have one entry per sample, shape ({n},); got {mask.shape}")
+    return _estimate_bias(w, mask)
+
+
+def _estimate_bias(w: np.ndarray, mask: np.ndarray | None) -> BiasEstimate:
+    """:func:`estimate_bias` of checked rates and mask."""
+    n = w.shape[0]
+    if mask is not None:
         w = w[mask]
     if w.shape[0] < 2:
         raise IMULabError(

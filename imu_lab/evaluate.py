@@ -1,7 +1,10 @@
 """The estimators on a whole recording, and their errors against its reference.
 
-Each function takes a :class:`~imu_lab.recordings.recording.Recording` (checked when it was
-made) and runs the step functions of the estimator modules on its arrays.
+Each function takes a :class:`~imu_lab.recordings.recording.Recording` and runs the step
+functions of the estimator modules on its arrays. A Recording is checked when it is made
+(shapes, finite values, time increasing, units), so its arrays go to the estimators' private
+forms (``_run``, ``_exact``, ...), which do not check them again; what the student passes
+here besides (``tau``, ``bias``, ``cal``, ...) is checked as the public functions check it.
 """
 
 from __future__ import annotations
@@ -10,14 +13,16 @@ import math
 
 import numpy as np
 
+from .complementary import TAU, TAU_HEADING, Estimate, _bias3, _initial, _rest_bias, _run, _settings
 from .conventions import wrap_angle
-from .fusion import TAU, TAU_HEADING, Estimate, _bias3, _initial, linear, recursive, rest_bias, tilt_linear
+from .fusion import linear, tilt_linear
 from .gyro import integrate_quat
 from .heading import heading_course_order, heading_error, heading_from_body, initial_heading, tilt_angle
-from .magnetometer import Calibration, apply_calibration, distinct_indices
+from .magnetometer import Calibration, apply_calibration
 from .recordings.recording import Recording
+from .recordings.timing import distinct_indices
 from .rotations import euler_to_quat, quat_to_euler
-from .tilt import tilt_exact
+from .tilt import _exact, tilt_exact
 from .validate import IMULabError, numbers, positive
 
 
@@ -25,6 +30,13 @@ def _recording(rec, what: str = "rec") -> Recording:
     if not isinstance(rec, Recording):
         raise IMULabError(f"{what} must be a Recording (imu_lab.course_recording() or a loader's result); got "
                           f"{type(rec).__name__}. For plain arrays use recursive(acc, gyr, fs, tau)")
+    return rec
+
+
+def _with_gyro(rec) -> Recording:
+    if _recording(rec).gyr is None:
+        raise IMULabError(f"recording {rec.name!r} has no gyroscope (gyr); the filters need one. Without it, use "
+                          "accelerometer_only(rec, cal)")
     return rec
 
 
@@ -39,14 +51,14 @@ def _window(rec: Recording, t0: float | None, t1: float | None) -> Recording:
 
 
 def _resolve_bias(rec: Recording, bias, warn: bool = True):
-    # warn=False where the bias goes on to recursive or tilt_linear, which warn of a bias in deg/s themselves
-    _recording(rec)
+    # warn=False where the bias goes on to tilt_linear, which warns of a bias in deg/s itself
+    _with_gyro(rec)
     if bias is None:
         return None
     if isinstance(bias, str):
         if bias != "rest":
             raise IMULabError(f"bias must be None, 'rest' or 3 values (rad/s); got {bias!r}")
-        return rest_bias(rec.gyr, rec.acc, rec.t)
+        return _rest_bias(rec.gyr, rec.acc, rec.t)
     return _bias3(bias, warn)
 
 
@@ -64,25 +76,27 @@ def _calibrated(rec: Recording, cal: Calibration | None):
                           f"calibrate_minmax); this one is for the {cal.frame} frame")
     new = np.zeros(len(rec), bool)
     new[distinct_indices(rec.t, rec.mag_rate)] = True
-    return apply_calibration(rec.mag, cal), new
+    # m_cal = S (m - h), as magnetometer.apply_calibration computes it, on readings the Recording has checked
+    return (rec.mag - np.asarray(cal.h, float)) @ np.asarray(cal.S, float).T, new
 
 
 def on_recording(rec: Recording, cal: Calibration | None = None, tau: float = TAU, tau_heading: float | None = None,
                  bias="rest", tau_bias: float | None = None, t0: float | None = None,
                  t1: float | None = None) -> Estimate:
-    """Run :func:`recursive` on a recording (or its stretch ``t0 .. t1``, s).
+    """Run :func:`~imu_lab.complementary.recursive` on a recording (or its stretch ``t0 .. t1``, s).
 
     ``cal``: the sensor-frame magnetometer calibration (None: roll and pitch only, heading
     from the gyro alone). ``bias``: None (raw gyro), ``"rest"`` (from the opening stationary
     segment of the *whole* recording) or 3 values (rad/s). ``tau_heading`` defaults to
     :data:`TAU_HEADING` when there is a calibration. The estimate's ``t`` is the recording's.
     """
-    b = _resolve_bias(rec, bias, warn=False)
+    b = _resolve_bias(rec, bias)
     part = _window(rec, t0, t1)
     m, new = _calibrated(part, cal)
     if tau_heading is None and cal is not None:
         tau_heading = TAU_HEADING
-    est = recursive(part.acc, part.gyr, part.fs, tau, m, new, tau_heading, b, tau_bias)
+    settings = _settings(part.fs, tau, tau_heading, tau_bias, 0.5, m is not None)
+    est = _run(part.acc, part.gyr, m, new, np.zeros(3) if b is None else b, *settings)
     how = "raw gyro" if b is None else ("bias from rest" if isinstance(bias, str) else "given bias")
     return est._replace(t=part.t, name=f"complementary ({how}" + (", learning the bias)" if tau_bias else ")"))
 
@@ -109,7 +123,7 @@ def linear_on_recording(rec: Recording, cal: Calibration | None = None, tau: flo
 def accelerometer_only(rec: Recording, cal: Calibration | None = None) -> Estimate:
     """The absolute sensors alone: ``tilt_exact`` of each accelerometer sample, and the magnetometer
     heading tilt-compensated with it (the last reading held between samples, as a live system has it)."""
-    phi, theta = tilt_exact(_recording(rec).acc)
+    phi, theta = _exact(_recording(rec).acc)
     psi = None
     if cal is not None:
         m, _ = _calibrated(rec, cal)
@@ -124,7 +138,7 @@ def gyro_only(rec: Recording, cal: Calibration | None = None, bias="rest", init_
     """The gyro alone: quaternion integration (:func:`imu_lab.gyro.integrate_quat`) from the
     attitude of the opening ``init_s`` seconds (accelerometer tilt, magnetometer heading if ``cal``)."""
     b = _resolve_bias(rec, bias)
-    phi_a, theta_a = tilt_exact(rec.acc)
+    phi_a, theta_a = _exact(rec.acc)
     m, _ = _calibrated(rec, cal)
     init_s = positive(init_s, "init_s", "s", "It is how long the start is averaged over, e.g. 0.5")
     n_init = max(1, int(round(init_s * rec.fs)))

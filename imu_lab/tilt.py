@@ -47,10 +47,20 @@ from .validate import IMULabError, broadcast, finite, no_zero_rows, radians, vec
 
 
 def _acc(acc):
+    """``acc`` as checked (N, 3) readings, and whether it was one: numbers, (N, 3), finite.
+
+    Zero-length readings are refused where the angles are computed (:func:`_exact`), from
+    what that computes anyway, instead of in a pass of their own.
+    """
     a, single = vectors(acc, "acc")
     finite(a, "acc")
-    no_zero_rows(a, "acc", "acceleration vector")
     return a, single
+
+
+def _no_zero_rows(a, zero) -> None:
+    """Refuse zero-length readings, given a mask ``zero`` that holds them (and maybe others): the message names them."""
+    if zero.any():
+        no_zero_rows(a, "acc", "acceleration vector")
 
 
 def _out(phi, theta, single):
@@ -69,6 +79,7 @@ def tilt_course(acc):
     a, single = _acc(acc)
     ax, ay, az = a.T
     if np.any(az == 0):
+        _no_zero_rows(a, az == 0)  # a zero-length reading has a_z = 0 too: name it as such first
         raise IMULabError(
             "tilt_course divides by a_z, which is exactly 0 in "
             f"{int(np.sum(az == 0))} sample(s) (pitch or roll at 90 deg); use tilt_exact"
@@ -86,10 +97,21 @@ def tilt_exact(acc):
     ``phi = atan2(a_y, a_z)`` in (-180, 180] deg, so upside down works too.
     """
     a, single = _acc(acc)
-    ax, ay, az = a.T
-    theta = np.arctan2(-ax, np.hypot(ay, az))
-    phi = np.arctan2(ay, az)
+    phi, theta = _exact(a)
     return _out(phi, theta, single)
+
+
+def _exact(a: np.ndarray, out: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`tilt_exact` of readings already checked (finite, (N, 3)): for the package's own callers.
+
+    ``out`` (2, N), if given, receives ``phi`` and ``theta`` as its rows.
+    """
+    ax, ay, az = a.T
+    phi, theta = (None, None) if out is None else out
+    h = np.hypot(ay, az, out=theta)
+    if not h.all():  # a_y = a_z = 0: gimbal lock, or a zero-length reading (refused)
+        _no_zero_rows(a, (h == 0) & (ax == 0))
+    return np.arctan2(ay, az, out=phi), np.arctan2(-ax, h, out=h)
 
 
 def gravity_in_body(phi, theta, psi=0.0, g: float = G, order: str = "zyx"):

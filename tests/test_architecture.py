@@ -12,7 +12,8 @@ PACKAGE = Path(__file__).resolve().parent.parent / "imu_lab"
 
 CORE = {"imu_lab.validate", "imu_lab.units", "imu_lab.conventions", "imu_lab.rotations"}
 ESTIMATORS = {f"imu_lab.{m}" for m in (
-    "tilt", "gyro", "drift", "noise", "filters", "frequency", "magnetometer", "coverage", "heading", "fusion")}
+    "tilt", "gyro", "drift", "noise", "filters", "frequency", "magnetometer", "coverage", "heading", "fusion",
+    "complementary")}
 
 
 def _module(path: Path) -> str:
@@ -111,3 +112,9 @@ def test_estimator_modules_are_mathematics(mod):
             names.add((node.module or "").split(".")[0])
     shown = sorted(names & {"matplotlib", "ipywidgets", "IPython"})
     assert not shown, f"{mod} imports {shown}: figures and sliders belong in imu_lab.lessons"
+
+
+@pytest.mark.parametrize("mod", sorted(m for m in GRAPH if _layer(m) == "estimators"))
+def test_estimator_modules_read_in_one_sitting(mod):
+    n = len(MODULES[mod].read_text(encoding="utf-8").splitlines())
+    assert n <= 400, f"{mod} has {n} lines; an estimator module is meant to be read in one sitting (at most 400)"
