@@ -27,9 +27,10 @@ import warnings
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.ndimage import median_filter
 
 from .rotations import Rx, Ry
-from .validate import IMULabError, UnitWarning, finite, per_reading, positive, radians, vectors
+from .validate import IMULabError, UnitWarning, finite, numbers, per_reading, positive, radians, vectors
 
 #: Coverage limits per method: below ``warn`` a warning, below ``raise`` an error.
 #: ``pole_gap_deg``: min/max also warns when any of the six axis directions is farther
@@ -51,6 +52,10 @@ _POLES = {"+x": (1, 0, 0), "-x": (-1, 0, 0), "+y": (0, 1, 0), "-y": (0, -1, 0), 
 
 class CoverageWarning(UserWarning):
     """The calibration readings cover too little of the sphere for the chosen method."""
+
+
+class DisturbanceWarning(UserWarning):
+    """The readings do not fit one calibration: the field around the sensor changed while it recorded."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -329,3 +334,46 @@ def _unit_check(a: np.ndarray, name: str = "m") -> None:
         "(if these really are uT, ignore imu_lab.validate.UnitWarning)",
         UnitWarning, stacklevel=3,
     )
+
+
+#: A span is disturbed where the calibrated |m| stays this far (a fraction) from its usual value ...
+DISTURBED_FRACTION = 0.10
+#: ... for at least this long (s).
+DISTURBED_MIN_S = 1.0
+
+
+def disturbed_spans(t, m_cal, fraction: float = DISTURBED_FRACTION,
+                    min_s: float = DISTURBED_MIN_S) -> list[tuple[float, float, float]]:
+    """The time spans in which calibrated readings stop fitting the calibration: ``[(t0, t1, off), ...]``.
+
+    After a calibration every reading's magnitude ``|m_cal|`` is the local field strength, in
+    any attitude. Where it stays more than ``fraction`` away from its median for ``min_s``
+    seconds or longer (a median over 0.25 s smooths the noise first), the field around the
+    sensor was not the one calibrated: a magnet or a piece of iron came near, or the sensor
+    lay on a desk with a steel frame. ``off`` is the span's median relative departure
+    (``|m_cal| / median - 1``). ``t`` (N,) s, increasing; ``m_cal`` (N, 3) uT.
+    """
+    a = _mag(m_cal, "m_cal", min_rows=2, what="disturbed_spans")
+    t = numbers(t, "t")
+    if t.shape != (a.shape[0],) or np.any(np.diff(t) <= 0):
+        raise IMULabError(f"t must hold one increasing time (s) per reading: got shape {t.shape} for {a.shape[0]} "
+                          "readings")
+    r = np.linalg.norm(a, axis=1)
+    e = r / np.median(r) - 1.0
+    width = max(1, int(round(0.25 / float(np.median(np.diff(t))))))
+    bad = np.abs(median_filter(e, size=width, mode="nearest")) > positive(fraction, "fraction", "of |m|")
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], bad.astype(int), [0]])))
+    spans = []
+    for i0, i1 in zip(edges[::2], edges[1::2], strict=True):
+        if t[i1 - 1] - t[i0] >= min_s:
+            spans.append((float(t[i0]), float(t[i1 - 1]), float(np.median(e[i0:i1]))))
+    return spans
+
+
+def describe_spans(spans) -> str:
+    """Spans as people read them: ``"40.2-52.1 s (-48 %), 61.0-99.8 s (+12 %)"``; more than three in one phrase."""
+    if len(spans) > 3:
+        offs = [100 * off for _, _, off in spans]
+        return (f"{len(spans)} spans between {spans[0][0]:.1f} and {spans[-1][1]:.1f} s ({min(offs):+.0f} to "
+                f"{max(offs):+.0f} %)")
+    return ", ".join(f"{t0:.1f}-{t1:.1f} s ({100 * off:+.0f} %)" for t0, t1, off in spans)

@@ -51,16 +51,8 @@ Least-squares ellipsoid fit (:func:`calibrate_ellipsoid`)
 
 How well the readings cover the sphere, and how round they are after calibrating: :mod:`imu_lab.coverage`.
 
-Sample-and-hold
----------------
-A magnetometer usually runs slower than the accelerometer and gyro (100 Hz against
-200 Hz in the course recording), and a recording holds its last reading on the IMU
-timeline. Use only the distinct samples (:func:`distinct_indices`): a held copy is not
-a new measurement, so keeping it counts the same reading twice (uneven weights when
-the rates are not in a whole-number ratio, and coverage, sample counts and residual
-statistics that overstate the evidence); and a held value belongs to the instant it
-was read, so comparing it with the attitude of a later tick adds a time lag of up to
-one magnetometer period.
+Use only the magnetometer's own samples of a sample-and-hold recording
+(:func:`imu_lab.recordings.timing.distinct_indices`).
 
 Units: uT in, uT out; angles in rad. The calibrations warn
 (:class:`~imu_lab.validate.UnitWarning`) when the mean ``|m|`` is outside about 10 to
@@ -71,12 +63,13 @@ when an angle beyond 2 pi looks like degrees.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
 from scipy import optimize
 
-from .coverage import _mag, _unit_check, check_coverage
+from .coverage import DisturbanceWarning, _mag, _unit_check, check_coverage, describe_spans, disturbed_spans
 from .validate import IMULabError, finite, numbers, positive, vectors
 
 
@@ -88,7 +81,8 @@ class Calibration:
     frame of the readings it applies to ("sensor", or "horizon" for the course's
     order of :func:`imu_lab.heading.calibrate_course_order`); ``field_uT`` the field
     magnitude it scales to (None when the method sets its own scale);
-    ``n_samples`` readings used, ``n_rejected`` dropped as outliers.
+    ``n_samples`` readings used, ``n_rejected`` dropped as outliers; ``disturbed`` the time
+    spans ``(t0, t1, off)`` left out because the field changed there.
     """
 
     h: np.ndarray
@@ -99,6 +93,7 @@ class Calibration:
     n_samples: int = 0
     n_rejected: int = 0
     coverage: float | None = field(default=None, compare=False)
+    disturbed: tuple = field(default=(), compare=False)
 
     def apply(self, m) -> np.ndarray:
         """``S (m - h)`` for readings (3,) or (N, 3); see :func:`apply_calibration`."""
@@ -107,31 +102,6 @@ class Calibration:
 
 def _field(field_uT) -> float | None:
     return None if field_uT is None else positive(field_uT, "field_uT", "the field magnitude in uT")
-
-
-def distinct_indices(t, mag_rate: float | None) -> np.ndarray:
-    """Indices of the samples at which a sample-and-hold magnetometer actually read.
-
-    ``t`` (N,) s on the IMU timeline; ``mag_rate`` (Hz) the magnetometer's own rate,
-    as in :attr:`Recording.mag_rate`. A new reading is taken in the first IMU tick of
-    each magnetometer period ``[k / mag_rate, (k + 1) / mag_rate)``; the ticks after it
-    in the same period repeat it. The first sample is always kept. ``mag_rate=None``
-    (a magnetometer at the IMU rate) keeps every sample.
-
-    Why only these: a held copy is not a new measurement (counting it doubles some
-    readings and not others, and overstates the evidence), and it belongs to the
-    instant it was read, not to the later tick that repeats it.
-    """
-    t = np.asarray(t, dtype=float)
-    if t.ndim != 1 or t.size < 1:
-        raise IMULabError(f"t must be a 1-D array of times (s); got shape {t.shape}")
-    if mag_rate is None:
-        return np.arange(t.size)
-    mag_rate = positive(mag_rate, "mag_rate", "Hz")
-    period = np.floor(t * mag_rate + 1e-6)
-    keep = np.ones(t.size, dtype=bool)
-    keep[1:] = period[1:] != period[:-1]
-    return np.flatnonzero(keep)
 
 
 # --------------------------------------------------------------------------------------
@@ -306,8 +276,17 @@ def fit_ellipsoid(m) -> tuple[np.ndarray, np.ndarray]:
     def misfit(p):
         return np.linalg.norm((xyz - p[6:]) @ _symmetric(p[:6]), axis=1) - 1.0
 
+    def slopes(p):  # d|R y|/dp with y = x - c: (z^T E_k y) / |z| for R's entries, -R z / |z| for c (z = R y)
+        R = _symmetric(p[:6])
+        y = xyz - p[6:]
+        z = y @ R
+        n = np.linalg.norm(z, axis=1, keepdims=True)
+        zy = z[:, [0, 1, 2, 0, 0, 1]] * y[:, [0, 1, 2, 1, 2, 2]]
+        zy[:, 3:] += z[:, [1, 2, 2]] * y[:, [0, 0, 1]]
+        return np.hstack([zy, -(z @ R)]) / n
+
     p0 = np.concatenate([R0[[0, 1, 2, 0, 0, 1], [0, 1, 2, 1, 2, 2]], c0])
-    sol = optimize.least_squares(misfit, p0, method="lm", xtol=1e-12, ftol=1e-12)
+    sol = optimize.least_squares(misfit, p0, jac=slopes, method="lm", xtol=1e-10, ftol=1e-10, max_nfev=50)
     R, c = _symmetric(sol.x[:6]), sol.x[6:]
     M = R @ R
     if not (sol.success and np.all(np.linalg.eigvalsh(M) > 0)):
@@ -332,7 +311,8 @@ def soft_iron_from_ellipsoid(M, field_uT: float | None = None) -> np.ndarray:
 
 
 def calibrate_ellipsoid(
-    m, field_uT: float | None = None, reject_outliers: bool = True, n_sigma: float = 5.0, check: str = "warn"
+    m, field_uT: float | None = None, reject_outliers: bool = True, n_sigma: float = 5.0, check: str = "warn",
+    t=None,
 ) -> Calibration:
     """Hard iron and full symmetric soft iron from a least-squares ellipsoid fit (:func:`fit_ellipsoid`).
 
@@ -343,13 +323,50 @@ def calibrate_ellipsoid(
     calibration is more than ``n_sigma`` robust standard deviations (1.4826 x median
     absolute deviation) from the median, and fit again (up to 5 rounds).
     ``check``: what to do when :func:`coverage` is too poor for a fit.
+
+    One calibration holds only while the field around the sensor stays the same. With the
+    readings' times ``t`` (s), spans whose calibrated ``|m|`` departs from the rest's
+    (:func:`imu_lab.coverage.disturbed_spans`: a magnet brought near, an office desk) are
+    left out of the fit, named in a :class:`~imu_lab.coverage.DisturbanceWarning` and kept in
+    ``Calibration.disturbed``. Without ``t``, dropping more than 5 % of the readings as
+    outliers warns the same way, since that is what a second distortion looks like.
     """
     a = _mag(m, min_rows=10, what="calibrate_ellipsoid")
     _unit_check(a)
     field_uT = _field(field_uT)
     n_sigma = positive(n_sigma, "n_sigma", "robust standard deviations")
     cov = check_coverage(a, "ellipsoid", action=check)
-    keep = np.ones(a.shape[0], dtype=bool)
+    spans, inside = [], np.ones(a.shape[0], dtype=bool)
+    (h, S), keep = _fit_rejecting(a, inside, field_uT, reject_outliers, n_sigma)
+    for _ in range(5 if t is not None else 0):  # fit on what stays calm, until the disturbed spans settle
+        spans = disturbed_spans(numbers(t, "t"), (a - h) @ S.T)
+        calm = np.ones(a.shape[0], dtype=bool)
+        for t0, t1, _ in spans:
+            calm &= (t < t0) | (t > t1)
+        if calm.sum() < 10:
+            raise IMULabError(f"the field changed during nearly the whole recording ({describe_spans(spans)}); no "
+                              "stretch is left to calibrate on: record the sweep again away from magnets and iron")
+        if np.array_equal(calm, inside):
+            break
+        inside = calm
+        (h, S), keep = _fit_rejecting(a, inside, field_uT, reject_outliers, n_sigma)
+    n_off = int(inside.sum() - keep.sum())
+    if spans:
+        warnings.warn(f"the readings do not fit one calibration: in {describe_spans(spans)} their calibrated |m| "
+                      "departs from the rest's (a magnet or iron came near the sensor). The fit leaves those spans "
+                      "out; cut them from the recording, or record again away from them",
+                      DisturbanceWarning, stacklevel=2)
+    elif t is None and n_off > 0.05 * a.shape[0]:
+        warnings.warn(f"{n_off} of {a.shape[0]} readings ({100 * n_off / a.shape[0]:.0f} %) lie off the fitted "
+                      "ellipsoid and were dropped: more than one distortion (a magnet brought near for a while?). "
+                      "Pass t=, the readings' times, to find the spans", DisturbanceWarning, stacklevel=2)
+    return Calibration(h=h, S=S, method="ellipsoid fit", field_uT=field_uT, n_samples=int(keep.sum()),
+                       n_rejected=n_off, coverage=cov.fraction, disturbed=tuple(spans))
+
+
+def _fit_rejecting(a: np.ndarray, inside: np.ndarray, field_uT, reject_outliers: bool, n_sigma: float):
+    """``((h, S), used)``: the ellipsoid of ``a[inside]``, fitted again without its outliers (up to 5 rounds)."""
+    keep = inside.copy()
     for _ in range(5 if reject_outliers else 1):
         h, M = fit_ellipsoid(a[keep])
         S = soft_iron_from_ellipsoid(M, field_uT)
@@ -358,9 +375,8 @@ def calibrate_ellipsoid(
         r = np.linalg.norm((a - h) @ S.T, axis=1)
         med = np.median(r[keep])
         sigma = 1.4826 * np.median(np.abs(r[keep] - med))
-        new = np.abs(r - med) <= max(n_sigma * sigma, 1e-9 * med)
+        new = inside & (np.abs(r - med) <= max(n_sigma * sigma, 1e-9 * med))
         if np.array_equal(new, keep) or new.sum() < 10:
             break
         keep = new
-    return Calibration(h=h, S=S, method="ellipsoid fit", field_uT=field_uT,
-                       n_samples=int(keep.sum()), n_rejected=int((~keep).sum()), coverage=cov.fraction)
+    return (h, S), keep

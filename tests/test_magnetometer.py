@@ -1,29 +1,24 @@
 
 import re
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import fibonacci_sphere
 from scipy.optimize import least_squares
 
 import imu_lab
 from imu_lab import IMULabError, coverage, evaluate
 from imu_lab import magnetometer as mg
 from imu_lab.lessons import lesson05
+from imu_lab.recordings import timing
 from imu_lab.recordings.simulate import BERLIN, ICM20948, hold_indices, sphere_coverage
 from imu_lab.rotations import euler_to_matrix, quat_to_euler
 
 SPEC = ICM20948.mag  # the distortion the course recording was made with (simulate_course defaults)
 F = BERLIN.total_uT
 S_TRUE = np.linalg.inv(SPEC.D)  # the correction that undoes it: m_cal = S (m_raw - h)
-
-
-def fibonacci_sphere(n, radius=1.0):
-    k = np.arange(n) + 0.5
-    z = 1 - 2 * k / n
-    a = np.pi * (1 + 5**0.5) * k
-    r = np.sqrt(1 - z * z)
-    return radius * np.column_stack([r * np.cos(a), r * np.sin(a), z])
 
 
 @pytest.fixture(scope="module")
@@ -46,7 +41,7 @@ def hemisphere(sweep):
 def test_distinct_indices_are_the_simulators_read_instants(fs, rate):
     n = 1000
     t = np.arange(n) / fs
-    np.testing.assert_array_equal(mg.distinct_indices(t, rate), np.unique(hold_indices(n, fs, rate)))
+    np.testing.assert_array_equal(timing.distinct_indices(t, rate), np.unique(hold_indices(n, fs, rate)))
 
 
 def test_recording_holds_each_reading_twice_and_distinct_samples_drop_the_copies(sweep):
@@ -359,3 +354,40 @@ def test_the_ellipsoid_fit_recovers_any_positive_definite_soft_iron():
         cal = mg.calibrate_ellipsoid(50.0 * u @ D.T + rng.normal(size=3) * 20, field_uT=50.0, check="off")
         worst = max(worst, coverage.soft_iron_error(cal.S, np.linalg.inv(D)))
     assert worst < 1e-9
+
+
+BROAD = Path(__file__).resolve().parents[2] / "shared" / "reference-data" / "broad"
+
+
+def _broad_sweep(name):
+    path = BROAD / f"{name}.mat"
+    if not path.exists():
+        pytest.skip(f"the BROAD trial {name} is not in ../shared/reference-data/broad (only CI and the developers "
+                    "have it)")
+    rec = imu_lab.recordings.read_broad_mat(path)
+    idx = timing.distinct_indices(rec.t, rec.mag_rate)
+    return rec.t[idx], rec.mag[idx]
+
+
+def test_a_magnet_attached_for_a_while_is_named_with_its_time_spans():
+    # BROAD trial 33: a magnet rides 2 cm from the IMU during part of the motion (a second hard iron)
+    t, m = _broad_sweep("33_disturbed_attached_magnet_2cm")
+    with pytest.warns(coverage.DisturbanceWarning, match=r"do not fit one calibration: in \d+ spans between 4\d\.\d "
+                                                         r"and \d+\.\d s"):
+        cal = mg.calibrate_ellipsoid(m, t=t)
+    assert cal.disturbed and 38.0 < cal.disturbed[0][0] < 45.0 and 90.0 < cal.disturbed[-1][1] < 135.0
+    assert all(off < -0.1 or off > 0.1 for _, _, off in cal.disturbed)
+    calm = (t < 38.0) | (t > 130.0)  # before the magnet comes and after it has gone (|m| by 10 s bins)
+    # the undisturbed readings are round again, as round as on the undisturbed trial 02 (1.7 %)
+    assert coverage.magnitude_spread(cal.apply(m[calm])) < 0.025
+    with pytest.warns(coverage.DisturbanceWarning, match=r"lie off the fitted ellipsoid and were dropped: more than "
+                                                         r"one distortion.*Pass t="):
+        mg.calibrate_ellipsoid(m)  # without times the dropped share is said, not hidden
+
+
+def test_an_undisturbed_trial_has_no_disturbed_span():
+    t, m = _broad_sweep("02_undisturbed_slow_rotation_B")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", coverage.DisturbanceWarning)
+        cal = mg.calibrate_ellipsoid(m, t=t)
+    assert cal.disturbed == () and cal.n_rejected < 0.01 * len(m)

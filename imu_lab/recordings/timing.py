@@ -1,4 +1,16 @@
-"""Time lines, resampling, sample rates and segments of a recording."""
+"""Time lines, resampling, sample rates and segments of a recording.
+
+Sample-and-hold
+---------------
+A magnetometer usually runs slower than the accelerometer and gyro (100 Hz against
+200 Hz in the course recording), and a recording holds its last reading on the IMU
+timeline. Use only the distinct samples (:func:`distinct_indices`): a held copy is not
+a new measurement, so keeping it counts the same reading twice (uneven weights when
+the rates are not in a whole-number ratio, and coverage, sample counts and residual
+statistics that overstate the evidence); and a held value belongs to the instant it
+was read, so comparing it with the attitude of a later tick adds a time lag of up to
+one magnetometer period.
+"""
 
 from __future__ import annotations
 
@@ -6,7 +18,7 @@ import math
 
 import numpy as np
 
-from ..validate import IMULabError
+from ..validate import IMULabError, positive
 
 
 def median_rate(t) -> float:
@@ -89,7 +101,22 @@ def detect_rest(
 SEGMENT_SLACK_S = 1.0  # s: how far a segment given by hand may overrun the recording's ends
 
 
-def segments_for(t, gyr, segments) -> dict[str, tuple[float, float]]:
+def _rest_from_acc(t, acc) -> tuple[float, float] | None:
+    """The opening still stretch (within 10 s of the start, 1 s or longer) from the accelerometer alone."""
+    if acc is None:
+        return None
+    from .frames import still_spans
+
+    for s, e in still_spans(t, acc, min_duration=1.0):
+        if t[s] - t[0] > 10.0:
+            break
+        return float(t[s]), float(t[e - 1])
+    return None
+
+
+def segments_for(t, gyr, segments, acc=None) -> dict[str, tuple[float, float]]:
+    """Segments given by hand (checked against the recording's span), and an opening ``"rest"`` found from
+    the gyroscope (or, without one, from the accelerometer ``acc``) unless one is given."""
     out = {}
     for k, span in dict(segments or {}).items():
         try:
@@ -107,7 +134,7 @@ def segments_for(t, gyr, segments) -> dict[str, tuple[float, float]]:
             )
         out[k] = (max(a, float(t[0])), min(b, float(t[-1])))
     if "rest" not in out:
-        rest = detect_rest(t, gyr)
+        rest = detect_rest(t, gyr) if gyr is not None else _rest_from_acc(t, acc)
         if rest:
             out = {"rest": rest, **out}
     return out
@@ -146,3 +173,26 @@ def timeline(t0: float, t1: float, fs: float) -> np.ndarray:
     return t0 + np.arange(int(math.floor(n + 1e-9)) + 1) / fs
 
 
+def distinct_indices(t, mag_rate: float | None) -> np.ndarray:
+    """Indices of the samples at which a sample-and-hold magnetometer actually read.
+
+    ``t`` (N,) s on the IMU timeline; ``mag_rate`` (Hz) the magnetometer's own rate,
+    as in :attr:`Recording.mag_rate`. A new reading is taken in the first IMU tick of
+    each magnetometer period ``[k / mag_rate, (k + 1) / mag_rate)``; the ticks after it
+    in the same period repeat it. The first sample is always kept. ``mag_rate=None``
+    (a magnetometer at the IMU rate) keeps every sample.
+
+    Why only these: a held copy is not a new measurement (counting it doubles some
+    readings and not others, and overstates the evidence), and it belongs to the
+    instant it was read, not to the later tick that repeats it.
+    """
+    t = np.asarray(t, dtype=float)
+    if t.ndim != 1 or t.size < 1:
+        raise IMULabError(f"t must be a 1-D array of times (s); got shape {t.shape}")
+    if mag_rate is None:
+        return np.arange(t.size)
+    mag_rate = positive(mag_rate, "mag_rate", "Hz")
+    period = np.floor(t * mag_rate + 1e-6)
+    keep = np.ones(t.size, dtype=bool)
+    keep[1:] = period[1:] != period[:-1]
+    return np.flatnonzero(keep)
