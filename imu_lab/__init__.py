@@ -27,7 +27,7 @@ from . import (
 )
 from .conventions import G, deg, rad, wrap_angle
 from .lessons.selfcheck import check, check_function
-from .recordings import Recording, load_broad, load_csv, load_mat, load_phyphox, load_recording
+from .recordings import Recording, load_broad, load_csv, load_mat, load_phyphox, load_recording, load_sensorlogger
 from .tilt import course_form_error, gravity_in_body, tilt_course, tilt_exact
 from .validate import IMULabError, UnitWarning
 
@@ -52,6 +52,7 @@ __all__ = [
     "load_csv",
     "load_mat",
     "load_phyphox",
+    "load_sensorlogger",
     "DATA_DIR",
     "G",
     "IMULabError",

@@ -115,9 +115,25 @@ def _describe(channel: str, stat: float, unit: str) -> str:
     return f"its median |m| is {stat:.3g} {u} (the Earth's field is 25 to 65 uT = 0.25 to 0.65 gauss)"
 
 
+#: Hz: a time column that reads slower than this in seconds but 1 kHz or more in milliseconds is milliseconds
+#: (a 1 kHz log stamped in ms steps by 1, which as seconds would be 1 Hz, slower than any IMU the lessons use).
+IMU_MIN_RATE = 5.0
+
+
+def _slow_ms(stat_s: float) -> bool:
+    """True if a time step ``stat_s`` (read as s) is too slow for an IMU but fits a fast log in milliseconds."""
+    return math.isfinite(stat_s) and stat_s > 0 and 1.0 / stat_s < IMU_MIN_RATE and 1000.0 <= 1e3 / stat_s <= 20000.0
+
+
 def infer_unit(channel: str, x) -> str | None:
-    """The first unit (course unit first) in which ``x`` looks like what the sensor measures on Earth."""
+    """The first unit (course unit first) in which ``x`` looks like what the sensor measures on Earth.
+
+    For time, a rate an IMU can have (``IMU_MIN_RATE`` Hz or more) comes first: a column stepping by 1 is a
+    1 kHz log in milliseconds rather than a 1 Hz log in seconds.
+    """
     stat = _statistic(channel, np.asarray(x, dtype=float))
+    if channel == "t" and _slow_ms(stat):
+        return "ms"
     for unit, factor in UNIT_FACTORS[channel].items():
         if _plausible(channel, stat * factor):
             return unit
@@ -143,7 +159,8 @@ def convert_units(x, channel: str, unit: str = "auto", *, check: bool = True) ->
             key = COURSE_UNIT[channel]
     elif check:
         stat = _statistic(channel, x)
-        if not _plausible(channel, stat * UNIT_FACTORS[channel][key]):
+        if not _plausible(channel, stat * UNIT_FACTORS[channel][key]) or (
+                channel == "t" and key == "s" and _slow_ms(stat)):
             raise IMULabError(_unit_error(channel, x, key))
     return x * UNIT_FACTORS[channel][key], key
 
@@ -156,7 +173,11 @@ def _unit_error(channel: str, x: np.ndarray, declared: str | None) -> str:
     else:
         head = (f"the {CHANNEL_NAMES[channel]} data does not look like {shown(declared, channel)}: "
                 f"{_describe(channel, stat, declared)}")
-    if fits is not None and fits != declared:
+    if channel == "t" and declared == "s" and _slow_ms(stat):
+        fix = (f": read as seconds that is {1 / stat:.3g} Hz, slower than any IMU the lessons can use, while as "
+               f"milliseconds it is {1e3 / stat:.4g} Hz; the time stamps are milliseconds: declare "
+               "units={'t': 'ms'} (or units='auto')")
+    elif fits is not None and fits != declared:
         fit_shown = shown(fits, channel)
         fix = (f"; the numbers fit {fit_shown!r}: declare units={{{channel!r}: {fit_shown!r}}} "
                "(or units='auto' to let the loader convert)")
@@ -178,8 +199,8 @@ def rad_per_s(w: np.ndarray, name: str) -> np.ndarray:
     deg/s is most likely deg/s. A warning, not an error: these functions also serve
     fast simulated spins, whose numbers are right.
     """
-    if w.size == 0 or np.max(np.abs(w)) * np.sqrt(w.shape[-1] if w.ndim > 1 else 1) <= 40.0:
-        return w  # no |w| can exceed 40 rad/s: the common case, without computing any norm
+    if w.size == 0 or max(w.max(), -w.min()) * np.sqrt(w.shape[-1] if w.ndim > 1 else 1) <= 40.0:
+        return w  # no |w| can exceed 40 rad/s: the common case, without any norm (or |w| array)
     rows = w.reshape(w.shape[0], -1) if w.ndim > 1 else w[:, np.newaxis]
     if infer_unit("gyr", rows) == "deg/s":
         p99 = float(np.percentile(np.linalg.norm(rows, axis=1), 99))

@@ -12,6 +12,7 @@ import warnings
 
 import numpy as np
 import pytest
+from helpers import fibonacci_sphere
 
 import imu_lab
 from imu_lab import G, IMULabError, Recording, coverage, evaluate, tilt
@@ -19,7 +20,7 @@ from imu_lab import heading as hd
 from imu_lab import magnetometer as mg
 from imu_lab import rotations as rot
 from imu_lab.conventions import wrap_angle
-from imu_lab.recordings import files, phyphox, tables
+from imu_lab.recordings import files, phyphox, tables, timing
 from imu_lab.recordings.simulate import simulate_course, simulate_stationary
 
 D = np.radians
@@ -71,8 +72,8 @@ def test_a_misnamed_column_is_named_with_the_columns_the_file_has(tmp_path):
 
 def test_a_missing_channel_or_a_short_mapping_is_named(tmp_path):
     path = write_csv(tmp_path / "log.csv", table())
-    with pytest.raises(IMULabError, match=r"must name the accelerometer \('acc'\) and the gyroscope \('gyr'\)"):
-        files.load_csv(path, {"t": "t", "acc": ["ax", "ay", "az"]})
+    with pytest.raises(IMULabError, match=r"must name the accelerometer \('acc'\) columns; the gyroscope \('gyr'\)"):
+        files.load_csv(path, {"t": "t", "gyr": ["gx", "gy", "gz"]})
     with pytest.raises(IMULabError, match=r"columns\['acc'\] must list 3 columns \(x, y, z\)"):
         files.load_csv(path, {**COLS, "acc": ["ax", "ay"]})
     with pytest.raises(IMULabError, match=r"column index 12 is out of range \(the file has 10 columns, 0-based\)"):
@@ -102,8 +103,8 @@ def test_a_file_without_a_header_names_the_fix(tmp_path):
 def test_phyphox_export_without_a_sensor_says_how_to_record_it(tmp_path):
     rec = Recording(t=T, acc=ACC, gyr=GYR, name="x")
     folder = phyphox.write_phyphox_export(rec, tmp_path / "export")
-    (folder / "Gyroscope.csv").unlink()
-    with pytest.raises(IMULabError, match=r"has no gyroscope \(sensors found: accelerometer.*"
+    (folder / "Accelerometer.csv").unlink()  # (without a gyroscope an export loads, with gyr=None)
+    with pytest.raises(IMULabError, match=r"has no accelerometer \(sensors found: gyroscope.*"
                                           r"tick Accelerometer, Gyroscope and Magnetometer"):
         phyphox.load_phyphox(folder)
 
@@ -693,12 +694,8 @@ def test_initial_heading_without_samples_or_seconds_is_refused():
 
 
 # --- calibration from too few points or too little coverage -------------------------------------
-def sphere(n, radius=50.0):
-    k = np.arange(n) + 0.5
-    z = 1 - 2 * k / n
-    a = np.pi * (1 + 5**0.5) * k
-    r = np.sqrt(1 - z * z)
-    return radius * np.column_stack([r * np.cos(a), r * np.sin(a), z])
+def sphere(n):
+    return fibonacci_sphere(n, radius=50.0)
 
 
 H = np.array([12.0, -7.0, 20.0])
@@ -753,7 +750,8 @@ def test_a_cap_or_a_plane_is_refused_naming_the_coverage():
         (lambda m: coverage.coverage(m, bin_deg=0), r"bin_deg must be a positive number \(deg\); got 0"),
         (lambda m: coverage.coverage(m, bin_deg=120), r"bin_deg must be at most 90 deg"),
         (lambda m: mg.calibrate_minmax(m, check="loud"), r"action must be 'warn', 'raise' or 'off'; got 'loud'"),
-        (lambda m: mg.distinct_indices(np.arange(10.0), np.nan), r"mag_rate must be a positive number \(Hz\); got nan"),
+        (lambda m: timing.distinct_indices(np.arange(10.0), np.nan),
+         r"mag_rate must be a positive number \(Hz\); got nan"),
     ],
     ids=["field negative", "field zero", "n_sigma", "bin zero", "bin wide", "check", "mag_rate"],
 )

@@ -173,9 +173,11 @@ def test_phyphox_refuses_acceleration_without_g(tmp_path):
         phyphox.load_phyphox(write_folder(tmp_path, files))
 
 
-def test_phyphox_needs_the_gyroscope(tmp_path):
-    with pytest.raises(IMULabError, match="no gyroscope.*New experiment"):
-        phyphox.load_phyphox(write_folder(tmp_path, export_files(sensors=("Accelerometer", "Magnetometer"))))
+def test_phyphox_without_a_gyroscope_loads_with_gyr_none(tmp_path):
+    rec = phyphox.load_phyphox(write_folder(tmp_path, export_files(sensors=("Accelerometer", "Magnetometer"))))
+    assert rec.gyr is None and rec.mag is not None
+    assert "No gyroscope" in rec.provenance
+    assert rec.between(0.5, 1.5).gyr is None
 
 
 def test_phyphox_refuses_sensors_that_do_not_overlap(tmp_path):

@@ -61,6 +61,7 @@ from ..coverage import sphere_fit
 from ..drift import detect_stationary
 from ..magnetometer import Calibration, calibrate_ellipsoid
 from ..noise import density_from_psd, psd
+from ..recordings.frames import still_spans
 from ..recordings.recording import Recording
 from ..recordings.simulate import BERLIN, ICM20948, course_script, script_poses
 from ..rotations import quat_to_euler, quat_to_matrix
@@ -215,7 +216,10 @@ def linear_acceleration(t, pos, window_s: float = POS_WINDOW_S) -> np.ndarray:
 
 def _still(rec: Recording, which: int) -> tuple[float, float] | None:
     try:
-        segs = detect_stationary(rec.gyr, rec.acc, rec.t).segments
+        if rec.gyr is None:  # no gyroscope: still stretches from the accelerometer alone
+            segs = [(float(rec.t[a]), float(rec.t[b - 1])) for a, b in still_spans(rec.t, rec.acc, min_duration=1.0)]
+        else:
+            segs = detect_stationary(rec.gyr, rec.acc, rec.t).segments
     except IMULabError:
         return None
     if which == 0:
@@ -274,6 +278,9 @@ def choose(rec: Recording, verbose: bool = True) -> tuple[Recording, Parts]:
                      f"Savitzky-Golay over {POS_WINDOW_S:g} s)")
     if rec.ref_quat is None:
         lines.append("ground truth: none (rec.ref_quat is None); the comparisons with it are skipped")
+    if rec.gyr is None:
+        lines.append("gyroscope: none in this recording (rec.gyr is None); lessons 01, 05 and 06 need none, "
+                     "lessons 00, 02, 03, 04 and 07 do: record with the gyroscope for those")
     if verbose:
         for line in lines:
             print(line)

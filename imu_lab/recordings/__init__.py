@@ -10,6 +10,8 @@ module              what it holds
 ``recording``       the ``Recording`` shape and the course's ``.npz`` file format
 ``phyphox``         phyphox phone exports (zip or folder), and writing that format
 ``files``           generic CSV and MATLAB files, with a column map and units
+``sensorlogger``    Sensor Logger phone exports (zip or folder), and writing that format
+``frames``          axis maps, reference frames (NWU, ENU, NED), the gravity and gyro-unit checks
 ``datasets``        the BROAD benchmark: download, hash check, ``.mat`` reader
 ``simulate``        the course's digital twin (a simulated ICM-20948)
 ``tables``          reading delimited text (separators, decimal commas, encodings)
@@ -24,5 +26,7 @@ from .datasets import load_broad, read_broad_mat
 from .files import load_csv, load_mat
 from .phyphox import load_phyphox
 from .recording import Recording, load_recording
+from .sensorlogger import load_sensorlogger
 
-__all__ = ["Recording", "load_broad", "load_csv", "load_mat", "load_phyphox", "load_recording", "read_broad_mat"]
+__all__ = ["Recording", "load_broad", "load_csv", "load_mat", "load_phyphox", "load_recording", "load_sensorlogger",
+           "read_broad_mat"]

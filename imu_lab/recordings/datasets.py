@@ -489,8 +489,17 @@ def reference_check(rec: Recording, segment: str = "rest") -> dict:
     }
 
 
+def _local_file(trial) -> Path | None:
+    """``trial`` as the path of a file on disk, if it names one (a Path, or text with a folder or ``.mat``)."""
+    if isinstance(trial, os.PathLike):
+        return Path(trial)
+    if isinstance(trial, str) and ("/" in trial or "\\" in trial or Path(trial).is_file()):
+        return Path(trial)
+    return None
+
+
 def load_broad(
-    trial: int | str | BroadTrial,
+    trial: int | str | BroadTrial | os.PathLike,
     *,
     download: bool = True,
     base_url: str | None = None,
@@ -499,9 +508,29 @@ def load_broad(
 ) -> Recording:
     """A BROAD trial as a :class:`Recording` (real data, reference in NWU); downloads it once.
 
-    Example: ``rec = load_broad(2)``. See :func:`fetch_broad` for the cache and the checks,
-    and the module docstring for the channels, frames and the credit the licence asks for.
+    ``trial`` is a number (1-39), a name, or the **path of a BROAD .mat file you already have**
+    (``load_broad("downloads/02_undisturbed_slow_rotation_B.mat")``): a file named like a trial is
+    checked against the manifest (a file that differs is refused; load a file you changed, or
+    one in BROAD's structure under another name, with :func:`read_broad_mat`), and is never
+    copied into the cache. Example: ``rec = load_broad(2)``. See :func:`fetch_broad` for the
+    cache and the checks, and the module docstring for the channels, frames and the credit
+    the licence asks for.
     """
+    local = _local_file(trial)
+    if local is not None:
+        if not local.is_file():
+            raise IMULabError(f"no file at {local}; check the path (relative paths start at {Path.cwd()}), or give "
+                              "a trial number (1-39) to download it")
+        known = [tr for tr in BROAD_TRIALS if tr.filename == local.name]
+        if known:
+            why = _mismatch(local.read_bytes(), known[0])
+            if why is not None:
+                raise IMULabError(
+                    f"{local} is named like BROAD trial {known[0].name}, but it is not that trial's file: {why}. "
+                    "Download it again (load_broad(" + str(known[0].number) + ")), or, for a file you changed on "
+                    "purpose, use imu_lab.recordings.datasets.read_broad_mat(path)"
+                )
+        return read_broad_mat(local)
     return read_broad_mat(
         fetch_broad(trial, download=download, base_url=base_url, cache_dir=cache_dir, progress=progress)
     )

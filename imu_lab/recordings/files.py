@@ -22,13 +22,24 @@ an error, since it usually means a time typed wrong.
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import numpy as np
 import scipy.io
 
-from ..units import CHANNEL_NAMES, COURSE_UNIT, convert_units, shown
-from ..validate import IMULabError, positive
+from ..units import CHANNEL_NAMES, COURSE_UNIT, IMU_MIN_RATE, UNIT_FACTORS, convert_units, shown
+from ..validate import IMULabError, UnitWarning, caller_level, positive
+from .frames import (
+    apply_axes,
+    axis_maps,
+    axis_text,
+    frame_key,
+    gyro_unit_from_gravity,
+    map_reference,
+    to_nwu,
+    warn_gravity,
+)
 from .recording import Recording
 from .tables import read_table
 from .timing import held_rate, median_rate, rate_from, resample, segments_for, timeline
@@ -99,7 +110,7 @@ def _fill(kind: str, t: np.ndarray, x: np.ndarray, max_gap: float | None, source
 
 
 def _assemble(path: Path, t, chans: dict, units, *, fs, name, segments, check_units, simulated, notes,
-              max_gap=0.5) -> Recording:
+              max_gap=0.5, axes=None, ref_frame=None, codes=None, segment_names=None) -> Recording:
     """Units, time line and checks shared by :func:`load_csv` and :func:`load_mat`.
 
     Blank (NaN) cells: rows without a time are dropped; a blank accelerometer or gyroscope
@@ -110,8 +121,19 @@ def _assemble(path: Path, t, chans: dict, units, *, fs, name, segments, check_un
     """
     units = _units_for(units)
     max_gap = None if max_gap is None else positive(max_gap, "max_gap", "s, or None for no limit")
-    if "acc" not in chans or "gyr" not in chans:
-        raise IMULabError("the mapping must name the accelerometer ('acc') and the gyroscope ('gyr') columns")
+    if "acc" not in chans:
+        raise IMULabError("the mapping must name the accelerometer ('acc') columns; the gyroscope ('gyr'), "
+                          "magnetometer ('mag') and reference ('ref_quat') are optional")
+    maps = axis_maps(axes)
+    if "ref_quat" in chans:
+        if ref_frame is None:
+            raise IMULabError(
+                f"{path.name}: a reference quaternion (ref_quat) must say which world frame it rotates body vectors "
+                "into: pass ref_frame='NWU' (the course's: x north, y west, z up), 'ENU' (x east, y north, z up: "
+                "BROAD, Android, VQF) or 'NED' (x north, y east, z down); a wrong frame would be a 90 or 180 deg "
+                "error in every heading, and nothing in the numbers shows it"
+            )
+        ref_frame = frame_key(ref_frame)
     if len(chans["acc"]) < 2:
         raise IMULabError(f"{path.name} has {len(chans['acc'])} row of data; a recording needs two or more")
     _refuse_infinite(path, t, chans)
@@ -128,14 +150,16 @@ def _assemble(path: Path, t, chans: dict, units, *, fs, name, segments, check_un
         if not has_t.all():
             notes.append(f"{int((~has_t).sum())} rows without a time dropped")
             t, rows, chans = t[has_t], rows[has_t], {k: v[has_t] for k, v in chans.items()}
+            codes = None if codes is None else codes[has_t]
     used = {}
     for k in ("acc", "gyr", "mag"):
         if k in chans:
             chans[k], used[k] = convert_units(chans[k], k, units[k], check=check_units)
+            if not np.array_equal(maps[k], np.eye(3)):
+                chans[k] = apply_axes(chans[k], maps[k])
     if t is not None:
         t_file = t
-        t, used["t"] = convert_units(t, "t", units["t"], check=check_units)
-        back = np.flatnonzero(np.diff(t) <= 0)
+        back = np.flatnonzero(np.diff(t) <= 0)  # the order first: a unit cannot mend it
         if back.size:
             i = int(back[0])
             raise IMULabError(
@@ -144,6 +168,10 @@ def _assemble(path: Path, t, chans: dict, units, *, fs, name, segments, check_un
                 f"repeats at {back.size} place(s). Sort the rows by time and remove repeated ones (or, for evenly "
                 "spaced rows, leave 't' out of the mapping and give fs)"
             )
+        t, used["t"] = convert_units(t, "t", units["t"], check=check_units)
+        if units["t"] == "auto" and used["t"] == "ms" and _slow_ms_seconds(t_file):
+            notes.append("time stamps taken as milliseconds (as seconds the rate would be "
+                         f"{1 / float(np.median(np.diff(t_file))):.3g} Hz, slower than an IMU)")
         t = t - t[0]
     else:
         if fs is None:
@@ -167,12 +195,15 @@ def _assemble(path: Path, t, chans: dict, units, *, fs, name, segments, check_un
     if not keep.all():
         notes.append(f"{int((~keep).sum())} rows before the first or after the last reading of a sensor dropped")
         t, chans = t[keep], {k: v[keep] for k, v in chans.items()}
+        codes = None if codes is None else codes[keep]
         t = t - t[0]
     if fs is not None and "t" in used:
         t_new = timeline(0.0, float(t[-1]), rate_from(fs))
         held = "mag" in chans and _is_held(chans["mag"])
         for k in chans:
             chans[k] = resample(t, chans[k], t_new, "hold" if (k == "mag" and held) else "linear")
+        if codes is not None:
+            codes = resample(t, codes, t_new, "hold")
         if "ref_quat" in chans:
             with np.errstate(all="ignore"):
                 chans["ref_quat"] /= np.linalg.norm(chans["ref_quat"], axis=1, keepdims=True)
@@ -182,21 +213,115 @@ def _assemble(path: Path, t, chans: dict, units, *, fs, name, segments, check_un
     mag_rate = None
     if mag is not None and _is_held(mag):
         mag_rate = reading_rate or held_rate(mag, t)
+    if "gyr" in chans and check_units:
+        chans["gyr"], used["gyr"] = check_gyro_unit(t, chans["acc"], chans["gyr"], used["gyr"],
+                                                    units["gyr"] == "auto", path.name, notes)
+    ref = chans.get("ref_quat")
+    if ref is not None:
+        body_map = maps["gyr"] if isinstance(axes, dict) else maps["acc"]
+        if not np.allclose(body_map, np.eye(3)):
+            ref = map_reference(ref, body_map)
+            notes.append(f"reference body axes mapped as {axis_text(body_map)}")
+        if ref_frame != "NWU":
+            notes.append(f"reference converted from {ref_frame} to NWU")
+        ref = to_nwu(ref, ref_frame)
+    if axes is not None:
+        given = {k: axis_text(m) for k, m in maps.items() if k in chans and not np.allclose(m, np.eye(3))}
+        if given:
+            notes.append("axes mapped: " + ", ".join(f"{CHANNEL_NAMES[k]} {v}" for k, v in given.items()))
+    if check_units:
+        warn_gravity(t, chans["acc"], path.name, axes is not None)
+    extras = {}
+    by_code = {}
+    if codes is not None:
+        by_code, extras = segments_from_codes(t, codes, segment_names, path.name)
+    hand = dict(segments or {})
     order = ("t", "acc", "gyr", "mag")
     unit_text = ", ".join(f"{CHANNEL_NAMES[k]} in {shown(used[k], k)}" for k in order if k in used)
+    if "gyr" not in chans:
+        notes.append("no gyroscope")
     return Recording(
         t=t,
         acc=chans["acc"],
-        gyr=chans["gyr"],
+        gyr=chans.get("gyr"),
         mag=mag,
-        ref_quat=chans.get("ref_quat"),
+        ref_quat=ref,
         name=name or path.stem,
         provenance=f"loaded from {path.name}: {unit_text}" + "".join(f"; {s}" for s in notes),
         simulated=simulated,
         mag_rate=mag_rate,
-        segments=segments_for(t, chans["gyr"], segments),
+        segments=segments_for(t, chans.get("gyr"), {**by_code, **hand}, acc=chans["acc"]),
+        extras=extras,
         check_units=check_units,
     )
+
+
+def _slow_ms_seconds(t_file) -> bool:
+    d = np.diff(np.asarray(t_file, dtype=float))
+    d = d[d > 0]
+    return bool(d.size) and 1.0 / float(np.median(d)) < IMU_MIN_RATE
+
+
+def check_gyro_unit(t, acc, gyr, used: str, auto: bool, source: str, notes: list) -> tuple[np.ndarray, str]:
+    """The gyroscope's unit checked against the accelerometer (:func:`frames.gyro_unit_from_gravity`).
+
+    Under ``"auto"`` a gyroscope that the accelerometer shows to be in the other unit is
+    converted (and the provenance says so); a declared unit that the accelerometer
+    contradicts gets a :class:`UnitWarning` naming the fix.
+    """
+    raw = gyr if used == "rad/s" else gyr / UNIT_FACTORS["gyr"][used]  # the file's own numbers
+    res = gyro_unit_from_gravity(t, acc, raw)
+    if res is None or res["unit"] == used:
+        if res is not None:
+            notes.append(f"gyroscope unit {used} confirmed by the accelerometer (tilt change {res['tilt_deg']:.0f} deg "
+                         f"between {res['between_s'][0]:.1f} s and {res['between_s'][1]:.1f} s)")
+        return gyr, used
+    right = res["unit"]
+    why = (f"between the still stretches at {res['between_s'][0]:.1f} s and {res['between_s'][1]:.1f} s gravity "
+           f"turns by {res['tilt_deg']:.0f} deg in the body frame; the gyroscope integrated as {used} predicts "
+           f"{res['predicted_deg'][used]:.0f} deg, as {right} {res['predicted_deg'][right]:.0f} deg")
+    if auto:
+        notes.append(f"gyroscope unit {right}, decided from the accelerometer ({why})")
+        return raw * UNIT_FACTORS["gyr"][right], right
+    warnings.warn(
+        f"{source}: the gyroscope does not look like {used}: {why}. Declare units={{'gyr': {right!r}}} (or "
+        "units='auto'); if the rates really are in " + used + ", ignore imu_lab.UnitWarning",
+        UnitWarning, stacklevel=caller_level(),
+    )
+    return gyr, used
+
+
+def segments_from_codes(t, codes, names: dict | None, source: str):
+    """Segments from a per-row code column: 0/1 as BROAD's movement, other codes by ``names`` ({code: name}).
+
+    0/1 without ``names``: ``"rest"`` before the first 1, ``"movement"`` from the first to
+    the last 1, ``"rest_end"`` after it (extras ``"movement"``, booleans). Other codes: each
+    run of rows with one code is a segment named ``names[code]`` (or ``"segment_<code>"``),
+    with ``_2``, ``_3`` ... for later runs of the same code (extras ``"segment"``, the codes).
+    """
+    codes = np.asarray(codes, dtype=float).ravel()
+    ok = np.isfinite(codes)
+    values = sorted(set(codes[ok].tolist()))
+    if not values:
+        raise IMULabError(f"{source}: the segment column holds no numbers")
+    if names is None and set(values) <= {0.0, 1.0}:
+        from .datasets import _segments_from_movement
+
+        moving = codes == 1.0
+        return _segments_from_movement(t, moving), {"movement": moving}
+    names = {float(k): str(v) for k, v in (names or {}).items()}
+    d = np.r_[True, codes[1:] != codes[:-1]]
+    starts = np.flatnonzero(d)
+    stops = np.r_[starts[1:], codes.size]
+    segs, seen = {}, {}
+    for a, b in zip(starts, stops, strict=True):
+        c = codes[a]
+        if not np.isfinite(c) or b - a < 2:
+            continue
+        base = names.get(float(c), f"segment_{c:g}")
+        seen[base] = seen.get(base, 0) + 1
+        segs[base if seen[base] == 1 else f"{base}_{seen[base]}"] = (float(t[a]), float(t[b - 1]))
+    return segs, {"segment": codes}
 
 
 def _column(header: list[str] | None, spec, width: int, source: str) -> int:
@@ -224,6 +349,9 @@ def load_csv(
     check_units: bool = True,
     simulated: bool = False,
     max_gap: float | None = 0.5,
+    axes=None,
+    ref_frame: str | None = None,
+    segment_names: dict | None = None,
 ) -> Recording:
     """Load a delimited text file with a column mapping and declared units.
 
@@ -232,8 +360,28 @@ def load_csv(
     ``{"t": "time", "acc": ["ax", "ay", "az"], "gyr": [4, 5, 6]}``. ``units`` declares the
     file's units per channel (default the course's: s, m/s^2, rad/s, uT), e.g.
     ``{"t": "ms", "acc": "g", "gyr": "deg/s", "mag": "gauss"}``, or ``"auto"``. Without a time
-    column give ``fs``; with both, the data is resampled to ``fs``. The data must be in
-    the course's axis convention (+g on the up axis at rest).
+    column give ``fs`` (Hz); with both, the data is resampled to ``fs``. Only the
+    accelerometer is required: a file without a gyroscope loads with ``gyr=None``.
+
+    Axes: the course's body reads +g on the up axis at rest. ``axes`` maps the file's axes
+    to the course's: ``"x,y,-z"``, ``"y,x,-z"``, a 3x3 matrix (``v_course = M v_file``) or one
+    per sensor, ``{"acc": "-x,-y,-z"}`` (see :mod:`imu_lab.recordings.frames`). A warning
+    (:class:`UnitWarning`) names the fix when gravity at the opening rest reads -g on z.
+
+    Reference: ``"ref_quat"`` columns (w, x, y, z, body -> world) need ``ref_frame``, the
+    world frame they rotate into: ``"NWU"`` (the course's), ``"ENU"`` or ``"NED"``; they are
+    converted to NWU. A reference without a declared frame is refused.
+
+    Segments from a column: ``columns={"segment": "movement"}`` takes a per-row code; 0/1
+    becomes ``"rest"``, ``"movement"`` and ``"rest_end"`` as in BROAD, other codes are
+    named by ``segment_names={0: "rest", 1: "tilts", 2: "figure8"}`` (see
+    :func:`segments_from_codes`).
+
+    Units: a declared (default) unit the numbers do not fit stops the load; a time column
+    that steps like milliseconds (a 1 kHz log stepping by 1) is refused as seconds and
+    converted under ``"auto"``. The gyroscope's unit is also checked against the
+    accelerometer (the tilt change between two still stretches): rad/s that behave like
+    deg/s get a warning, and ``"auto"`` converts them.
 
     Blank fields (a sensor logged at a lower rate leaves them): an accelerometer or
     gyroscope reading is interpolated linearly in time, a magnetometer reading held; a
@@ -249,9 +397,9 @@ def load_csv(
         raise IMULabError(f"cannot read {path}: {e.strerror or e}") from e
     if not isinstance(columns, dict):
         raise IMULabError("columns must be a dict such as {'t': 'time', 'acc': ['ax', 'ay', 'az'], 'gyr': [...]}")
-    unknown = set(columns) - {"t", *_WIDTHS}
+    unknown = set(columns) - {"t", "segment", *_WIDTHS}
     if unknown:
-        raise IMULabError(f"unknown channels {sorted(unknown)} in columns; use t, acc, gyr, mag, ref_quat")
+        raise IMULabError(f"unknown channels {sorted(unknown)} in columns; use t, acc, gyr, mag, ref_quat, segment")
     width = table.shape[1]
     chans = {}
     for k, w in _WIDTHS.items():
@@ -262,9 +410,11 @@ def load_csv(
                 raise IMULabError(f"columns[{k!r}] must list {w} columns ({axes}); got {specs!r}")
             chans[k] = table[:, [_column(header, s, width, path.name) for s in specs]]
     t = table[:, _column(header, columns["t"], width, path.name)].copy() if "t" in columns else None
+    codes = table[:, _column(header, columns["segment"], width, path.name)].copy() if "segment" in columns else None
     del table  # the mapped columns are copies: let a large table go
     return _assemble(path, t, chans, units, fs=fs, name=name, segments=segments, check_units=check_units,
-                     simulated=simulated, notes=[], max_gap=max_gap)
+                     simulated=simulated, notes=[], max_gap=max_gap, axes=axes, ref_frame=ref_frame, codes=codes,
+                     segment_names=segment_names)
 
 
 def _mat_var(d: dict, spec, n: int | None, width: int, source: str) -> np.ndarray:
@@ -305,6 +455,9 @@ def load_mat(
     check_units: bool = True,
     simulated: bool = False,
     max_gap: float | None = 0.5,
+    axes=None,
+    ref_frame: str | None = None,
+    segment_names: dict | None = None,
 ) -> Recording:
     """Load a MATLAB .mat file (v5, as ``scipy.io.loadmat`` reads) with a variable mapping.
 
@@ -312,7 +465,9 @@ def load_mat(
     a variable of shape (N, 3) (or (3, N)) or to a list of 3 variables of N values each, e.g.
     ``{"acc": "imu_acc", "gyr": "imu_gyr", "mag": "imu_mag"}``. ``fs`` may be a number (Hz) or
     the name of a variable holding it. ``units``, ``max_gap`` and blank (NaN) readings as in
-    :func:`load_csv`. A reference quaternion must already be body -> NWU (convert at the edge).
+    :func:`load_csv`; so are ``axes``, ``ref_frame`` (required with a ``"ref_quat"``: ``"NWU"``,
+    ``"ENU"`` or ``"NED"``, converted to NWU), ``"segment"`` (a per-sample code variable) and
+    ``segment_names``. A BROAD trial on disk loads with :func:`imu_lab.load_broad` (its path).
     """
     path = Path(path)
     if not path.exists():
@@ -324,10 +479,11 @@ def load_mat(
     except (OSError, ValueError, TypeError, scipy.io.matlab.MatReadError) as e:
         raise IMULabError(f"{path.name} is not a readable MATLAB .mat file ({e})") from e
     if not isinstance(variables, dict) or "acc" not in variables:
-        raise IMULabError("variables must be a dict naming at least 'acc' and 'gyr', e.g. {'acc': 'imu_acc', ...}")
-    unknown = set(variables) - {"t", *_WIDTHS}
+        raise IMULabError("variables must be a dict naming at least 'acc' (and 'gyr', 'mag' where the file has "
+                          "them), e.g. {'acc': 'imu_acc', 'gyr': 'imu_gyr'}")
+    unknown = set(variables) - {"t", "segment", *_WIDTHS}
     if unknown:
-        raise IMULabError(f"unknown channels {sorted(unknown)} in variables; use t, acc, gyr, mag, ref_quat")
+        raise IMULabError(f"unknown channels {sorted(unknown)} in variables; use t, acc, gyr, mag, ref_quat, segment")
     chans = {"acc": _mat_var(d, variables["acc"], None, 3, path.name)}
     n = chans["acc"].shape[0]
     for k, w in _WIDTHS.items():
@@ -336,13 +492,15 @@ def load_mat(
     t = None
     if "t" in variables:
         t = _mat_var(d, [variables["t"]], n, 1, path.name)[:, 0]
+    codes = _mat_var(d, [variables["segment"]], n, 1, path.name)[:, 0] if "segment" in variables else None
     if isinstance(fs, str):
         fs_val = _mat_var(d, [fs], None, 1, path.name).ravel()
         if fs_val.size != 1:
             raise IMULabError(f"{path.name}: {fs!r} should hold one number (the rate in Hz)")
         fs = float(fs_val[0])
     return _assemble(path, t, chans, units, fs=fs, name=name, segments=segments, check_units=check_units,
-                     simulated=simulated, notes=[], max_gap=max_gap)
+                     simulated=simulated, notes=[], max_gap=max_gap, axes=axes, ref_frame=ref_frame, codes=codes,
+                     segment_names=segment_names)
 
 
 

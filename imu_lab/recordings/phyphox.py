@@ -54,6 +54,7 @@ import numpy as np
 
 from ..units import CHANNEL_NAMES, convert_units, unit_key
 from ..validate import IMULabError
+from .frames import apply_axes, axis_maps, axis_text, warn_gravity
 from .recording import Recording
 from .tables import NAME_UNIT, SEPARATORS, decode, read_table, split_fields
 from .timing import check_gap, median_rate, rate_from, resample, segments_for, timeline
@@ -225,8 +226,16 @@ def load_phyphox(
     name: str | None = None,
     simulated: bool | None = None,
     check_units: bool = True,
+    axes=None,
 ) -> Recording:
     """Load a phyphox export (zip or folder) with accelerometer, gyroscope and magnetometer.
+
+    Headers are recognised in both of phyphox's forms, the older ``"Acceleration x (m/s^2)"``,
+    ``"Gyroscope x (rad/s)"``, ``"Magnetic field x (µT)"`` and the newer per-sensor ``"X (m/s^2)"``,
+    ``"X (rad/s)"``, ``"X (µT)"``. An export without a gyroscope loads with ``gyr=None``
+    (lessons 01, 05 and 06 need none). ``axes`` maps the phone's axes to the course's as in
+    :func:`imu_lab.load_csv` (``"x,y,-z"``, a 3x3 matrix, or one per sensor); a warning names
+    the fix when gravity at the opening rest reads -g on z.
 
     The sensors are resampled onto one timeline over the span where they overlap
     (``t_span``, in experiment time, narrows it), at ``fs`` Hz (default: the slower of the
@@ -246,8 +255,6 @@ def load_phyphox(
                 "with g'), together with the gyroscope and the magnetometer"
             )
         raise IMULabError(_missing(path, series, "accelerometer"))
-    if "gyr" not in series:
-        raise IMULabError(_missing(path, series, "gyroscope"))
     used = {k: series[k] for k in ("acc", "gyr", "mag") if k in series}
     conv = {}
     for k, s in used.items():
@@ -266,21 +273,27 @@ def load_phyphox(
     for k, s in used.items():
         check_gap(CHANNEL_NAMES[k], s.t, t0, t1, max_gap)
     rates = {k: s.rate for k, s in used.items()}
-    fs = rate_from(fs) if fs is not None else min(rates["acc"], rates["gyr"])
+    fs = rate_from(fs) if fs is not None else min(rates["acc"], rates.get("gyr", rates["acc"]))
     t_new = timeline(t0, t1, fs)
     if t_new.size < 2:
         raise IMULabError(
             f"{path.name}: the sensors overlap for only {t1 - t0:.3g} s, less than two samples at {fs:g} Hz"
         )
-    acc = resample(used["acc"].t, conv["acc"], t_new, "linear")
-    gyr = resample(used["gyr"].t, conv["gyr"], t_new, "linear")
-    mag = resample(used["mag"].t, conv["mag"], t_new, "hold") if "mag" in used else None
+    maps = axis_maps(axes)
+    acc = apply_axes(resample(used["acc"].t, conv["acc"], t_new, "linear"), maps["acc"])
+    gyr = apply_axes(resample(used["gyr"].t, conv["gyr"], t_new, "linear"), maps["gyr"]) if "gyr" in used else None
+    mag = apply_axes(resample(used["mag"].t, conv["mag"], t_new, "hold"), maps["mag"]) if "mag" in used else None
     if simulated is None:
         simulated = device.get("deviceBrand") == "imu-lab" and "simulated" in device.get("deviceModel", "").lower()
     phone = " ".join(v for v in (device.get("deviceBrand"), device.get("deviceModel")) if v) or "unknown phone"
     version = device.get("version")
     rate_text = ", ".join(f"{CHANNEL_NAMES[k]} {r:.1f} Hz ({used[k].source})" for k, r in rates.items())
     t = t_new - t0
+    if check_units:
+        warn_gravity(t, acc, path.name, axes is not None)
+    axes_text = ""
+    if axes is not None:
+        axes_text = " Axes mapped: " + ", ".join(f"{CHANNEL_NAMES[k]} {axis_text(maps[k])}" for k in used) + "."
     return Recording(
         t=t,
         acc=acc,
@@ -294,11 +307,12 @@ def load_phyphox(
             + f"phyphox export {path.name} from {phone}" + (f", phyphox {version}" if version else "")
             + f": {rate_text}; resampled to {fs:.1f} Hz over experiment time {t0:.3f} to {t1:.3f} s "
             "(t = 0 at its start), accelerometer and gyroscope linearly, magnetometer held. "
-            "Body frame: the phone's (x right edge, y top edge, z out of the screen)."
+            "Body frame: the phone's (x right edge, y top edge, z out of the screen)." + axes_text
+            + ("" if gyr is not None else " No gyroscope in the export.")
         ),
         simulated=bool(simulated),
         mag_rate=rates.get("mag"),
-        segments=segments_for(t, gyr, segments),
+        segments=segments_for(t, gyr, segments, acc=acc),
         check_units=check_units,
     )
 
@@ -337,8 +351,12 @@ def write_phyphox_export(
     offsets: dict[str, float] | None = None,
     sep: str = ",",
     decimal: str = ".",
+    header_form: str = "named",
 ) -> Path:
     """Write a recording in phyphox's CSV export format (a folder, or a zip if ``path`` ends in .zip).
+
+    ``header_form``: ``"named"`` writes the older headers (``"Acceleration x (m/s^2)"``),
+    ``"axis"`` the newer per-sensor ones (``"X (m/s^2)"``, ``"X (rad/s)"``, ``"X (µT)"``).
 
     Each sensor is sampled from the recording at its own rate (``rates``, Hz; default the
     recording's rate, and ``mag_rate`` for the magnetometer) starting ``offsets`` s after the
@@ -353,6 +371,8 @@ def write_phyphox_export(
         raise IMULabError(
             f"phyphox writes comma/tab/semicolon with '.', or tab/semicolon with ','; got {sep!r}, {decimal!r}"
         )
+    if header_form not in ("named", "axis"):
+        raise IMULabError(f"header_form must be 'named' or 'axis'; got {header_form!r}")
     rates = {"acc": rec.fs, "gyr": rec.fs, "mag": rec.mag_rate or rec.fs, **(rates or {})}
     offsets = {"acc": 0.0, "gyr": 0.0, "mag": 0.0, **(offsets or {})}
     files = {}
@@ -362,7 +382,10 @@ def write_phyphox_export(
             continue
         ts = timeline(rec.t[0] + offsets[kind], rec.t[-1], rates[kind])
         vals = resample(rec.t, x, ts, "hold" if kind == "mag" else "linear")
-        head = sep.join(f'"{h}"' for h in ["Time (s)", *(column.format(a) for a in "xyz")])
+        if header_form == "axis":
+            column = "{} (" + column.split("(", 1)[1]
+        head = sep.join(f'"{h}"' for h in ["Time (s)", *(column.format(a.upper() if header_form == "axis" else a)
+                                                          for a in "xyz")])
         rows = [
             sep.join(_java_number(v, decimal) for v in (tk - rec.t[0], *row))
             for tk, row in zip(ts, vals, strict=True)

@@ -8,7 +8,9 @@ channel        shape     meaning
 =============  ========  ===========================================================
 ``t``          (N,)      time, s, strictly increasing
 ``acc``        (N, 3)    accelerometer, m/s^2, body frame (+g on the up axis at rest)
-``gyr``        (N, 3)    gyroscope body rates p, q, r, rad/s
+``gyr``        (N, 3)    gyroscope body rates p, q, r, rad/s; None for a file without a
+                         gyroscope (an accelerometer and magnetometer logger): the
+                         lessons on tilt, calibration and heading (01, 05, 06) need none
 ``mag``        (N, 3)    magnetometer, uT, body frame; optional. A magnetometer that
                          runs slower than the IMU is held between its samples
                          (sample-and-hold) and its own rate is ``mag_rate``.
@@ -55,7 +57,7 @@ _WIDTH = {"acc": 3, "gyr": 3, "mag": 3, "ref_quat": 4}
 class Recording:
     t: np.ndarray
     acc: np.ndarray
-    gyr: np.ndarray
+    gyr: np.ndarray | None
     mag: np.ndarray | None = None
     ref_quat: np.ndarray | None = None
     name: str = "recording"
@@ -119,7 +121,8 @@ class Recording:
             setattr(self, ch, a)
         if check_units:
             _check_units(self.name, "acc", self.acc)
-            _check_units(self.name, "gyr", self.gyr)
+            if self.gyr is not None:
+                _check_units(self.name, "gyr", self.gyr)
         if self.mag_rate is not None:
             self.mag_rate = positive(self.mag_rate, f"recording {self.name!r}: mag_rate", "Hz")
         self.extras = {k: np.asarray(v) for k, v in self.extras.items()}
@@ -179,7 +182,7 @@ class Recording:
         return Recording(
             t=t,
             acc=self.acc[idx],
-            gyr=self.gyr[idx],
+            gyr=None if self.gyr is None else self.gyr[idx],
             mag=None if self.mag is None else self.mag[idx],
             ref_quat=None if self.ref_quat is None else self.ref_quat[idx],
             name=self.name + suffix,
@@ -230,8 +233,8 @@ class Recording:
             "units": {"t": "s", "acc": "m/s^2", "gyr": "rad/s", "mag": "uT", "ref_quat": "1"},
             "extras": sorted(self.extras),
         }
-        arrays = {"t": self.t, "acc": self.acc, "gyr": self.gyr}
-        for ch in ("mag", "ref_quat"):
+        arrays = {"t": self.t, "acc": self.acc}
+        for ch in ("gyr", "mag", "ref_quat"):
             if getattr(self, ch) is not None:
                 arrays[ch] = getattr(self, ch)
         arrays.update({f"extra_{k}": v for k, v in self.extras.items()})
@@ -259,7 +262,7 @@ def load_recording(path) -> Recording:
     return Recording(
         t=arrays["t"],
         acc=arrays["acc"],
-        gyr=arrays["gyr"],
+        gyr=arrays.get("gyr"),
         mag=arrays.get("mag"),
         ref_quat=arrays.get("ref_quat"),
         name=header["name"],
