@@ -2,11 +2,12 @@
 
 ``cases()`` yields ``(name, run, n_samples)``; ``run()`` does the job once. Targets (issue 4):
 filtering 10^6 samples on 3 axes well under 50 ms; a slider's compute and redraw under
-100 ms median. The first case, bare ``scipy.signal.lfilter`` on the same coefficients, is
+40 ms median. The first case, bare ``scipy.signal.lfilter`` on the same coefficients, is
 the baseline; ``control.forced_response`` is shown on 10^5 samples of one axis, for why
-the package does not use it on recordings. The slider cases recompute and redraw a
-lesson's figure on the course recording and encode it as the lessons' sliders do (one PNG
-at the figure's own size). Run with ``python tools/benchmark.py``.
+the package does not use it on recordings. The slider cases move a lesson's kept slider
+figure on the course recording (``update``) and redraw and encode it as the lessons' sliders
+do (:class:`imu_lab.lessons.widgets.Painter`: the moving artists over a kept background, one
+PNG at the figure's own size), alternating between two slider positions. Run with ``python tools/benchmark.py``.
 """
 
 from __future__ import annotations
@@ -22,6 +23,8 @@ from scipy import signal  # noqa: E402
 
 import imu_lab  # noqa: E402
 from imu_lab import filters  # noqa: E402
+from imu_lab.lessons import lesson03, lesson04  # noqa: E402
+from imu_lab.lessons.widgets import Painter  # noqa: E402
 
 N = 1_000_000
 FS = 200.0
@@ -34,12 +37,17 @@ def _rates() -> np.ndarray:
     return slow + rng.normal(0.0, 0.004, (N, 3))
 
 
-def _inline_png(fig) -> None:
-    """Render the figure as the lessons' sliders do (imu_lab.lessons.widgets.explorer): one PNG at its own size."""
-    import io
+def _mover(live, values):
+    """One slider move per call, alternating between ``values``: update the kept figure, draw it, encode the PNG."""
+    painter, k = Painter(live), [0]
+    painter.png()
 
-    fig.savefig(io.BytesIO(), format="png", dpi=fig.dpi)
-    plt.close(fig)
+    def move():
+        k[0] += 1
+        live.update(**values[k[0] % len(values)])
+        painter.png()
+
+    return move
 
 
 def cases():
@@ -55,11 +63,15 @@ def cases():
     yield "filters: control.forced_response, 1 axis", lambda: ct.forced_response(Hd, t_fr, u_fr), n_fr
 
     rec = imu_lab.course_recording()
-    d03 = filters.prepare(rec, axis=0)
-    d04 = filters.prepare(rec, axis=1, window_s=3.0)
+    d03 = lesson03.prepare(rec, axis=0)
+    d04 = lesson03.prepare(rec, axis=1, window_s=3.0)
     n = len(rec)
-    yield "filters: slider 03, cutoff_study", lambda: filters.cutoff_study(d03, 35.0, 1.0), n
-    yield "filters: slider 03, compute + draw + PNG", lambda: _inline_png(filters.show_cutoff(d03, 35.0, 1.0, "tustin",
-                                                                                           with_phase=False)), n
-    yield "filters: slider 04, derivative_study", lambda: filters.derivative_study(d04, 95.0, 1.0), n
-    yield "filters: slider 04, compute + draw + PNG", lambda: _inline_png(filters.show_derivative(d04, 95.0)), n
+    yield "filters: slider 03, cutoff_study", lambda: lesson03.cutoff_study(d03, 35.0, 1.0), n
+    live03 = lesson03.cutoff_figure(d03, 50.0, 1.0, with_phase=False)
+    yield "filters: slider 03, compute + draw + PNG", _mover(live03, [{"wn": 35.0, "zeta": 1.0},
+                                                                      {"wn": 40.0, "zeta": 1.0}]), n
+    yield "filters: slider 04, derivative_study", lambda: lesson04.derivative_study(d04, 95.0, 1.0), n
+    live04 = lesson04.derivative_figure(d04, 80.0, 1.0)
+    yield "filters: slider 04, compute + draw + PNG", _mover(live04, [{"wn": 95.0, "zeta": 1.0},
+                                                                      {"wn": 90.0, "zeta": 1.0}]), n
+    plt.close("all")

@@ -6,6 +6,7 @@ The answer keys are held against the numbers the instructor notebooks print (the
 nbval-checked outputs) on the shipped recording, and run on a small file in BROAD's structure.
 """
 
+import copy
 import dataclasses
 import re
 import subprocess
@@ -64,6 +65,11 @@ def _nbgrader_release(source: str) -> str:
 
 def _files(*folders) -> set[str]:
     return {str(p.relative_to(ROOT)) for folder in folders for p in folder.rglob("*")}
+
+
+def _tree(folder: Path) -> dict[str, bytes]:
+    """Every file below ``folder`` and its bytes."""
+    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
 
 
 # --------------------------------------------------------------------------------------
@@ -147,6 +153,60 @@ def test_mark_is_idempotent_and_refuses_a_broken_pattern():
     del wrong.cells[0].metadata["nbgrader"]["extra"]
     problems = classroom.nbgrader_problems(wrong)
     assert any("grade_id" in p for p in problems) and any("markdown" in p for p in problems)
+
+
+def _bare(nb):
+    """``nb`` as a new lesson is before ``mark``: no tags, no nbgrader metadata, no solution markers."""
+    nb = copy.deepcopy(nb)
+    for c in nb.cells:
+        c.metadata = {k: v for k, v in c.metadata.items() if k not in ("tags", "nbgrader")}
+        c.source = "\n".join(ln for ln in c.source.split("\n") if ln.strip() not in (classroom.BEGIN, classroom.END))
+    return nb
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
+def test_the_exercises_are_found_by_their_tags_and_mark_restores_them(path):
+    nb = _read(path)
+    assert classroom.tag_problems(nb) == []
+    bare = _bare(_read(path))
+    assert classroom.exercises(bare) == []  # by the tags only: a notebook not marked has none
+    problems = classroom.tag_problems(bare)
+    assert any("(check) lacks the tag 'self-check'" in p for p in problems), problems
+    assert nbformat.writes(classroom.mark(bare, classroom._lesson(path))) == nbformat.writes(nb)
+
+
+def test_a_self_check_is_the_tagged_cell_whatever_it_calls(tmp_path, monkeypatch, capsys):
+    """Lesson 07's check holds two answers: tau, checked by running the filter (lesson07.check_crossover), and the
+    roll RMS it gives (imu_lab.check). A tagged check cell may call any check, one or several."""
+    tags = lambda t: {"tags": [t]}  # noqa: E731
+    nb = nbformat.v4.new_notebook()
+    nb.cells = [
+        nbformat.v4.new_code_cell("my_tau = ...\nmy_rms = ...", metadata=tags("exercise")),
+        nbformat.v4.new_code_cell("lesson07.check_crossover('tau', rec, my_tau)", metadata=tags("self-check")),
+        nbformat.v4.new_markdown_cell("*Worked solution.* Sweep.", metadata=tags("worked-solution")),
+        nbformat.v4.new_code_cell("my_tau = 2.0\nlesson07.check_crossover('tau', rec, my_tau)",
+                                  metadata=tags("solution")),
+    ]
+    found = classroom.exercises(nb)
+    assert found == [{"worked": 2, "check": 1, "exercise": 0, "solutions": [3]}]
+    marked = classroom.mark(nb, "99")
+    assert marked.cells[3].source.split("\n") == [
+        classroom.BEGIN, "my_tau = 2.0", classroom.END, "lesson07.check_crossover('tau', rec, my_tau)"]
+    untagged = copy.deepcopy(marked)
+    untagged.cells[1].metadata["tags"] = []
+    with pytest.raises(classroom.ClassroomError, match="no self-check cell \\(tagged 'self-check'\\)"):
+        classroom.exercises(untagged)
+    folder = tmp_path / "notebooks"
+    folder.mkdir()
+    nbformat.write(marked, folder / "99_ok.ipynb")
+    del untagged.cells[1].metadata["tags"]
+    untagged.cells[1].source += "\nimu_lab.check('rms', my_rms, expected=1.0, tol=0.1)"
+    nbformat.write(untagged, folder / "98_untagged.ipynb")
+    monkeypatch.setattr(classroom, "NOTEBOOKS", folder)
+    assert classroom.main(["check"]) == 1
+    out = capsys.readouterr().out
+    assert "98_untagged.ipynb: cell 1 (check) lacks the tag 'self-check' (run: python -m tools.classroom mark" in out
+    assert "99_ok.ipynb: ok" in out
 
 
 def test_student_version_of_a_synthetic_notebook():
@@ -286,6 +346,41 @@ def test_the_command_writes_only_where_it_may(tmp_path):
     classroom.build_student(tmp_path / "again", [NOTEBOOKS[0]], handouts=False, log=lambda *a: None)  # its own
     assert first["notebooks"][NOTEBOOKS[0].stem]["path"].exists()
     assert not (tmp_path / "again" / "handouts" / f"{NOTEBOOKS[0].stem}.html").exists()
+
+
+def test_the_command_never_writes_through_a_link_or_into_a_file(tmp_path, capsys):
+    """Issue 16: OUTDIR/notebooks linked to the instructor notebooks had them overwritten. Here the link points to
+    a copy in a temporary folder, never to notebooks/."""
+    instructor = tmp_path / "instructor"
+    instructor.mkdir()
+    (instructor / NOTEBOOKS[0].name).write_bytes(NOTEBOOKS[0].read_bytes())
+    snapshot = _tree(instructor)
+    build = lambda out: classroom.build_student(out, [NOTEBOOKS[0]], handouts=False, log=lambda *a: None)  # noqa: E731
+    linked = tmp_path / "o"
+    linked.mkdir()
+    (linked / classroom.MARKER).touch()
+    (linked / "notebooks").symlink_to(instructor, target_is_directory=True)
+    with pytest.raises(classroom.ClassroomError, match=r"notebooks is a link .*never written through a link"):
+        build(linked)
+    one = tmp_path / "one"  # one file linked, the folder real
+    (one / "notebooks").mkdir(parents=True)
+    (one / classroom.MARKER).touch()
+    (one / "notebooks" / NOTEBOOKS[0].name).symlink_to(instructor / NOTEBOOKS[0].name)
+    with pytest.raises(classroom.ClassroomError, match="is a link"):
+        build(one)
+    (one / "notebooks" / NOTEBOOKS[0].name).unlink()
+    (one / "notebooks" / NOTEBOOKS[0].name).hardlink_to(instructor / NOTEBOOKS[0].name)
+    with pytest.raises(classroom.ClassroomError, match="hard link"):
+        build(one)
+    assert _tree(instructor) == snapshot and not (linked / "README.md").exists(), "nothing is written before the check"
+    a_file = tmp_path / "notes.txt"
+    a_file.write_text("not a folder")
+    for bad in (a_file, a_file / "student"):
+        with pytest.raises(classroom.ClassroomError, match="is a file, not a folder"):
+            build(bad)
+    assert classroom.main(["student", str(a_file), "--no-handouts"]) == 2
+    assert "notes.txt is a file, not a folder" in capsys.readouterr().err
+    assert a_file.read_text() == "not a folder" and _tree(instructor) == snapshot
 
 
 # --------------------------------------------------------------------------------------
@@ -943,6 +1038,37 @@ def test_course_py_runs_the_classroom_commands_in_the_course_environment(monkeyp
     ]
     assert calls[2][1] == {"cwd": ROOT}  # unchanged
     assert course.main(["student"]) == 2 and course.main(["nonsense"]) == 2
+
+
+def test_course_py_lab_checks_the_port_and_never_prints_an_empty_token(monkeypatch, capsys):
+    import course
+
+    monkeypatch.setattr(course, "setup", lambda: Path(sys.executable))
+    monkeypatch.setattr(course, "quiet_news", lambda: None)
+    started = []
+
+    class Lab:  # JupyterLab, not started
+        def __init__(self, cmd, **kw):
+            started.append((cmd, kw))
+
+        def wait(self, timeout=None):
+            return 0
+
+    monkeypatch.setattr(course.subprocess, "Popen", Lab)
+    for bad, said in ((["--port"], "'nothing'"), (["--port", "--no-browser"], "'--no-browser'"), (["--port=x"], "'x'")):
+        assert course.main(["lab", *bad]) == 2
+        assert f"--port needs a port number, for example --port 8890; got {said}" in capsys.readouterr().out
+    assert not started
+    monkeypatch.setenv("JUPYTER_TOKEN", "")
+    assert course.main(["lab", "--port", "8890"]) == 0
+    out = capsys.readouterr().out
+    token = started[-1][1]["env"]["JUPYTER_TOKEN"]
+    assert len(token) == 48 and f"http://127.0.0.1:8890/lab/tree/{course.START}?token={token}\n" in out
+    assert "JUPYTER_TOKEN is empty" in out and "--port=" not in " ".join(map(str, started[-1][0]))
+    monkeypatch.setenv("JUPYTER_TOKEN", "mine")
+    assert course.main(["lab", "--port=8891", "--port-retries=0"]) == 0
+    assert "8891/lab/tree/notebooks/00_start_here.ipynb?token=mine\n" in capsys.readouterr().out
+    assert started[-1][1]["env"]["JUPYTER_TOKEN"] == "mine"
 
 
 # --------------------------------------------------------------------------------------

@@ -15,6 +15,7 @@ import scipy.io
 
 import imu_lab
 from imu_lab import IMULabError, lessons
+from imu_lab.lessons import lesson03
 from imu_lab.recordings import datasets, phyphox
 from imu_lab.recordings.simulate import BERLIN, ICM20948, figure8, moves, pose, script_poses, simulate_script
 from imu_lab.rotations import quat_angle, quat_from_rotvec, quat_multiply, quat_to_euler
@@ -162,7 +163,7 @@ def test_reference_rates_agree_with_the_simulators_true_body_rate(course):
     assert np.abs(err).max() < 1e-4  # rad/s: central differences of a smooth motion at 200 Hz
     smooth = lessons.reference_rates(course.t, course.ref_quat) - course.extras["true_gyr"]
     assert np.sqrt(np.mean(smooth**2)) < 5e-4  # the smoothing leaves this motion nearly untouched
-    alpha = imu_lab.lessons.lesson03.true_angular_acceleration(course)
+    alpha = lesson03.true_angular_acceleration(course)
     rebuilt = np.gradient(w, course.t, axis=0)
     assert np.sqrt(np.mean((rebuilt - alpha) ** 2)) < 0.01 * np.sqrt(np.mean(alpha**2))
 

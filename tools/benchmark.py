@@ -2,21 +2,32 @@
 
     .venv/bin/python tools/benchmark.py                 # everything
     .venv/bin/python tools/benchmark.py --no-notebooks  # package steps only
+    .venv/bin/python tools/benchmark.py --no-steps --no-browser --before 1cc6ff6  # sliders, before and after
 
 Each case in ``benchmarks/bench_*.py`` (a ``cases()`` generator of ``(name, run, n_samples)``)
 runs ``--repeat`` times; the table shows the median time and samples per second, and the
 ratio to the first case of its file (its baseline). Notebooks are executed once each in a
 fresh kernel (kernel start included). Results go to stdout as a Markdown table and to
 ``--json`` (default ``bench-results/benchmark.json``, outside ``data/``).
+
+``--before REV`` also runs the notebooks (and their sliders) of git revision REV, taken with
+``git archive`` into a temporary folder (the checkout is not touched) and imported from there
+(PYTHONPATH), and prints each slider's time before and after side by side, from the same run.
 """
 
 import argparse
 import importlib.util
+import io
 import json
 import platform
+import shutil
 import statistics
+import subprocess
 import sys
+import tarfile
+import tempfile
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -26,16 +37,17 @@ sys.path.insert(0, str(ROOT))
 # The course's targets, by the start of a case's name: (kind, bound). "ratio" is the time
 # over the file's baseline, "rate" samples per second, "time" seconds per run.
 TARGETS = {
-    "tilt: imu_lab.tilt_exact": ("ratio", 2.0),
+    "tilt: imu_lab.tilt_exact": ("ratio", 1.5),
     "filters: lowpass_filter": ("rate", 10e6),
     "filters: filtered_derivative": ("rate", 10e6),
     "fusion: imu_lab linear": ("rate", 10e6),
-    "fusion: imu_lab tilt_linear": ("rate", 10e6),
+    "fusion: imu_lab tilt_linear": ("rate", 20e6),
+    "gyro: integrate_quat": ("time", 0.06),  # before "gyro: integrate", which would match it too
     "gyro: integrate": ("time", 0.1),
     "noise: allan_deviation": ("time", 0.1),
-    "filters: slider": ("time", 0.1),
+    "filters: slider": ("time", 0.04),
 }
-NOTEBOOK_S, SLIDER_S, BROWSER_S = 10.0, 0.1, 0.3
+NOTEBOOK_S, SLIDER_S, BROWSER_S = 10.0, 0.040, 0.150
 
 
 def verdict(name, t, rate, ratio):
@@ -90,29 +102,48 @@ for _i, _box in enumerate([w for w in list(_inst.values()) if isinstance(w, _w.i
             _s.value = _v0 + _s.step if _k % 2 == 0 else _v0
             _times.append(_time.perf_counter() - _t)
         _res.append({{"widget": _i, "slider": _s.description, "median_s": _st.median(_times)}})
-print("SLIDERS" + _json.dumps({{"sliders": _res, "probe_s": _time.perf_counter() - _probe_t0}}))
+import sys as _sys
+_pkg = getattr(_sys.modules.get("imu_lab"), "__file__", None)
+print("SLIDERS" + _json.dumps({{"sliders": _res, "probe_s": _time.perf_counter() - _probe_t0, "package": _pkg}}))
 """
 
 
-def time_notebooks(moves=20):
+def time_notebooks(moves=20, root=ROOT):
+    """Run each notebook of ``root``/notebooks with the package of ``root``; yield (name, seconds, sliders)."""
+    import os
+
     import nbformat
-    from nbclient import NotebookClient
 
-    from tools.classroom import poll_in_slices
+    from imu_lab.notebook_client import notebook_client
 
-    for path in sorted((ROOT / "notebooks").glob("*.ipynb")):
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(root), os.environ.get("PYTHONPATH", "")]).rstrip(os.pathsep))
+    for path in sorted((root / "notebooks").glob("*.ipynb")):
         nb = nbformat.read(path, as_version=4)
         nb.cells.append(nbformat.v4.new_code_cell(SLIDER_PROBE.format(moves=moves)))
-        resources = {"metadata": {"path": str(path.parent)}}
-        client = NotebookClient(nb, timeout=300, kernel_name="python3", resources=resources)
-        client.on_notebook_start = lambda client=client, **_: poll_in_slices(client.kc)  # no stalled waits
+        client = notebook_client(nb, timeout=300, cwd=path.parent)
         t0 = time.perf_counter()
-        client.execute()
+        client.execute(env=env)
         total = time.perf_counter() - t0
         text = "".join(o.get("text", "") for o in nb.cells[-1].outputs if o.get("output_type") == "stream")
         probe = json.loads(text.split("SLIDERS", 1)[1])
+        if probe["package"] and not Path(probe["package"]).resolve().is_relative_to(root.resolve()):
+            raise RuntimeError(f"{path.name} imported imu_lab from {probe['package']}, not from {root}")
         # the notebook's own run time, kernel start included, without the probe cell
         yield path.name, total - probe["probe_s"], probe["sliders"]
+
+
+@contextmanager
+def revision(rev):
+    """The tracked files of git revision ``rev`` in a temporary folder (``git archive``; the checkout is untouched)."""
+    tmp = Path(tempfile.mkdtemp(prefix="imu-lab-before-"))
+    try:
+        archive = subprocess.run(["git", "-C", str(ROOT), "archive", "--format=tar", rev], check=True,
+                                 capture_output=True).stdout
+        with tarfile.open(fileobj=io.BytesIO(archive)) as tar:
+            tar.extractall(tmp, filter="data")
+        yield tmp
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
 
 
 def browser_latency(presses=10):
@@ -136,12 +167,14 @@ def main():
     ap.add_argument("--repeat", type=int, default=7)
     ap.add_argument("--no-notebooks", action="store_true")
     ap.add_argument("--no-browser", action="store_true")
+    ap.add_argument("--no-steps", action="store_true", help="skip the package steps")
+    ap.add_argument("--before", metavar="REV", help="also time the sliders of git revision REV, e.g. 1cc6ff6")
     ap.add_argument("--json", type=Path, default=ROOT / "bench-results" / "benchmark.json")
     args = ap.parse_args()
     result = {"python": sys.version.split()[0], "machine": platform.machine(), "steps": [], "notebooks": []}
     print("| step | samples | median time (ms) | samples/s | vs. baseline | target |")
     print("|---|---:|---:|---:|---:|---|")
-    for _group, cases in load_cases():
+    for _group, cases in ([] if args.no_steps else load_cases()):
         base = None
         for name, run, n in cases:
             t = time_case(run, args.repeat)
@@ -164,6 +197,19 @@ def main():
             over = "" if t <= NOTEBOOK_S else " (MISSED)"
             print(f"| {name} | {t:.1f}{over} | {len(sliders)} | {lat} |", flush=True)
         print(f"| **all notebooks** | **{total:.1f}** | | |")
+    if args.before and not args.no_notebooks:
+        with revision(args.before) as old:
+            before = {name: sliders for name, _, sliders in time_notebooks(root=old)}
+        result["before"] = {"revision": args.before, "sliders": before}
+        print(f"\n| notebook | slider | compute+redraw before ({args.before}), ms | after, ms | "
+              f"target {SLIDER_S * 1e3:g} ms |\n|---|---|---:|---:|---|")
+        for nb in result["notebooks"]:
+            old_by = {(s["widget"], s["slider"]): s["median_s"] for s in before.get(nb["name"], [])}
+            for s in nb["sliders"]:
+                b = old_by.get((s["widget"], s["slider"]))
+                was = f"{b * 1e3:.0f}" if b is not None else "-"
+                ok = "met" if s["median_s"] <= SLIDER_S else "MISSED"
+                print(f"| {nb['name']} | {s['slider']} | {was} | {s['median_s'] * 1e3:.0f} | {ok} |", flush=True)
     if not args.no_browser:
         lat = browser_latency()
         result["browser"] = lat

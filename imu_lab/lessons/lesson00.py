@@ -9,8 +9,8 @@ from ..conventions import G
 from ..recordings.recording import Recording
 from ..rotations import euler_to_matrix
 from ..tilt import tilt_course, tilt_exact
-from .answers import Answer, _answer, _deg, _fmt3, _key_recording, _part
-from .figures import ESTIMATE_COLORS, _cube, draw_frame
+from .answers import Answer, _deg, _fmt3, _segments, answer_key
+from .figures import ESTIMATE_COLORS, Live, _cube, draw_frame, move_arrow, move_frame
 
 
 def axes_picture():
@@ -52,41 +52,65 @@ def tilt_demo(phi_deg: float, theta_deg: float, lin_acc_x: float = 0.0) -> dict:
 
 def show_tilt(phi_deg: float = 20.0, theta_deg: float = 15.0, lin_acc_x: float = 0.0):
     """Draw the tilted body, the accelerometer reading and both estimates."""
-    d = tilt_demo(phi_deg, theta_deg, lin_acc_x)
-    R = euler_to_matrix(np.radians(phi_deg), np.radians(theta_deg))
+    return tilt_figure(phi_deg, theta_deg, lin_acc_x).fig
+
+
+def _err(est, true):
+    e = est - true
+    return f"{0.0 if abs(e) < 0.005 else e:+.2f}"  # no "-0.00"
+
+
+def _step_up(v: float, steps=(5, 10, 20, 30, 45, 60, 90, 135, 180, 200)) -> float:
+    """The first of ``steps`` at or above ``v``: an axis limit that changes only now and then."""
+    return next((s for s in steps if s >= v), steps[-1])
+
+
+def tilt_figure(phi_deg: float = 20.0, theta_deg: float = 15.0, lin_acc_x: float = 0.0) -> Live:
+    """:func:`show_tilt`'s figure, with an ``update(**values)`` for the sliders."""
     fig = plt.figure(figsize=(9.5, 4.2))
     ax = fig.add_subplot(1, 2, 1, projection="3d")
     draw_frame(ax, np.eye(3), labels=("N", "W", "up"), alpha=0.25, style=":")
-    draw_frame(ax, R, labels=("x_B", "y_B", "z_B"))
-    a_world = R @ d["acc"] / G
-    ax.quiver(0, 0, 0, *a_world, color="k", linewidth=2, arrow_length_ratio=0.1)
-    ax.text(*(1.05 * a_world + [0.25, -0.25, 0.0]), "a (reading)", color="k")
+    body = draw_frame(ax, np.eye(3), labels=("x_B", "y_B", "z_B"))
+    body += [ax.quiver(0, 0, 0, 0, 0, 1, color="k", linewidth=2, arrow_length_ratio=0.1),
+             ax.text(0, 0, 0, "a (reading)", color="k")]
     _cube(ax, 1.2)
     ax.set_title("body and accelerometer reading")
     ax2 = fig.add_subplot(1, 2, 2)
-    names = ["roll phi", "pitch theta"]
     x = np.arange(2)
     c = ESTIMATE_COLORS
-    ax2.bar(x - 0.25, [phi_deg, theta_deg], 0.25, label="true", color=c["true"])
-    ax2.bar(x, d["course"], 0.25, label="course (atan)", color=c["course"])
-    ax2.bar(x + 0.25, d["exact"], 0.25, label="exact (atan2)", color=c["exact"])
-    ax2.set_xticks(x, names)
+    bars = [ax2.bar(x + dx, [0.0, 0.0], 0.25, label=label, color=c[k])
+            for dx, label, k in ((-0.25, "true", "true"), (0.0, "course (atan)", "course"),
+                                 (0.25, "exact (atan2)", "exact"))]
+    ax2.set_xticks(x, ["roll phi", "pitch theta"])
     ax2.set_ylabel("angle (deg)")
     ax2.axhline(0, color="k", lw=0.5)
     ax2.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8, frameon=False)
+    title = ax2.set_title(" ", fontsize=9)
 
-    def err(est, true):
-        e = est - true
-        return f"{0.0 if abs(e) < 0.005 else e:+.2f}"  # no "-0.00"
+    def update(phi_deg, theta_deg, lin_acc_x):
+        d = tilt_demo(phi_deg, theta_deg, lin_acc_x)
+        R = euler_to_matrix(np.radians(phi_deg), np.radians(theta_deg))
+        move_frame(body, R)
+        a_world = R @ d["acc"] / G
+        move_arrow(body[6], (0, 0, 0), a_world, 0.1)
+        body[7].set_position_3d(1.05 * a_world + [0.25, -0.25, 0.0])
+        heights = ([phi_deg, theta_deg], d["course"], d["exact"])
+        for bar, h in zip(bars, heights, strict=True):
+            for rect, v in zip(bar.patches, h, strict=True):
+                rect.set_height(v)
+        v = np.concatenate([np.ravel(h) for h in heights])
+        v = v[np.isfinite(v)]
+        lo, hi = min(0.0, float(v.min())), max(0.0, float(v.max()))
+        ax2.set_ylim(-_step_up(-1.05 * lo) if lo < 0 else 0.0, _step_up(1.05 * hi) if hi > 0 else 0.0)
+        title.set_text(
+            "a_B = [{:.2f}, {:.2f}, {:.2f}] m/s^2\n".format(*d["acc"])
+            + f"errors (roll / pitch): course {_err(d['course'][0], phi_deg)} / {_err(d['course'][1], theta_deg)} "
+            + f"deg, exact {_err(d['exact'][0], phi_deg)} / {_err(d['exact'][1], theta_deg)} deg"
+        )
 
-    ax2.set_title(
-        "a_B = [{:.2f}, {:.2f}, {:.2f}] m/s^2\n".format(*d["acc"])
-        + f"errors (roll / pitch): course {err(d['course'][0], phi_deg)} / {err(d['course'][1], theta_deg)} deg, "
-        + f"exact {err(d['exact'][0], phi_deg)} / {err(d['exact'][1], theta_deg)} deg",
-        fontsize=9,
-    )
+    update(phi_deg, theta_deg, lin_acc_x)
     fig.tight_layout()
-    return fig
+    return Live(fig, update, moving=(*body, *(r for bar in bars for r in bar.patches), title))
 
 
 def tilt_explorer():
@@ -94,7 +118,7 @@ def tilt_explorer():
     from .widgets import explorer, slider
 
     return explorer(
-        show_tilt,
+        tilt_figure,
         phi_deg=slider(20.0, -180.0, 180.0, 1.0, "roll phi", "deg"),
         theta_deg=slider(15.0, -90.0, 90.0, 1.0, "pitch theta", "deg"),
         lin_acc_x=slider(0.0, -5.0, 5.0, 0.25, "acceleration north", "m/s^2"),
@@ -104,38 +128,42 @@ def tilt_explorer():
 # --------------------------------------------------------------------------------------
 # 00 Start here
 # --------------------------------------------------------------------------------------
+def _q1_holds(ask):
+    rec = ask.rec
+    listed, segs = _segments(rec)
+    lines = [f"{len(rec)} samples, {rec.duration:.1f} s at {rec.fs:.1f} Hz; "
+             + (f"magnetometer at {rec.mag_rate:.1f} Hz" if rec.mag_rate else
+                ("magnetometer on every row" if rec.mag is not None else "no magnetometer")),
+             "simulated (the digital twin)" if rec.simulated else "real data",
+             listed,
+             "ground truth (ref_quat): " + ("yes" if rec.ref_quat is not None else "no")]
+    return lines, {"n": len(rec), "duration_s": rec.duration, "fs_hz": rec.fs, "mag_rate_hz": rec.mag_rate,
+                   "simulated": rec.simulated, "segments": segs}
+
+
+def _q2_accelerometer(ask):
+    rest = ask.segment("rest")
+    a = rest.acc.mean(axis=0)
+    up = int(np.argmax(np.abs(a)))
+    lines = [f"mean reading over {rest.duration:.1f} s at rest: {_fmt3(a, '+.3f')} m/s^2, "
+             f"|a| = {np.linalg.norm(a):.3f} m/s^2 (g = {G:.5f})",
+             f"the up axis is {'+-'[int(a[up] < 0)]}{'xyz'[up]}: at rest the accelerometer reads the reaction to "
+             "gravity, +g on the axis that points up"]
+    return lines, {"acc_mean": a, "acc_norm": float(np.linalg.norm(a)), "up_axis": up}
+
+
+def _q3_gyroscope(ask):
+    w = _deg(ask.segment("rest").gyr.mean(axis=0))
+    lines = [f"mean gyro reading at rest: {_fmt3(np.round(w, 3), '+.3f')} deg/s; the body is still, so this is "
+             "the gyro's bias (lesson 02 removes it)"]
+    return lines, {"gyr_mean_dps": w}
+
+
+QUESTIONS = (("What the recording holds", _q1_holds),
+             ("The accelerometer at rest", _q2_accelerometer),
+             ("The gyroscope at rest", _q3_gyroscope))
+
+
 def key(rec: Recording) -> dict[str, Answer]:
     """Lesson 00: what the recording holds; what a still accelerometer and gyroscope read."""
-    _key_recording(rec)
-
-    def q1(notes):
-        segs = {k: (round(a, 2), round(b, 2)) for k, (a, b) in rec.segments.items()}
-        lines = [f"{len(rec)} samples, {rec.duration:.1f} s at {rec.fs:.1f} Hz; "
-                 + (f"magnetometer at {rec.mag_rate:.1f} Hz" if rec.mag_rate else
-                    ("magnetometer on every row" if rec.mag is not None else "no magnetometer")),
-                 "simulated (the digital twin)" if rec.simulated else "real data",
-                 "segments (s): " + (", ".join(f"{k} {a:g}-{b:g}" for k, (a, b) in segs.items()) or "none"),
-                 "ground truth (ref_quat): " + ("yes" if rec.ref_quat is not None else "no")]
-        return lines, {"n": len(rec), "duration_s": rec.duration, "fs_hz": rec.fs, "mag_rate_hz": rec.mag_rate,
-                       "simulated": rec.simulated, "segments": segs}
-
-    def q2(notes):
-        rest = _part(rec, "rest", notes, fallback=False)
-        a = rest.acc.mean(axis=0)
-        up = int(np.argmax(np.abs(a)))
-        lines = [f"mean reading over {rest.duration:.1f} s at rest: {_fmt3(a, '+.3f')} m/s^2, "
-                 f"|a| = {np.linalg.norm(a):.3f} m/s^2 (g = {G:.5f})",
-                 f"the up axis is {'+-'[int(a[up] < 0)]}{'xyz'[up]}: at rest the accelerometer reads the reaction to "
-                 "gravity, +g on the axis that points up"]
-        return lines, {"acc_mean": a, "acc_norm": float(np.linalg.norm(a)), "up_axis": up}
-
-    def q3(notes):
-        rest = _part(rec, "rest", notes, fallback=False)
-        w = _deg(rest.gyr.mean(axis=0))
-        lines = [f"mean gyro reading at rest: {_fmt3(np.round(w, 3), '+.3f')} deg/s; the body is still, so this is "
-                 "the gyro's bias (lesson 02 removes it)"]
-        return lines, {"gyr_mean_dps": w}
-
-    return {"Q1": _answer("What the recording holds", q1),
-            "Q2": _answer("The accelerometer at rest", q2),
-            "Q3": _answer("The gyroscope at rest", q3)}
+    return answer_key(rec, QUESTIONS)

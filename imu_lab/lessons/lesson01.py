@@ -9,7 +9,7 @@ from ..conventions import G, wrap_angle
 from ..recordings.recording import Recording
 from ..rotations import quat_conj, quat_rotate, quat_to_euler
 from ..tilt import course_form_error, tilt_course, tilt_exact
-from .answers import Answer, _answer, _chooser, _deg, _finite_ref, _fmt3, _key_recording, _needs_reference, _rms, _role
+from .answers import Answer, _deg, _finite_ref, _fmt3, _rms, answer_key
 from .figures import ESTIMATE_COLORS, _title
 
 
@@ -84,87 +84,84 @@ def _tilt_errors(r: Recording) -> dict[str, tuple[np.ndarray, np.ndarray]]:
 # --------------------------------------------------------------------------------------
 # 01 Tilt from gravity
 # --------------------------------------------------------------------------------------
+def _q1_at_rest(ask):
+    rest = ask.role("rest")
+    phi, theta = _deg(tilt_exact(rest.acc.mean(axis=0)))
+    lines = [f"from the mean reading over {rest.duration:.1f} s at rest (exact form): roll {phi:+.2f} deg, "
+             f"pitch {theta:+.2f} deg"]
+    values = {"roll_deg": float(phi), "pitch_deg": float(theta)}
+    if rest.ref_quat is not None:
+        e_phi, e_theta = _tilt_errors(rest)["exact"]
+        lines.append(f"against the reference: roll error mean {e_phi.mean():+.2f} deg, std {e_phi.std():.2f} deg; "
+                     f"pitch error mean {e_theta.mean():+.2f} deg, std {e_theta.std():.2f} deg")
+        values.update(roll_err_mean_deg=float(e_phi.mean()), roll_err_std_deg=float(e_phi.std()),
+                      pitch_err_mean_deg=float(e_theta.mean()), pitch_err_std_deg=float(e_theta.std()))
+    else:
+        ask.notes.append("no reference: the errors against the truth are left out")
+    return lines, values
+
+
+def _q2_noise(ask):
+    rest = ask.role("rest")
+    sigma = rest.acc.std(axis=0)
+    phi, theta = tilt_exact(rest.acc)
+    pred_roll, pred_pitch = _deg(sigma[1] / G), _deg(sigma[0] / G)
+    lines = [f"accelerometer noise at rest (std per sample): {_fmt3(np.round(sigma, 4), '.4f')} m/s^2",
+             f"predicted noise of one sample's roll sigma_y/g = {pred_roll:.2f} deg, pitch sigma_x/g = "
+             f"{pred_pitch:.2f} deg; observed std of the estimates: roll {_deg(np.std(phi)):.2f} deg, "
+             f"pitch {_deg(np.std(theta)):.2f} deg",
+             "averaging n samples divides the noise by sqrt(n); it does not touch the offset (bias)"]
+    values = {"acc_std": sigma, "pred_roll_noise_deg": float(pred_roll), "pred_pitch_noise_deg": float(pred_pitch),
+              "roll_noise_deg": float(_deg(np.std(phi))), "pitch_noise_deg": float(_deg(np.std(theta)))}
+    if rest.ref_quat is not None:
+        ok = _finite_ref(rest)
+        expected = quat_rotate(quat_conj(rest.ref_quat[ok]), [0.0, 0.0, G])  # what the true attitude predicts
+        bias = (rest.acc[ok] - expected).mean(axis=0)
+        lines.append(f"offset from the accelerometer's bias: roll b_y/g = {_deg(bias[1] / G):+.2f} deg, "
+                     f"pitch -b_x/g = {_deg(-bias[0] / G):+.2f} deg")
+        values.update(roll_offset_deg=float(_deg(bias[1] / G)), pitch_offset_deg=float(_deg(-bias[0] / G)))
+    return lines, values
+
+
+def _q3_two_forms(ask):
+    lines, values = [], {}
+    for name, (e_phi, e_theta) in _tilt_errors(ask.role("tilts", reference=True)).items():
+        worst = max(np.abs(e_phi).max(), np.abs(e_theta).max())
+        lines.append(f"{name:6s} form: RMS error roll {_rms(e_phi):5.2f} deg, pitch {_rms(e_theta):5.2f} deg; "
+                     f"worst {worst:5.2f} deg")
+        values.update({f"{name}_rms_roll_deg": _rms(e_phi), f"{name}_rms_pitch_deg": _rms(e_theta),
+                       f"{name}_worst_deg": float(worst)})
+    lines.append("the course form adds its rotation-order error where roll and pitch are both large; "
+                 "the exact form stays at the rest segment's level (offset plus noise)")
+    return lines, values
+
+
+def _q4_accelerating(ask):
+    moving = ask.role("accelerating", reference=True)
+    e_phi, e_theta = _tilt_errors(moving)["exact"]
+    worst = float(np.hypot(e_phi, e_theta).max())
+    lines = [f"worst tilt error while accelerating (exact form): {worst:.1f} deg"]
+    values = {"worst_tilt_error_deg": worst}
+    if "lin_acc" in moving.extras:
+        ask.standins("linear acceleration")
+        lin = moving.extras["lin_acc"]
+        peak = float(np.hypot(lin[:, 0], lin[:, 1]).max())
+        pred = float(_deg(np.arctan(peak / G)))
+        lines.append(f"peak horizontal acceleration {peak:.2f} m/s^2 -> predicted atan(a/g) = {pred:.1f} deg")
+        values.update(peak_horizontal_acc=peak, predicted_deg=pred)
+    else:
+        ask.notes.append("no true linear acceleration (extras['lin_acc']) in this recording: only the observed error")
+    lines.append("the accelerometer reads any linear acceleration as tilt: gravity's direction is trustworthy "
+                 "only on average, when the body does not accelerate")
+    return lines, values
+
+
+QUESTIONS = (("Roll and pitch at rest", _q1_at_rest),
+             ("Noise and offset of the tilt estimate at rest", _q2_noise),
+             ("The course form against the exact form in the tilts", _q3_two_forms),
+             ("Tilt while the body accelerates", _q4_accelerating))
+
+
 def key(rec: Recording) -> dict[str, Answer]:
     """Lesson 01: roll and pitch at rest, their noise and offset, the two forms in the tilts, acceleration."""
-    _key_recording(rec)
-    get = _chooser(rec)
-
-    def q1(notes):
-        r, part = get(notes)
-        rest = _role(r, part, "rest", notes)
-        phi, theta = _deg(tilt_exact(rest.acc.mean(axis=0)))
-        lines = [f"from the mean reading over {rest.duration:.1f} s at rest (exact form): roll {phi:+.2f} deg, "
-                 f"pitch {theta:+.2f} deg"]
-        values = {"roll_deg": float(phi), "pitch_deg": float(theta)}
-        if rest.ref_quat is not None:
-            e_phi, e_theta = _tilt_errors(rest)["exact"]
-            lines.append(f"against the reference: roll error mean {e_phi.mean():+.2f} deg, std {e_phi.std():.2f} deg; "
-                         f"pitch error mean {e_theta.mean():+.2f} deg, std {e_theta.std():.2f} deg")
-            values.update(roll_err_mean_deg=float(e_phi.mean()), roll_err_std_deg=float(e_phi.std()),
-                          pitch_err_mean_deg=float(e_theta.mean()), pitch_err_std_deg=float(e_theta.std()))
-        else:
-            notes.append("no reference: the errors against the truth are left out")
-        return lines, values
-
-    def q2(notes):
-        r, part = get(notes)
-        rest = _role(r, part, "rest", notes)
-        sigma = rest.acc.std(axis=0)
-        phi, theta = tilt_exact(rest.acc)
-        pred_roll, pred_pitch = _deg(sigma[1] / G), _deg(sigma[0] / G)
-        lines = [f"accelerometer noise at rest (std per sample): {_fmt3(np.round(sigma, 4), '.4f')} m/s^2",
-                 f"predicted noise of one sample's roll sigma_y/g = {pred_roll:.2f} deg, pitch sigma_x/g = "
-                 f"{pred_pitch:.2f} deg; observed std of the estimates: roll {_deg(np.std(phi)):.2f} deg, "
-                 f"pitch {_deg(np.std(theta)):.2f} deg",
-                 "averaging n samples divides the noise by sqrt(n); it does not touch the offset (bias)"]
-        values = {"acc_std": sigma, "pred_roll_noise_deg": float(pred_roll), "pred_pitch_noise_deg": float(pred_pitch),
-                  "roll_noise_deg": float(_deg(np.std(phi))), "pitch_noise_deg": float(_deg(np.std(theta)))}
-        if rest.ref_quat is not None:
-            ok = _finite_ref(rest)
-            expected = quat_rotate(quat_conj(rest.ref_quat[ok]), [0.0, 0.0, G])  # what the true attitude predicts
-            bias = (rest.acc[ok] - expected).mean(axis=0)
-            lines.append(f"offset from the accelerometer's bias: roll b_y/g = {_deg(bias[1] / G):+.2f} deg, "
-                         f"pitch -b_x/g = {_deg(-bias[0] / G):+.2f} deg")
-            values.update(roll_offset_deg=float(_deg(bias[1] / G)), pitch_offset_deg=float(_deg(-bias[0] / G)))
-        return lines, values
-
-    def q3(notes):
-        r, part = get(notes)
-        _needs_reference(r)
-        tilts = _role(r, part, "tilts", notes)
-        lines, values = [], {}
-        for name, (e_phi, e_theta) in _tilt_errors(tilts).items():
-            worst = max(np.abs(e_phi).max(), np.abs(e_theta).max())
-            lines.append(f"{name:6s} form: RMS error roll {_rms(e_phi):5.2f} deg, pitch {_rms(e_theta):5.2f} deg; "
-                         f"worst {worst:5.2f} deg")
-            values.update({f"{name}_rms_roll_deg": _rms(e_phi), f"{name}_rms_pitch_deg": _rms(e_theta),
-                           f"{name}_worst_deg": float(worst)})
-        lines.append("the course form adds its rotation-order error where roll and pitch are both large; "
-                     "the exact form stays at the rest segment's level (offset plus noise)")
-        return lines, values
-
-    def q4(notes):
-        r, part = get(notes)
-        _needs_reference(r)
-        moving = _role(r, part, "accelerating", notes)
-        e_phi, e_theta = _tilt_errors(moving)["exact"]
-        worst = float(np.hypot(e_phi, e_theta).max())
-        lines = [f"worst tilt error while accelerating (exact form): {worst:.1f} deg"]
-        values = {"worst_tilt_error_deg": worst}
-        if "lin_acc" in moving.extras:
-            notes += [line for line in part.standins if line.startswith("linear acceleration:")]
-            lin = moving.extras["lin_acc"]
-            peak = float(np.hypot(lin[:, 0], lin[:, 1]).max())
-            pred = float(_deg(np.arctan(peak / G)))
-            lines.append(f"peak horizontal acceleration {peak:.2f} m/s^2 -> predicted atan(a/g) = {pred:.1f} deg")
-            values.update(peak_horizontal_acc=peak, predicted_deg=pred)
-        else:
-            notes.append("no true linear acceleration (extras['lin_acc']) in this recording: only the observed error")
-        lines.append("the accelerometer reads any linear acceleration as tilt: gravity's direction is trustworthy "
-                     "only on average, when the body does not accelerate")
-        return lines, values
-
-    return {"Q1": _answer("Roll and pitch at rest", q1),
-            "Q2": _answer("Noise and offset of the tilt estimate at rest", q2),
-            "Q3": _answer("The course form against the exact form in the tilts", q3),
-            "Q4": _answer("Tilt while the body accelerates", q4)}
+    return answer_key(rec, QUESTIONS)

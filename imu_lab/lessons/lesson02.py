@@ -17,19 +17,8 @@ from ..recordings.recording import Recording
 from ..rotations import quat_angle, quat_to_euler
 from ..validate import IMULabError, finite, numbers, positive
 from . import parts as lessons
-from .answers import (
-    Answer,
-    _answer,
-    _chooser,
-    _deg,
-    _finite_ref,
-    _fmt3,
-    _key_recording,
-    _Missing,
-    _needs_reference,
-    _role,
-    _said,
-)
+from .answers import Answer, _deg, _finite_ref, _fmt3, _Missing, _needs_reference, answer_key
+from .figures import Live, _steps
 
 
 @lru_cache(maxsize=8)
@@ -137,46 +126,91 @@ def show_integration(t, ref_quat, estimates: dict, title: str = ""):
 
 def show_drift(bias_dps: float = 0.005, noise_dps_rthz: float = 0.015, duration: float = 60.0, seed: int = 0):
     """The drift slider's figure: runs of an integrated gyro at rest, and rms error against the prediction."""
-    d = drift_demo(bias_dps * _DPS, noise_dps_rthz * _DPS, duration=duration, seed=seed)
-    t = d["t"]
+    return drift_figure(bias_dps, noise_dps_rthz, duration, seed).fig
+
+
+def _decades(v) -> tuple[float, float]:
+    """Whole decades around the positive values of ``v``."""
+    v = v[np.isfinite(v) & (v > 0)]
+    return 10.0 ** np.floor(np.log10(v.min())), 10.0 ** np.ceil(np.log10(v.max()))
+
+
+def drift_figure(bias_dps: float = 0.005, noise_dps_rthz: float = 0.015, duration: float = 60.0,
+                 seed: int = 0) -> Live:
+    """:func:`show_drift`'s figure, with an ``update(bias_dps, noise_dps_rthz)`` for the sliders."""
     fig, axs = plt.subplots(1, 2, figsize=(11, 3.8))
-    step = max(1, t.size // 1500)  # a screen shows no more detail than this
-    axs[0].plot(t[::step], np.degrees(d["runs"][:8, ::step].T), lw=0.6, color="0.6")
-    axs[0].plot(t, np.degrees(d["bias_line"]), "tab:red", lw=1.5, label="b t")
-    for s in (1, -1):
-        axs[0].plot(t, np.degrees(d["bias_line"] + s * d["walk"]), "tab:blue", lw=1.2, ls="--",
-                    label="b t +/- N sqrt(t)" if s == 1 else None)
-    axs[0].set(xlabel="time (s)", ylabel="angle error (deg)",
-               title="8 simulated runs: a gyro at rest, integrated (y = b + n)")
-    axs[0].legend(fontsize=8, loc="upper left")
-    k = np.unique(np.geomspace(1, t.size - 1, 400).astype(int))  # log-spaced points suffice on log axes
-    ax = axs[1]
-    if np.any(d["total"] > 0):
-        ax.loglog(t[k], np.degrees(d["rms"][k]), "k", lw=1.8, label="rms over 200 runs (measured)")
-        ax.loglog(t[k], np.degrees(d["total"][k]), "tab:purple", lw=1.0, ls=":",
-                  label="prediction sqrt((bt)^2 + N^2 t)")
-    else:  # b = 0 and N = 0: every curve is 0, which log axes cannot show (matplotlib would warn)
-        ax.set(xscale="log", yscale="log", xlim=(t[1], t[-1]), ylim=(1e-3, 1.0))
-        ax.text(0.5, 0.5, "b = 0 and N = 0:\nthe error stays 0", transform=ax.transAxes, ha="center",
-                va="center", fontsize=9)
-    if bias_dps:
-        ax.loglog(t[k], np.degrees(np.abs(d["bias_line"][k])), "tab:red", lw=1.0, label="b t  (slope 1)")
-    if noise_dps_rthz:
-        ax.loglog(t[k], np.degrees(d["walk"][k]), "tab:blue", lw=1.0, ls="--", label="N sqrt(t)  (slope 1/2)")
-    tx = crossover_time(bias_dps, noise_dps_rthz) if bias_dps and noise_dps_rthz else np.inf
-    if t[1] < tx < t[-1]:
-        ax.axvline(tx, color="0.5", lw=0.8)
-        ax.text(tx, ax.get_ylim()[0], f" t* = {tx:.3g} s", fontsize=8, va="bottom")
+    ax0, ax = axs
+    runs = ax0.plot(np.zeros((2, 8)), lw=0.6, color="0.6")
+    (bias0,) = ax0.plot([], [], "tab:red", lw=1.5, label="b t")
+    walks = [ax0.plot([], [], "tab:blue", lw=1.2, ls="--", label="b t +/- N sqrt(t)" if s == 1 else None)[0]
+             for s in (1, -1)]
+    ax0.set(xlabel="time (s)", ylabel="angle error (deg)",
+            title="8 simulated runs: a gyro at rest, integrated (y = b + n)")
+    ax0.legend(fontsize=8, loc="upper left")
+    ax.set(xscale="log", yscale="log")
+    (rms,) = ax.plot([], [], "k", lw=1.8, label="rms over 200 runs (measured)")
+    (total,) = ax.plot([], [], "tab:purple", lw=1.0, ls=":", label="prediction sqrt((bt)^2 + N^2 t)")
+    (bias1,) = ax.plot([], [], "tab:red", lw=1.0, label="b t  (slope 1)")
+    (walk1,) = ax.plot([], [], "tab:blue", lw=1.0, ls="--", label="N sqrt(t)  (slope 1/2)")
+    # b = 0 and N = 0: every curve is 0, which log axes cannot show
+    zero = ax.text(0.5, 0.5, "b = 0 and N = 0:\nthe error stays 0", transform=ax.transAxes, ha="center",
+                   va="center", fontsize=9)
+    cross = ax.axvline(1.0, color="0.5", lw=0.8)
+    cross_text = ax.text(1.0, 1.0, "", fontsize=8, va="bottom")
     ax.set(xlabel="time (s)", ylabel="rms angle error (deg)")
-    ax.set_title(f"200 simulated runs: b = {bias_dps:g} deg/s, N = {noise_dps_rthz:g} deg/s/sqrt(Hz)", fontsize=10)
-    if ax.get_legend_handles_labels()[0]:
-        ax.legend(fontsize=8, loc="upper left")
+    title = ax.set_title(" ", fontsize=10)
     ax.minorticks_off()  # hundreds of minor tick artists on log axes cost more than the curves
     for axis in (ax.xaxis, ax.yaxis):  # plain numbers (0.01, 1, 100): typesetting 10^k labels costs 13 ms a redraw
         axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
     # fixed margins: tight_layout would measure every log-axis tick label, doubling the redraw time
     fig.subplots_adjust(left=0.07, right=0.985, bottom=0.14, top=0.91, wspace=0.22)
-    return fig
+    shown = {}  # which curves the legend lists (it is redrawn when that changes)
+
+    def update(bias_dps, noise_dps_rthz):
+        d = drift_demo(bias_dps * _DPS, noise_dps_rthz * _DPS, duration=duration, seed=seed)
+        t = d["t"]
+        step = max(1, t.size // 1500)  # a screen shows no more detail than this
+        for line, run in zip(runs, np.degrees(d["runs"][:8, ::step]), strict=True):
+            line.set_data(t[::step], run)
+        b, w = np.degrees(d["bias_line"]), np.degrees(d["walk"])
+        bias0.set_data(t, b)
+        for s, line in zip((1, -1), walks, strict=True):
+            line.set_data(t, b + s * w)
+        lo = min(0.0, float(np.min([line.get_ydata().min() for line in (*runs, walks[1])])))
+        hi = max(0.0, float(np.max([line.get_ydata().max() for line in (*runs, walks[0])])))
+        ax0.set_xlim(0.0, t[-1])
+        ax0.set_ylim(-_steps(-1.05 * lo) if lo < 0 else 0.0, _steps(1.05 * hi) if hi > 0 else 1.0)
+        k = np.unique(np.geomspace(1, t.size - 1, 400).astype(int))  # log-spaced points suffice on log axes
+        some = bool(np.any(d["total"] > 0))
+        curves = ((rms, d["rms"], some), (total, d["total"], some), (bias1, np.abs(d["bias_line"]), bias_dps != 0),
+                  (walk1, d["walk"], noise_dps_rthz != 0))
+        for line, y, on in curves:
+            line.set_data(t[k], np.degrees(y[k]))
+            line.set_visible(on)
+        zero.set_visible(not some)
+        ax.set_xlim(t[1], t[-1])
+        seen = np.degrees(np.concatenate([y[k] for _, y, on in curves if on])) if some else None
+        ax.set_ylim(*(_decades(seen) if some else (1e-3, 1.0)))
+        tx = crossover_time(bias_dps, noise_dps_rthz) if bias_dps and noise_dps_rthz else np.inf
+        cross.set_visible(bool(t[1] < tx < t[-1]))
+        cross_text.set_visible(cross.get_visible())
+        if cross.get_visible():
+            cross.set_xdata([tx, tx])
+            cross_text.set_position((tx, ax.get_ylim()[0]))
+            cross_text.set_text(f" t* = {tx:.3g} s")
+        title.set_text(f"200 simulated runs: b = {bias_dps:g} deg/s, N = {noise_dps_rthz:g} deg/s/sqrt(Hz)")
+        listed = tuple(line.get_visible() for line, _, _ in curves)
+        if shown.get("listed") != listed:
+            if ax.get_legend() is not None:
+                ax.get_legend().remove()
+            if any(listed):
+                ax.legend(handles=[line for line, _, on in curves if on], fontsize=8, loc="upper left")
+            shown["listed"] = listed
+            return True
+        return False
+
+    update(bias_dps, noise_dps_rthz)
+    return Live(fig, update, moving=(*runs, bias0, *walks, rms, total, bias1, walk1, zero, cross, cross_text, title))
 
 
 def drift_explorer():
@@ -185,7 +219,7 @@ def drift_explorer():
     from .widgets import explorer, slider
 
     return explorer(
-        show_drift,
+        drift_figure,
         bias_dps=_fine(slider(0.005, 0.0, 0.1, 0.0001, "bias b", "deg/s"), ".4f"),
         noise_dps_rthz=_fine(slider(0.015, 0.0, 0.1, 0.001, "noise density N", "deg/s/sqrt(Hz)"), ".3f"),
     )
@@ -199,21 +233,36 @@ def _fine(s, fmt: str):
 
 def show_bias_tuning(t, rate, reference, bias_dps: float = 0.0, title: str = ""):
     """The exercise's figure: the angle integrated with your bias against the reference, and the error."""
-    d = bias_tuning(t, rate, reference, bias_dps * _DPS)
+    return bias_tuning_figure(t, rate, reference, bias_dps, title).fig
+
+
+def bias_tuning_figure(t, rate, reference, bias_dps: float = 0.0, title: str = "") -> Live:
+    """:func:`show_bias_tuning`'s figure, with an ``update(bias_dps)`` for the slider."""
+    d = bias_tuning(t, rate, reference, 0.0)
     fig, axs = plt.subplots(1, 2, figsize=(11, 3.8))
     axs[0].plot(d["t"], np.degrees(d["reference"]), "k", lw=1.5, label="reference")
-    axs[0].plot(d["t"], np.degrees(d["angle"]), "tab:orange", lw=1.0, label=f"integrated, bias {bias_dps:.3f} deg/s")
+    (angle,) = axs[0].plot(d["t"], np.degrees(d["angle"]), "tab:orange", lw=1.0, label="integrated, your bias")
     axs[0].set(xlabel="time (s)", ylabel="angle (deg)", title=title)
     axs[0].legend(fontsize=8, loc="best")
-    axs[1].plot(d["t"], np.degrees(d["error"]), "tab:orange", lw=1.0)
+    (error,) = axs[1].plot(d["t"], np.degrees(d["error"]), "tab:orange", lw=1.0)
     axs[1].axhline(0, color="k", lw=0.5)
-    # symmetric about 0 and at least +/-1 deg, so that a tenth of a degree of noise does not fill the panel
-    lim = max(1.0, 1.1 * float(np.max(np.abs(np.degrees(d["error"])))))
-    axs[1].set_ylim(-lim, lim)
-    end, rms = np.degrees(d["final_error"]), np.degrees(d["rms_error"])
-    axs[1].set(xlabel="time (s)", ylabel="error (deg)", title=f"error at the end {end:+.2f} deg, rms {rms:.2f} deg")
+    axs[1].set(xlabel="time (s)", ylabel="error (deg)")
+    tail = axs[1].set_title(" ")
     fig.tight_layout()
-    return fig
+
+    def update(bias_dps):
+        d = bias_tuning(t, rate, reference, bias_dps * _DPS)
+        angle.set_ydata(np.degrees(d["angle"]))
+        error.set_ydata(np.degrees(d["error"]))
+        # symmetric about 0 and at least +/-1 deg, so that a tenth of a degree of noise does not fill the panel;
+        # in steps of 1, 2, 5, 10, ... so that a move redraws the axis only now and then
+        lim = _steps(max(1.0, 1.1 * float(np.max(np.abs(np.degrees(d["error"]))))))
+        axs[1].set_ylim(-lim, lim)
+        end, rms = np.degrees(d["final_error"]), np.degrees(d["rms_error"])
+        tail.set_text(f"bias {bias_dps:.3f} deg/s: error at the end {end:+.2f} deg, rms {rms:.2f} deg")
+
+    update(bias_dps)
+    return Live(fig, update, moving=(angle, error, tail))
 
 
 def bias_tuning_explorer(t, rate, reference, title: str = "", limit_dps: float = 5.0):
@@ -221,7 +270,7 @@ def bias_tuning_explorer(t, rate, reference, title: str = "", limit_dps: float =
     from .widgets import explorer, slider
 
     def draw(bias_dps):
-        return show_bias_tuning(t, rate, reference, bias_dps, title)
+        return bias_tuning_figure(t, rate, reference, bias_dps, title)
 
     return explorer(draw, bias_dps=slider(0.0, -limit_dps, limit_dps, 0.01, "your bias", "deg/s"))
 
@@ -282,6 +331,107 @@ def _opening_bias(rec: Recording):
     return found, drift.estimate_bias(rec.gyr, drift.segments_mask(rec.t, found.segments[:1]))
 
 
+def _q1_bias(ask):
+    r, _ = ask.chosen()
+    found, est = _opening_bias(r)
+    a, b = found.segments[0]
+    lines = [f"first still stretch found: {a:.3f} s to {b:.3f} s ({len(found.segments)} in all)",
+             f"bias (mean reading there): {_fmt3(np.round(_deg(est.bias), 4), '+.4f')} deg/s, standard error "
+             f"{_fmt3(np.round(_deg(est.stderr), 4), '.4f')} deg/s (N / sqrt(T))"]
+    return lines, {"stretch_s": (a, b), "bias_dps": _deg(est.bias), "stderr_dps": _deg(est.stderr)}
+
+
+def _q2_drift(ask):
+    r, _ = ask.chosen(reference=True)
+    t_rest = ask.role("rest").t[-1]  # the end of the opening rest, as the lesson reads it
+    ok = _finite_ref(r)
+    i0 = int(np.argmax(ok))
+    if i0:
+        ask.notes.append(f"the reference starts at t = {r.t[i0]:.2f} s; the integration starts there")
+    t, ref = r.t[i0:], r.ref_quat[i0:]
+    good = ok[i0:]
+    _, est = _opening_bias(r)
+    out, values = [], {"rest_s": float(t_rest - t[0])}
+    for label, w in (("raw gyro", r.gyr[i0:]), ("bias removed", drift.remove_bias(r.gyr[i0:], est.bias))):
+        err = _deg(quat_angle(gyro.integrate_quat(w, t, ref[0]), np.where(good[:, None], ref, ref[0])))
+        at10 = float(err[good & (t <= t[0] + 10.0)][-1])
+        at_rest = float(err[good & (t <= t_rest)][-1])
+        end = float(err[good][-1])
+        after_rest = (f", {at_rest:.2f} deg after the opening rest ({t_rest - t[0]:.0f} s)"
+                      if abs(t_rest - t[0] - 10.0) > 0.5 else "")
+        out.append(f"{label:12s}: attitude error {at10:.2f} deg after 10 s{after_rest}, {end:.2f} deg after "
+                   f"{t[good][-1] - t[0]:.0f} s")
+        key = "raw" if label == "raw gyro" else "corrected"
+        values.update({f"{key}_err_10s_deg": at10, f"{key}_err_rest_deg": at_rest, f"{key}_err_end_deg": end})
+    out.append("a bias b grows an error b t; after removing it, what is left is its uncertainty times t plus "
+               "the angle random walk N sqrt(t), and the bias's slow wander since the rest (if it wanders)")
+    return out, values
+
+
+def _q3_noise(ask):
+    rest = ask.role("rest")
+    f, P = noise.psd(rest.gyr, rest.fs, seconds=1.0)
+    dens = _deg(noise.density_from_psd(f, P))
+    std = _deg(rest.gyr.std(axis=0))
+    p2p = _deg(noise.peak_to_peak(rest.gyr))
+    peak = _deg(np.abs(rest.gyr - rest.gyr.mean(axis=0)).max(axis=0))
+    lines = [f"noise density from the spectrum: {_fmt3(np.round(dens, 4), '.4f')} deg/s/sqrt(Hz)",
+             f"standard deviation at rest:      {_fmt3(np.round(std, 3), '.3f')} deg/s",
+             f"peak-to-peak at rest:            {_fmt3(np.round(p2p, 3), '.3f')} deg/s",
+             f"peak amplitude |w - mean|:       {_fmt3(np.round(peak, 3), '.3f')} deg/s",
+             "the spectrum at rest is flat: white rate noise, which integrates to an angle random walk"]
+    return lines, {"density_dps_rthz": dens, "std_dps": std, "p2p_dps": p2p, "peak_dps": peak}
+
+
+def _q4_by_hand(ask):
+    r, part = ask.chosen()
+    span = r.segments.get("bias_stretch", ask.given.get("stretch"))
+    if span is None:  # the lesson's own stretch
+        lab, yaw = ask.said(lessons.bias_lab, r, part)
+    else:
+        _needs_reference(r)
+        t0, t1 = span
+        if r.t[0] > t0 or r.t[-1] < t1:
+            raise _Missing(f"needs the stretch {t0:g} s to {t1:g} s; this recording spans "
+                           f"{r.t[0]:.1f} s to {r.t[-1]:.1f} s")
+        lab = r.between(t0, t1)
+        yaw = np.unwrap(quat_to_euler(lab.ref_quat)[2])
+    t, rate = lab.t, lab.gyr[:, 2]
+    best = float(_deg(fit_bias(t, rate, yaw)))
+    untuned = bias_tuning(t, rate, yaw, 0.0)
+    by_end = float(_deg(untuned["final_error"])) / lab.duration
+    tuned = bias_tuning(t, rate, yaw, np.radians(by_end))
+    if lab.ref_quat is not None:
+        tilt = float(_deg(hd.tilt_angle(*quat_to_euler(lab.ref_quat)[:2])).max())
+        if tilt > 5.0:
+            ask.notes.append(f"the body tilts by up to {tilt:.0f} deg in this stretch: the integral of r alone is "
+                             "the yaw only while level, so choose a level stretch (--segment bias_stretch=T0:T1)")
+    else:
+        ask.notes.append("no reference: the yaw is taken to stay put over the stretch (the rest), as the lesson does")
+    lines = [f"stretch {t[0]:.1f} s to {t[-1]:.1f} s: with no bias removed the yaw is "
+             f"{_deg(untuned['final_error']):.2f} deg off at the end -> bias {by_end:.3f} deg/s "
+             f"(least-squares fit: {best:.3f} deg/s)",
+             f"with it the RMS error over the stretch is {_deg(tuned['rms_error']):.2f} deg (with no bias "
+             f"removed: {_deg(untuned['rms_error']):.1f} deg)",
+             "tuned by hand: move the offset until the integrated angle lies on the reference and the error "
+             "stays flat; the final error divided by the duration is the bias"]
+    try:
+        _, est = _opening_bias(r)
+        lines.append(f"the bias from the opening rest: {_deg(est.bias[2]):.3f} deg/s (found without a reference)")
+    except IMULabError:
+        pass
+    return lines, {"bias_fit_dps": best, "bias_end_dps": by_end,
+                   "final_error_deg": float(_deg(untuned["final_error"])),
+                   "rms_tuned_deg": float(_deg(tuned["rms_error"])),
+                   "rms_untuned_deg": float(_deg(untuned["rms_error"]))}
+
+
+QUESTIONS = (("The gyro bias from a still stretch", _q1_bias),
+             ("How far the integrated attitude drifts, with and without the bias", _q2_drift),
+             ("The gyro's noise at rest", _q3_noise),
+             ("How closely the integrated yaw follows the reference, and the bias that makes it", _q4_by_hand))
+
+
 def key(rec: Recording, stretch: tuple[float, float] | None = None) -> dict[str, Answer]:
     """Lesson 02: the bias from rest, drift with and without it, noise at rest, tuning the bias by hand.
 
@@ -290,103 +440,4 @@ def key(rec: Recording, stretch: tuple[float, float] | None = None) -> dict[str,
     (t0, t1 in s, a level yaw motion with a reference) or a segment named ``bias_stretch``
     in the recording is given.
     """
-    _key_recording(rec)
-    get = _chooser(rec)
-
-    def q1(notes):
-        r, _ = get(notes)
-        found, est = _opening_bias(r)
-        a, b = found.segments[0]
-        lines = [f"first still stretch found: {a:.3f} s to {b:.3f} s ({len(found.segments)} in all)",
-                 f"bias (mean reading there): {_fmt3(np.round(_deg(est.bias), 4), '+.4f')} deg/s, standard error "
-                 f"{_fmt3(np.round(_deg(est.stderr), 4), '.4f')} deg/s (N / sqrt(T))"]
-        return lines, {"stretch_s": (a, b), "bias_dps": _deg(est.bias), "stderr_dps": _deg(est.stderr)}
-
-    def q2(notes):
-        r, part = get(notes)
-        _needs_reference(r)
-        t_rest = _role(r, part, "rest", notes).t[-1]  # the end of the opening rest, as the lesson reads it
-        ok = _finite_ref(r)
-        i0 = int(np.argmax(ok))
-        if i0:
-            notes.append(f"the reference starts at t = {r.t[i0]:.2f} s; the integration starts there")
-        t, ref = r.t[i0:], r.ref_quat[i0:]
-        good = ok[i0:]
-        _, est = _opening_bias(r)
-        out, values = [], {"rest_s": float(t_rest - t[0])}
-        for label, w in (("raw gyro", r.gyr[i0:]), ("bias removed", drift.remove_bias(r.gyr[i0:], est.bias))):
-            err = _deg(quat_angle(gyro.integrate_quat(w, t, ref[0]), np.where(good[:, None], ref, ref[0])))
-            at10 = float(err[good & (t <= t[0] + 10.0)][-1])
-            at_rest = float(err[good & (t <= t_rest)][-1])
-            end = float(err[good][-1])
-            after_rest = (f", {at_rest:.2f} deg after the opening rest ({t_rest - t[0]:.0f} s)"
-                          if abs(t_rest - t[0] - 10.0) > 0.5 else "")
-            out.append(f"{label:12s}: attitude error {at10:.2f} deg after 10 s{after_rest}, {end:.2f} deg after "
-                       f"{t[good][-1] - t[0]:.0f} s")
-            key = "raw" if label == "raw gyro" else "corrected"
-            values.update({f"{key}_err_10s_deg": at10, f"{key}_err_rest_deg": at_rest, f"{key}_err_end_deg": end})
-        out.append("a bias b grows an error b t; after removing it, what is left is its uncertainty times t plus "
-                   "the angle random walk N sqrt(t), and the bias's slow wander since the rest (if it wanders)")
-        return out, values
-
-    def q3(notes):
-        r, part = get(notes)
-        rest = _role(r, part, "rest", notes)
-        f, P = noise.psd(rest.gyr, rest.fs, seconds=1.0)
-        dens = _deg(noise.density_from_psd(f, P))
-        std = _deg(rest.gyr.std(axis=0))
-        p2p = _deg(noise.peak_to_peak(rest.gyr))
-        peak = _deg(np.abs(rest.gyr - rest.gyr.mean(axis=0)).max(axis=0))
-        lines = [f"noise density from the spectrum: {_fmt3(np.round(dens, 4), '.4f')} deg/s/sqrt(Hz)",
-                 f"standard deviation at rest:      {_fmt3(np.round(std, 3), '.3f')} deg/s",
-                 f"peak-to-peak at rest:            {_fmt3(np.round(p2p, 3), '.3f')} deg/s",
-                 f"peak amplitude |w - mean|:       {_fmt3(np.round(peak, 3), '.3f')} deg/s",
-                 "the spectrum at rest is flat: white rate noise, which integrates to an angle random walk"]
-        return lines, {"density_dps_rthz": dens, "std_dps": std, "p2p_dps": p2p, "peak_dps": peak}
-
-    def q4(notes):
-        r, part = get(notes)
-        span = r.segments.get("bias_stretch", stretch)
-        if span is None:  # the lesson's own stretch
-            lab, yaw = _said(notes, lessons.bias_lab, r, part)
-        else:
-            _needs_reference(r)
-            t0, t1 = span
-            if r.t[0] > t0 or r.t[-1] < t1:
-                raise _Missing(f"needs the stretch {t0:g} s to {t1:g} s; this recording spans "
-                               f"{r.t[0]:.1f} s to {r.t[-1]:.1f} s")
-            lab = r.between(t0, t1)
-            yaw = np.unwrap(quat_to_euler(lab.ref_quat)[2])
-        t, rate = lab.t, lab.gyr[:, 2]
-        best = float(_deg(fit_bias(t, rate, yaw)))
-        untuned = bias_tuning(t, rate, yaw, 0.0)
-        by_end = float(_deg(untuned["final_error"])) / lab.duration
-        tuned = bias_tuning(t, rate, yaw, np.radians(by_end))
-        if lab.ref_quat is not None:
-            tilt = float(_deg(hd.tilt_angle(*quat_to_euler(lab.ref_quat)[:2])).max())
-            if tilt > 5.0:
-                notes.append(f"the body tilts by up to {tilt:.0f} deg in this stretch: the integral of r alone is the "
-                             "yaw only while level, so choose a level stretch (--segment bias_stretch=T0:T1)")
-        else:
-            notes.append("no reference: the yaw is taken to stay put over the stretch (the rest), as the lesson does")
-        lines = [f"stretch {t[0]:.1f} s to {t[-1]:.1f} s: with no bias removed the yaw is "
-                 f"{_deg(untuned['final_error']):.2f} deg off at the end -> bias {by_end:.3f} deg/s "
-                 f"(least-squares fit: {best:.3f} deg/s)",
-                 f"with it the RMS error over the stretch is {_deg(tuned['rms_error']):.2f} deg (with no bias "
-                 f"removed: {_deg(untuned['rms_error']):.1f} deg)",
-                 "tuned by hand: move the offset until the integrated angle lies on the reference and the error "
-                 "stays flat; the final error divided by the duration is the bias"]
-        try:
-            _, est = _opening_bias(r)
-            lines.append(f"the bias from the opening rest: {_deg(est.bias[2]):.3f} deg/s (found without a reference)")
-        except IMULabError:
-            pass
-        return lines, {"bias_fit_dps": best, "bias_end_dps": by_end,
-                       "final_error_deg": float(_deg(untuned["final_error"])),
-                       "rms_tuned_deg": float(_deg(tuned["rms_error"])),
-                       "rms_untuned_deg": float(_deg(untuned["rms_error"]))}
-
-    return {"Q1": _answer("The gyro bias from a still stretch", q1),
-            "Q2": _answer("How far the integrated attitude drifts, with and without the bias", q2),
-            "Q3": _answer("The gyro's noise at rest", q3),
-            "Q4": _answer("How closely the integrated yaw follows the reference, and the bias that makes it", q4)}
+    return answer_key(rec, QUESTIONS, stretch=stretch)

@@ -26,7 +26,8 @@ from ..filters import (
 from ..frequency import bandwidth, group_delay, measured_delay, noise_gain, phase, wn_for_bandwidth
 from ..recordings.recording import Recording
 from ..validate import IMULabError, finite, numbers
-from .answers import Answer, _answer, _chooser, _key_recording, _role
+from .answers import Answer, answer_key
+from .figures import Live
 
 if TYPE_CHECKING:
     import ipywidgets as widgets
@@ -272,66 +273,96 @@ def show_cutoff(data: LessonData, wn: float = 50.0, zeta: float = 1.0, method: s
     title): a lighter figure, for the slider.
     """
     _lesson_data(data, "show_cutoff")
-    res = cutoff_study(data, wn, zeta, method)
+    return cutoff_figure(data, wn, zeta, method, with_phase).fig
+
+
+def cutoff_figure(data: LessonData, wn: float = 50.0, zeta: float = 1.0, method: str = "tustin",
+                  with_phase: bool = True) -> Live:
+    """:func:`show_cutoff`'s figure, with an ``update(wn, zeta)`` for the sliders."""
     fig = plt.figure(figsize=(10, 4.4))
     gs = fig.add_gridspec(2, 2, left=0.07, right=0.985, bottom=0.11, top=0.83, wspace=0.2, hspace=0.12)
     axm = fig.add_subplot(gs[0, 0] if with_phase else gs[:, 0])
     axp = fig.add_subplot(gs[1, 0], sharex=axm) if with_phase else None
     axt = fig.add_subplot(gs[:, 1])
-    w, bw = res["omega"], res["bandwidth_discrete"]
+    moving = []
+    bw_lines = []
     for ax in (axm, axp) if with_phase else (axm,):
         _log_axis(ax)
         ax.axvline(data.nyquist, color="k", lw=0.8, ls=":")
-        ax.axvline(bw, color="tab:red", lw=0.6)
-    axm.plot(w, res["mag_c"], color="tab:blue")
-    axm.plot(w, res["mag_d"], "--", color="tab:orange")
-    axm.plot([bw], [-3.0103], "o", color="tab:red", ms=5)
+        bw_lines.append(ax.axvline(1.0, color="tab:red", lw=0.6))
+    w = data.omega
+    mag = axm.plot(w, w * 0, color="tab:blue") + axm.plot(w, w * 0, "--", color="tab:orange")
+    mag += axm.plot([1.0], [-3.0103], "o", color="tab:red", ms=5)
+    axm.set_xlim(w[0], w[-1])
     axm.set_ylim(-60, 6)
     axm.set_yticks([-60, -40, -20, 0])
     axm.set_ylabel("magnitude (dB)")
-    axm.set_title(f"wn = {wn:g} rad/s, zeta = {zeta:g}: -3 dB at {bw:.1f} rad/s (red)\n"
-                  f"phase there {res['phase_at_bandwidth']:.0f} deg; Nyquist {data.nyquist:.0f} rad/s dotted",
-                  fontsize=9, y=1.0)
+    head = axm.set_title(" ", fontsize=9, y=1.0)
+    moving += bw_lines + mag + [head]
     if with_phase:
         axm.tick_params(labelbottom=False)
-        axp.plot(w, res["phase_c"], color="tab:blue")
-        axp.plot(w, res["phase_d"], "--", color="tab:orange")
-        axp.plot([bw], [res["phase_at_bandwidth"]], "o", color="tab:red", ms=5)
+        ph = axp.plot(w, w * 0, color="tab:blue") + axp.plot(w, w * 0, "--", color="tab:orange")
+        ph += axp.plot([1.0], [0.0], "o", color="tab:red", ms=5)
         axp.set_ylim(-200, 10)
         axp.set_yticks([-180, -90, 0])
         axp.set_ylabel("phase (deg)")
+        moving += ph
     (axp if with_phase else axm).set_xlabel("frequency (rad/s)")
-    t, tau = res["t"], res["delay_measured"]
-    axt.plot(t, res["raw"], color="0.72", lw=3.2, solid_capstyle="butt")  # wide, so the truth cannot hide it
-    lt = axt.plot(t, res["truth"], "k--", lw=0.9) if res["truth"] is not None else []
-    axt.plot(t, res["filtered"], color="tab:orange", lw=1.4)
-    c = t.size // 2
-    k = min(t.size - 1, c + int(round(tau * data.fs)))
-    axt.annotate("", xy=(t[k], res["filtered"][k]), xytext=(t[c], res["filtered"][k]),
-                 arrowprops={"arrowstyle": "->", "color": "tab:red", "lw": 1.8, "shrinkA": 0, "shrinkB": 0})
-    axt.set_title(f"moving: delay {1e3 * tau:.1f} ms (red arrow), 2 zeta/wn = {1e3 * res['delay_theory']:.1f} ms\n"
-                  f"at rest: noise {1e3 * res['noise_filtered']:.2f} of {1e3 * res['noise_raw']:.2f} mrad/s "
-                  f"({100 * res['noise_ratio']:.0f} % left)", fontsize=9, y=1.0)
+    t, raw = data.t[data.window], data.gyr[data.window]
+    axt.plot(t, raw, color="0.72", lw=3.2, solid_capstyle="butt")  # wide, so the truth cannot hide it
+    truth = None if data.true_gyr is None else data.true_gyr[data.window]
+    lt = axt.plot(t, truth, "k--", lw=0.9) if truth is not None else []
+    (filtered,) = axt.plot(t, raw, color="tab:orange", lw=1.4)
+    arrow = axt.annotate("", xy=(t[0], 0.0), xytext=(t[0], 0.0),
+                         arrowprops={"arrowstyle": "->", "color": "tab:red", "lw": 1.8, "shrinkA": 0, "shrinkB": 0})
+    tail = axt.set_title(" ", fontsize=9, y=1.0)
+    moving += [filtered, arrow, tail]
     axt.set_ylabel(f"{AXES[data.axis]} (rad/s)")
     axt.set_xlabel("time (s)")
     _lean_time_axis(axt)
     entries = [("── H(s)", "tab:blue"), (f"- - H(z), {method}", "tab:orange"), ("━━ measured (wide grey)", "0.55"),
                ("- - truth", "k"), ("── filtered", "tab:orange")]
     _color_key(fig, data.label, entries if lt else entries[:3] + entries[4:])
-    return fig
+
+    def update(wn, zeta):
+        res = cutoff_study(data, wn, zeta, method)
+        bw = res["bandwidth_discrete"]
+        for line in bw_lines:
+            line.set_xdata([bw, bw])
+        mag[0].set_ydata(res["mag_c"])
+        mag[1].set_ydata(res["mag_d"])
+        mag[2].set_xdata([bw])
+        head.set_text(f"wn = {wn:g} rad/s, zeta = {zeta:g}: -3 dB at {bw:.1f} rad/s (red)\n"
+                      f"phase there {res['phase_at_bandwidth']:.0f} deg; Nyquist {data.nyquist:.0f} rad/s dotted")
+        if with_phase:
+            ph[0].set_ydata(res["phase_c"])
+            ph[1].set_ydata(res["phase_d"])
+            ph[2].set_data([bw], [res["phase_at_bandwidth"]])
+        y, tau = res["filtered"], res["delay_measured"]
+        filtered.set_ydata(y)
+        c = t.size // 2
+        k = min(t.size - 1, c + int(round(tau * data.fs)))
+        arrow.xy = (t[k], y[k])
+        arrow.set_position((t[c], y[k]))
+        tail.set_text(f"moving: delay {1e3 * tau:.1f} ms (red arrow), 2 zeta/wn = {1e3 * res['delay_theory']:.1f} ms\n"
+                      f"at rest: noise {1e3 * res['noise_filtered']:.2f} of {1e3 * res['noise_raw']:.2f} mrad/s "
+                      f"({100 * res['noise_ratio']:.0f} % left)")
+
+    update(wn, zeta)
+    return Live(fig, update, moving=moving)
 
 
 def cutoff_explorer(data: LessonData) -> widgets.interactive:
     """Sliders for wn (over the lab's range) and zeta, redrawing :func:`show_cutoff`.
 
     The slider's figure leaves out the phase panel (the phase at the -3 dB point stays in
-    its title): one panel less keeps a redraw under 100 ms.
+    its title): one panel less to draw on every move.
     """
     _lesson_data(data, "cutoff_explorer")
     from .widgets import explorer, slider
 
     return explorer(
-        lambda wn, zeta: show_cutoff(data, wn, zeta, with_phase=False),
+        lambda wn, zeta: cutoff_figure(data, wn, zeta, with_phase=False),
         wn=slider(50.0, LAB_WN_RANGE[0], LAB_WN_RANGE[1], 5.0, "wn", "rad/s"),
         zeta=slider(1.0, 0.4, 2.0, 0.05, "zeta"),
     )
@@ -470,82 +501,86 @@ def true_angular_acceleration(rec: Recording) -> np.ndarray:
 # --------------------------------------------------------------------------------------
 # 03 Filter bandwidth
 # --------------------------------------------------------------------------------------
-def _key_data(get, notes: list[str], axis: int, window_s: float = 1.0) -> LessonData:
+def _key_data(ask, axis: int, window_s: float = 1.0) -> LessonData:
     """The lesson's data for lessons 03 and 04: the sweep (figure-8) and the rest, as the notebooks prepare it."""
-    r, part = get(notes)
-    _role(r, part, "sweep", notes)
-    _role(r, part, "rest", notes)
+    r, part = ask.chosen()
+    ask.role("sweep")
+    ask.role("rest")
     return prepare(r, motion=part.sweep, rest=part.rest, axis=axis, window_s=window_s)
+
+
+def _q1_where(ask):
+    data = _key_data(ask, axis=0)
+    spec = cutoff_from_spectrum(data)
+    lines = [f"noise floor at rest {spec['floor']:.2e} (rad/s)^2/Hz (2 sigma^2 / fs = "
+             f"{2 * data.noise_std**2 / data.fs:.2e})",
+             f"the motion's spectrum sinks into it at {spec['edge']:.1f} rad/s ({spec['edge_hz']:.2f} Hz): above "
+             "that the readings are mostly noise, so attenuate there",
+             f"-> wn = {spec['wn']:.1f} rad/s (bandwidth 0.644 wn at the edge), "
+             f"delay {1e3 * 2 / spec['wn']:.0f} ms"]
+    return lines, {"floor": spec["floor"], "edge_rad_s": spec["edge"], "edge_hz": spec["edge_hz"],
+                   "wn_rad_s": spec["wn"]}
+
+
+def _q2_filter(ask):
+    data = _key_data(ask, axis=0)
+    wn = 50.0
+    res = cutoff_study(data, wn=wn)
+    lines = [f"H(s) = wn^2 / (s^2 + 2 zeta wn s + wn^2), zeta = 1, wn = {wn:g} rad/s: "
+             f"{wn**2:g} / (s^2 + {2 * wn:g} s + {wn**2:g}); Tustin at {data.fs:g} Hz",
+             f"-3 dB bandwidth: continuous {res['bandwidth']:.2f} rad/s, discrete {res['bandwidth_discrete']:.2f} "
+             "rad/s: the spectrum above it is cut by 12 dB per octave",
+             f"delay: measured {1e3 * res['delay_measured']:.1f} ms, filter {1e3 * res['delay_discrete']:.1f} ms, "
+             f"2 zeta/wn {1e3 * res['delay_theory']:.1f} ms",
+             f"noise at rest: {1e3 * res['noise_raw']:.2f} -> {1e3 * res['noise_filtered']:.2f} mrad/s "
+             f"({100 * res['noise_ratio']:.0f} % left; the filter alone predicts {100 * res['noise_gain']:.0f} %)"]
+    values = {"bandwidth": res["bandwidth"], "bandwidth_discrete": res["bandwidth_discrete"],
+              "delay_measured_ms": 1e3 * res["delay_measured"], "delay_discrete_ms": 1e3 * res["delay_discrete"],
+              "noise_raw": res["noise_raw"], "noise_filtered": res["noise_filtered"],
+              "noise_ratio_pct": 100 * res["noise_ratio"], "noise_gain_pct": 100 * res["noise_gain"]}
+    if "rms_error" in res:
+        ask.standins("true body rate")
+        raw = _rms((data.gyr - data.true_gyr)[data.motion])
+        lines.append(f"RMS error against the truth while moving: measured {1e3 * raw:.1f} mrad/s, filtered "
+                     f"{1e3 * res['rms_error']:.1f} mrad/s")
+        values.update(rms_raw=raw, rms_filtered=res["rms_error"])
+    return lines, values
+
+
+def _q3_trade(ask):
+    data = _key_data(ask, axis=0)
+    wns = (10.0, 20.0, 50.0, 100.0, 200.0)
+    trade = tradeoff(data, wns)
+    lines = []
+    for i, wn in enumerate(wns):
+        lines.append(f"wn {wn:5.1f} rad/s: delay {1e3 * trade['delay'][i]:5.1f} ms (measured "
+                     f"{1e3 * trade['delay_measured'][i]:5.1f}), noise left {100 * trade['noise_gain'][i]:4.1f} % "
+                     f"(measured {100 * trade['noise_ratio'][i]:4.1f} %)")
+    lines.append("lowering wn removes more noise and delays more: r^2 tau = T/2, so halving the noise costs "
+                 "four times the delay; raising it does the opposite")
+    return lines, {"wn": np.array(wns), "delay_ms": 1e3 * trade["delay"],
+                   "delay_measured_ms": 1e3 * trade["delay_measured"], "noise_gain_pct": 100 * trade["noise_gain"],
+                   "noise_ratio_pct": 100 * trade["noise_ratio"]}
+
+
+def _q4_budget(ask):
+    data = _key_data(ask, axis=0)
+    wn = frequency.wn_for_delay(0.025)
+    Hd = filters.discretize(filters.lowpass(wn), data.fs)
+    left = frequency.noise_gain(Hd)
+    measured = cutoff_study(data, wn)["noise_ratio"]
+    lines = [f"delay budget 25 ms: wn = 2 zeta / 0.025 s = {wn:.1f} rad/s (delay "
+             f"{1e3 * frequency.group_delay(Hd, 0):.1f} ms), noise left {left:.3f} "
+             f"(measured at rest {measured:.3f})"]
+    return lines, {"wn_rad_s": wn, "noise_left": left, "noise_left_measured": measured}
+
+
+QUESTIONS = (("Which part of the spectrum to attenuate, and why", _q1_where),
+             ("The transfer function used and its effect", _q2_filter),
+             ("What lowering or raising the cut-off trades", _q3_trade),
+             ("The largest noise reduction within 25 ms of delay", _q4_budget))
 
 
 def key(rec: Recording) -> dict[str, Answer]:
     """Lesson 03 (roll rate p in the figure-8): where to cut, the filter and its effect, the trade, a delay budget."""
-    _key_recording(rec)
-    get = _chooser(rec)
-
-    def q1(notes):
-        data = _key_data(get, notes, axis=0)
-        spec = cutoff_from_spectrum(data)
-        lines = [f"noise floor at rest {spec['floor']:.2e} (rad/s)^2/Hz (2 sigma^2 / fs = "
-                 f"{2 * data.noise_std**2 / data.fs:.2e})",
-                 f"the motion's spectrum sinks into it at {spec['edge']:.1f} rad/s ({spec['edge_hz']:.2f} Hz): above "
-                 "that the readings are mostly noise, so attenuate there",
-                 f"-> wn = {spec['wn']:.1f} rad/s (bandwidth 0.644 wn at the edge), "
-                 f"delay {1e3 * 2 / spec['wn']:.0f} ms"]
-        return lines, {"floor": spec["floor"], "edge_rad_s": spec["edge"], "edge_hz": spec["edge_hz"],
-                       "wn_rad_s": spec["wn"]}
-
-    def q2(notes):
-        data = _key_data(get, notes, axis=0)
-        wn = 50.0
-        res = cutoff_study(data, wn=wn)
-        lines = [f"H(s) = wn^2 / (s^2 + 2 zeta wn s + wn^2), zeta = 1, wn = {wn:g} rad/s: "
-                 f"{wn**2:g} / (s^2 + {2 * wn:g} s + {wn**2:g}); Tustin at {data.fs:g} Hz",
-                 f"-3 dB bandwidth: continuous {res['bandwidth']:.2f} rad/s, discrete {res['bandwidth_discrete']:.2f} "
-                 "rad/s: the spectrum above it is cut by 12 dB per octave",
-                 f"delay: measured {1e3 * res['delay_measured']:.1f} ms, filter {1e3 * res['delay_discrete']:.1f} ms, "
-                 f"2 zeta/wn {1e3 * res['delay_theory']:.1f} ms",
-                 f"noise at rest: {1e3 * res['noise_raw']:.2f} -> {1e3 * res['noise_filtered']:.2f} mrad/s "
-                 f"({100 * res['noise_ratio']:.0f} % left; the filter alone predicts {100 * res['noise_gain']:.0f} %)"]
-        values = {"bandwidth": res["bandwidth"], "bandwidth_discrete": res["bandwidth_discrete"],
-                  "delay_measured_ms": 1e3 * res["delay_measured"], "delay_discrete_ms": 1e3 * res["delay_discrete"],
-                  "noise_raw": res["noise_raw"], "noise_filtered": res["noise_filtered"],
-                  "noise_ratio_pct": 100 * res["noise_ratio"], "noise_gain_pct": 100 * res["noise_gain"]}
-        if "rms_error" in res:
-            notes += [line for line in get(notes)[1].standins if line.startswith("true body rate:")]
-            raw = _rms((data.gyr - data.true_gyr)[data.motion])
-            lines.append(f"RMS error against the truth while moving: measured {1e3 * raw:.1f} mrad/s, filtered "
-                         f"{1e3 * res['rms_error']:.1f} mrad/s")
-            values.update(rms_raw=raw, rms_filtered=res["rms_error"])
-        return lines, values
-
-    def q3(notes):
-        data = _key_data(get, notes, axis=0)
-        wns = (10.0, 20.0, 50.0, 100.0, 200.0)
-        trade = tradeoff(data, wns)
-        lines = []
-        for i, wn in enumerate(wns):
-            lines.append(f"wn {wn:5.1f} rad/s: delay {1e3 * trade['delay'][i]:5.1f} ms (measured "
-                         f"{1e3 * trade['delay_measured'][i]:5.1f}), noise left {100 * trade['noise_gain'][i]:4.1f} % "
-                         f"(measured {100 * trade['noise_ratio'][i]:4.1f} %)")
-        lines.append("lowering wn removes more noise and delays more: r^2 tau = T/2, so halving the noise costs "
-                     "four times the delay; raising it does the opposite")
-        return lines, {"wn": np.array(wns), "delay_ms": 1e3 * trade["delay"],
-                       "delay_measured_ms": 1e3 * trade["delay_measured"], "noise_gain_pct": 100 * trade["noise_gain"],
-                       "noise_ratio_pct": 100 * trade["noise_ratio"]}
-
-    def q4(notes):
-        data = _key_data(get, notes, axis=0)
-        wn = frequency.wn_for_delay(0.025)
-        Hd = filters.discretize(filters.lowpass(wn), data.fs)
-        left = frequency.noise_gain(Hd)
-        measured = cutoff_study(data, wn)["noise_ratio"]
-        lines = [f"delay budget 25 ms: wn = 2 zeta / 0.025 s = {wn:.1f} rad/s (delay "
-                 f"{1e3 * frequency.group_delay(Hd, 0):.1f} ms), noise left {left:.3f} "
-                 f"(measured at rest {measured:.3f})"]
-        return lines, {"wn_rad_s": wn, "noise_left": left, "noise_left_measured": measured}
-
-    return {"Q1": _answer("Which part of the spectrum to attenuate, and why", q1),
-            "Q2": _answer("The transfer function used and its effect", q2),
-            "Q3": _answer("What lowering or raising the cut-off trades", q3),
-            "Q4": _answer("The largest noise reduction within 25 ms of delay", q4)}
+    return answer_key(rec, QUESTIONS)

@@ -13,7 +13,8 @@ from ..filters import _nyquist, apply, backward_difference, differentiator, disc
 from ..frequency import group_delay, noise_gain, response
 from ..recordings.recording import Recording
 from ..validate import IMULabError
-from .answers import Answer, _answer, _chooser, _key_recording, _Missing
+from .answers import Answer, _Missing, answer_key
+from .figures import Live
 from .lesson03 import (
     AXES,
     LAB_WN_RANGE,
@@ -68,6 +69,11 @@ def derivative_study(data: LessonData, wn: float = 80.0, zeta: float = 1.0, meth
 def show_derivative(data: LessonData, wn: float = 80.0, zeta: float = 1.0, method: str = "tustin") -> Figure:
     """Lesson 04's figure: the gains of s, the raw difference and s H(s); the angular acceleration in time."""
     _lesson_data(data, "show_derivative")
+    return derivative_figure(data, wn, zeta, method).fig
+
+
+def derivative_figure(data: LessonData, wn: float = 80.0, zeta: float = 1.0, method: str = "tustin") -> Live:
+    """:func:`show_derivative`'s figure, with an ``update(wn, zeta)`` for the sliders."""
     res = derivative_study(data, wn, zeta, method)
     fig = plt.figure(figsize=(10, 4.2))
     gs = fig.add_gridspec(1, 2, left=0.07, right=0.985, bottom=0.12, top=0.8, wspace=0.2, width_ratios=(1, 1.25))
@@ -77,27 +83,22 @@ def show_derivative(data: LessonData, wn: float = 80.0, zeta: float = 1.0, metho
     _log_axis(axb)
     axb.plot(w, res["mag_s"], color="k", lw=1)
     axb.plot(w, res["mag_fd"], color="0.55", lw=1.3)
-    axb.plot(w, res["mag_c"], color="tab:blue")
-    axb.plot(w, res["mag_d"], "--", color="tab:orange")
-    axb.axvline(wn, color="tab:blue", lw=0.6, ls=":")
+    (mag_c,) = axb.plot(w, res["mag_c"], color="tab:blue")
+    (mag_d,) = axb.plot(w, res["mag_d"], "--", color="tab:orange")
+    wn_line = axb.axvline(wn, color="tab:blue", lw=0.6, ls=":")
     axb.axvline(data.nyquist, color="k", lw=0.8, ls=":")
+    axb.set_xlim(w[0], w[-1])
     axb.set_ylim(-10, 60)
     axb.set_yticks([0, 20, 40, 60])
     axb.set_xlabel("frequency (rad/s); dotted: wn and Nyquist")
     axb.set_ylabel("gain (dB; 0 dB = 1 per s)")
-    axb.set_title(f"wn = {wn:g} rad/s, zeta = {zeta:g}, at {data.fs:g} Hz", fontsize=9, y=1.0)
+    head = axb.set_title(" ", fontsize=9, y=1.0)
     t = res["t"]
     axt.plot(t, res["raw"], color="0.55", lw=0.6)
-    ref = res["truth"] if res["truth"] is not None else res["filtered"]
     if res["truth"] is not None:
         axt.plot(t, res["truth"], "k--", lw=1.0)
-    axt.plot(t, res["filtered"], color="tab:orange", lw=1.4)
-    lim = 1.6 * float(np.max(np.abs(ref)))
-    axt.set_ylim(-lim, lim)
-    title = f"at rest: noise raw {res['noise_raw']:.2f}, filtered {res['noise_filtered']:.3f} rad/s^2"
-    if "rms_raw" in res:
-        title += f"\nmoving: RMS error raw {res['rms_raw']:.2f}, filtered {res['rms_filtered']:.3f} rad/s^2"
-    axt.set_title(title, fontsize=9, y=1.0)
+    (filtered,) = axt.plot(t, res["filtered"], color="tab:orange", lw=1.4)
+    tail = axt.set_title(" ", fontsize=9, y=1.0)
     axt.set_xlabel("time (s)")
     axt.set_ylabel(f"d{AXES[data.axis].split()[0]}/dt (rad/s^2)")
     _lean_time_axis(axt)
@@ -106,7 +107,24 @@ def show_derivative(data: LessonData, wn: float = 80.0, zeta: float = 1.0, metho
     if res["truth"] is not None:
         entries.append(("- - truth", "k"))
     _color_key(fig, data.label, entries)
-    return fig
+
+    def update(wn, zeta, res=None):
+        res = res or derivative_study(data, wn, zeta, method)
+        mag_c.set_ydata(res["mag_c"])
+        mag_d.set_ydata(res["mag_d"])
+        wn_line.set_xdata([wn, wn])
+        head.set_text(f"wn = {wn:g} rad/s, zeta = {zeta:g}, at {data.fs:g} Hz")
+        filtered.set_ydata(res["filtered"])
+        ref = res["truth"] if res["truth"] is not None else res["filtered"]
+        lim = 1.6 * float(np.max(np.abs(ref)))
+        axt.set_ylim(-lim, lim)
+        title = f"at rest: noise raw {res['noise_raw']:.2f}, filtered {res['noise_filtered']:.3f} rad/s^2"
+        if "rms_raw" in res:
+            title += f"\nmoving: RMS error raw {res['rms_raw']:.2f}, filtered {res['rms_filtered']:.3f} rad/s^2"
+        tail.set_text(title)
+
+    update(wn, zeta, res)
+    return Live(fig, lambda wn, zeta: update(wn, zeta), moving=(mag_c, mag_d, wn_line, head, filtered, tail))
 
 
 def derivative_explorer(data: LessonData) -> widgets.interactive:
@@ -115,7 +133,7 @@ def derivative_explorer(data: LessonData) -> widgets.interactive:
     from .widgets import explorer, slider
 
     return explorer(
-        lambda wn, zeta: show_derivative(data, wn, zeta),
+        lambda wn, zeta: derivative_figure(data, wn, zeta),
         wn=slider(80.0, LAB_WN_RANGE[0], LAB_WN_RANGE[1], 5.0, "wn", "rad/s"),
         zeta=slider(1.0, 0.4, 2.0, 0.05, "zeta"),
     )
@@ -239,58 +257,61 @@ def show_rest_derivative(data: LessonData, wn: float = 80.0, zeta: float = 1.0, 
 # --------------------------------------------------------------------------------------
 # 04 Angular acceleration
 # --------------------------------------------------------------------------------------
+def _q1_noise(ask):
+    data = _key_data(ask, axis=1, window_s=3.0)
+    sigma = data.noise_std
+    s80 = derivative_study(data, wn=80.0)
+    lines = [f"gyro noise at rest sigma = {1e3 * sigma:.2f} mrad/s per sample",
+             f"raw difference: std {s80['noise_raw']:.3f} rad/s^2 (sqrt 2 fs sigma = "
+             f"{np.sqrt(2) * data.fs * sigma:.3f})",
+             f"s H(s), wn 80: std {s80['noise_filtered']:.3f} rad/s^2, "
+             f"{s80['noise_raw'] / s80['noise_filtered']:.1f} times less",
+             "differentiating multiplies each frequency by omega: the white noise's top end grows most"]
+    return lines, {"sigma": sigma, "noise_raw": s80["noise_raw"], "noise_filtered": s80["noise_filtered"],
+                   "ratio": s80["noise_raw"] / s80["noise_filtered"]}
+
+
+def _q2_cutoff(ask):
+    data = _key_data(ask, axis=1, window_s=3.0)
+    lines, values = [], {}
+    for wn in (10.0, 50.0, 100.0):
+        s = derivative_study(data, wn)
+        lines.append(f"wn {wn:5.1f} rad/s: noise at rest {s['noise_filtered']:.3f} rad/s^2, delay "
+                     f"{1e3 * s['delay']:5.1f} ms")
+        values[f"noise_{wn:g}"] = s["noise_filtered"]
+        values[f"delay_{wn:g}_ms"] = 1e3 * s["delay"]
+    ratio = values["noise_100"] / values["noise_50"]
+    lines.append(f"noise ratio wn 100 / wn 50: {ratio:.2f}; 2^(3/2) = {2**1.5:.2f}: raising wn lets noise in "
+                 "(as wn^1.5), lowering it adds delay and cuts the peaks")
+    values["ratio_100_50"] = ratio
+    return lines, values
+
+
+def _q3_best(ask):
+    r, _ = ask.chosen()
+    if "true_gyr" not in r.extras:
+        raise _Missing("needs the true body rate to measure the error: extras['true_gyr'] (the simulated "
+                       "session) or a reference attitude to derive it from (a BROAD trial); this recording has "
+                       "neither")
+    ask.standins("true body rate")
+    data = _key_data(ask, axis=1, window_s=3.0)
+    s80 = derivative_study(data, wn=80.0)
+    grid = derivative_errors(data, np.arange(10.0, 201.0, 5.0))
+    k = int(np.argmin(grid["rms"]))
+    improvement = s80["rms_raw"] / grid["rms"][k]
+    lines = [f"RMS error against the truth while moving: raw difference {s80['rms_raw']:.3f} rad/s^2, s H(s) "
+             f"with wn 80 {s80['rms_filtered']:.3f} rad/s^2",
+             f"best wn on 10, 15, ..., 200 rad/s: {grid['wn'][k]:.0f} rad/s, RMS error {grid['rms'][k]:.3f} "
+             f"rad/s^2; the raw difference's error is {improvement:.1f} times that"]
+    return lines, {"rms_raw": s80["rms_raw"], "rms_filtered_80": s80["rms_filtered"],
+                   "best_wn": float(grid["wn"][k]), "best_rms": float(grid["rms"][k]), "improvement": improvement}
+
+
+QUESTIONS = (("Noise of the raw and the filtered derivative at rest", _q1_noise),
+             ("What raising or lowering the cut-off does", _q2_cutoff),
+             ("The best cut-off against the truth", _q3_best))
+
+
 def key(rec: Recording) -> dict[str, Answer]:
     """Lesson 04 (pitch rate q): noise of the raw and filtered derivative, the cut-off's trade, the best cut-off."""
-    _key_recording(rec)
-    get = _chooser(rec)
-
-    def q1(notes):
-        data = _key_data(get, notes, axis=1, window_s=3.0)
-        sigma = data.noise_std
-        s80 = derivative_study(data, wn=80.0)
-        lines = [f"gyro noise at rest sigma = {1e3 * sigma:.2f} mrad/s per sample",
-                 f"raw difference: std {s80['noise_raw']:.3f} rad/s^2 (sqrt 2 fs sigma = "
-                 f"{np.sqrt(2) * data.fs * sigma:.3f})",
-                 f"s H(s), wn 80: std {s80['noise_filtered']:.3f} rad/s^2, "
-                 f"{s80['noise_raw'] / s80['noise_filtered']:.1f} times less",
-                 "differentiating multiplies each frequency by omega: the white noise's top end grows most"]
-        return lines, {"sigma": sigma, "noise_raw": s80["noise_raw"], "noise_filtered": s80["noise_filtered"],
-                       "ratio": s80["noise_raw"] / s80["noise_filtered"]}
-
-    def q2(notes):
-        data = _key_data(get, notes, axis=1, window_s=3.0)
-        lines, values = [], {}
-        for wn in (10.0, 50.0, 100.0):
-            s = derivative_study(data, wn)
-            lines.append(f"wn {wn:5.1f} rad/s: noise at rest {s['noise_filtered']:.3f} rad/s^2, delay "
-                         f"{1e3 * s['delay']:5.1f} ms")
-            values[f"noise_{wn:g}"] = s["noise_filtered"]
-            values[f"delay_{wn:g}_ms"] = 1e3 * s["delay"]
-        ratio = values["noise_100"] / values["noise_50"]
-        lines.append(f"noise ratio wn 100 / wn 50: {ratio:.2f}; 2^(3/2) = {2**1.5:.2f}: raising wn lets noise in "
-                     "(as wn^1.5), lowering it adds delay and cuts the peaks")
-        values["ratio_100_50"] = ratio
-        return lines, values
-
-    def q3(notes):
-        r, part = get(notes)
-        if "true_gyr" not in r.extras:
-            raise _Missing("needs the true body rate to measure the error: extras['true_gyr'] (the simulated "
-                           "session) or a reference attitude to derive it from (a BROAD trial); this recording has "
-                           "neither")
-        notes += [line for line in part.standins if line.startswith("true body rate:")]
-        data = _key_data(get, notes, axis=1, window_s=3.0)
-        s80 = derivative_study(data, wn=80.0)
-        grid = derivative_errors(data, np.arange(10.0, 201.0, 5.0))
-        k = int(np.argmin(grid["rms"]))
-        improvement = s80["rms_raw"] / grid["rms"][k]
-        lines = [f"RMS error against the truth while moving: raw difference {s80['rms_raw']:.3f} rad/s^2, s H(s) "
-                 f"with wn 80 {s80['rms_filtered']:.3f} rad/s^2",
-                 f"best wn on 10, 15, ..., 200 rad/s: {grid['wn'][k]:.0f} rad/s, RMS error {grid['rms'][k]:.3f} "
-                 f"rad/s^2; the raw difference's error is {improvement:.1f} times that"]
-        return lines, {"rms_raw": s80["rms_raw"], "rms_filtered_80": s80["rms_filtered"],
-                       "best_wn": float(grid["wn"][k]), "best_rms": float(grid["rms"][k]), "improvement": improvement}
-
-    return {"Q1": _answer("Noise of the raw and the filtered derivative at rest", q1),
-            "Q2": _answer("What raising or lowering the cut-off does", q2),
-            "Q3": _answer("The best cut-off against the truth", q3)}
+    return answer_key(rec, QUESTIONS)

@@ -11,18 +11,8 @@ from ..magnetometer import calibrate_ellipsoid, calibrate_minmax
 from ..recordings.recording import Recording
 from ..rotations import quat_to_euler
 from ..validate import IMULabError, numbers
-from .answers import (
-    Answer,
-    _answer,
-    _chooser,
-    _deg,
-    _fmt3,
-    _key_recording,
-    _Missing,
-    _needs_mag,
-    _needs_reference,
-    _role,
-)
+from .answers import Answer, _deg, _fmt3, _Missing, _needs_mag, _needs_reference, answer_key
+from .figures import Live
 
 
 def compare_methods(m, h_true, S_true, field_uT: float) -> dict:
@@ -207,16 +197,23 @@ def magnitude_plot(t, stages: dict, field_uT: float | None = None, title: str = 
 def show_distortion(hx: float = 20.0, hy: float = -10.0, hz: float = 0.0, scale_x: float = 1.2,
                     scale_y: float = 0.9, shear_xy: float = 0.0):
     """Draw :func:`distortion_demo`: the three circles true (dashed), raw (red) and after min/max (blue)."""
+    return distortion_figure(hx, hy, hz, scale_x, scale_y, shear_xy).fig
+
+
+def distortion_figure(hx: float = 20.0, hy: float = -10.0, hz: float = 0.0, scale_x: float = 1.2,
+                      scale_y: float = 0.9, shear_xy: float = 0.0) -> Live:
+    """:func:`show_distortion`'s figure, with an ``update(**values)`` for the sliders."""
     import matplotlib.pyplot as plt
 
-    d = distortion_demo(hx, hy, hz, scale_x, scale_y, shear_xy)
     F = 50.0
+    true = _great_circles(F)
     fig, axs = plt.subplots(1, 3, figsize=(11, 3.9))
+    moving = []
     for ax, (i, j), k in zip(axs, _PAIRS, (2, 0, 1), strict=True):  # the circle about axis k lies in the i-j plane
-        ax.plot(d["true"][k][:, i], d["true"][k][:, j], "k--", lw=0.8, label="true field")
-        ax.plot(d["raw"][k][:, i], d["raw"][k][:, j], color="tab:red", lw=1.5, label="raw")
-        ax.plot(d["minmax"][k][:, i], d["minmax"][k][:, j], color="tab:blue", lw=1.5, label="after min/max")
-        ax.plot(*d["h"][[i, j]], "+", color="tab:red", ms=10, label="hard iron h (set)")
+        ax.plot(true[k][:, i], true[k][:, j], "k--", lw=0.8, label="true field")
+        moving += ax.plot([], [], color="tab:red", lw=1.5, label="raw")
+        moving += ax.plot([], [], color="tab:blue", lw=1.5, label="after min/max")
+        moving += ax.plot([], [], "+", color="tab:red", ms=10, label="hard iron h (set)")
         ax.set_xlim(-115, 115)
         ax.set_ylim(-115, 115)
         ax.set_xticks(_TICKS)  # fixed ticks and layout keep a redraw fast (no tick search, no tight_layout)
@@ -225,14 +222,25 @@ def show_distortion(hx: float = 20.0, hy: float = -10.0, hz: float = 0.0, scale_
         ax.set_xlabel(f"m_{_AXES[i]} (uT)")
         ax.set_ylabel(f"m_{_AXES[j]} (uT)")
         ax.set_title(f"turn about {_AXES[k]}: {_AXES[i]}-{_AXES[j]} plane", fontsize=9)
-    axs[0].legend(fontsize=7, loc="lower left")
-    h_est = d["calibration"].h
-    fig.suptitle(f"hard iron set [{hx:.0f}, {hy:.0f}, {hz:.0f}] uT, min/max finds "
-                 f"[{h_est[0]:.1f}, {h_est[1]:.1f}, {h_est[2]:.1f}] uT; spread of |m| "
-                 f"{100 * d['spread_raw']:.1f} % raw, {100 * d['spread_minmax']:.1f} % after (field {F:g} uT)",
-                 fontsize=9)
+    legend = axs[0].legend(fontsize=7, loc="lower left")
+    title = fig.suptitle(" ", fontsize=9)
     fig.subplots_adjust(left=0.085, right=0.99, bottom=0.13, top=0.86, wspace=0.34)  # room for the y labels
-    return fig
+
+    def update(hx, hy, hz, scale_x, scale_y, shear_xy):
+        d = distortion_demo(hx, hy, hz, scale_x, scale_y, shear_xy, field_uT=F)
+        for n, ((i, j), k) in enumerate(zip(_PAIRS, (2, 0, 1), strict=True)):
+            raw, fixed, h = moving[3 * n: 3 * n + 3]
+            raw.set_data(d["raw"][k][:, i], d["raw"][k][:, j])
+            fixed.set_data(d["minmax"][k][:, i], d["minmax"][k][:, j])
+            h.set_data([d["h"][i]], [d["h"][j]])
+        h_est = d["calibration"].h
+        title.set_text(f"hard iron set [{hx:.0f}, {hy:.0f}, {hz:.0f}] uT, min/max finds "
+                       f"[{h_est[0]:.1f}, {h_est[1]:.1f}, {h_est[2]:.1f}] uT; spread of |m| "
+                       f"{100 * d['spread_raw']:.1f} % raw, {100 * d['spread_minmax']:.1f} % after (field {F:g} uT)")
+
+    update(hx, hy, hz, scale_x, scale_y, shear_xy)
+    # the legend is drawn again over the curves that pass under it
+    return Live(fig, update, moving=(*moving, legend, title))
 
 
 def distortion_explorer():
@@ -240,7 +248,7 @@ def distortion_explorer():
     from .widgets import explorer, slider
 
     return explorer(
-        show_distortion,
+        distortion_figure,
         hx=slider(20.0, -60.0, 60.0, 1.0, "hard iron h_x", "uT"),
         hy=slider(-10.0, -60.0, 60.0, 1.0, "hard iron h_y", "uT"),
         hz=slider(0.0, -60.0, 60.0, 1.0, "hard iron h_z", "uT"),
@@ -253,74 +261,81 @@ def distortion_explorer():
 # --------------------------------------------------------------------------------------
 # 05 Magnetometer calibration
 # --------------------------------------------------------------------------------------
-def _sweep(get, notes: list[str]):
-    r, part = get(notes)
+def _sweep(ask):
+    """The lessons' sweep (figure-8): the segment, the rows of its distinct magnetometer samples, those samples."""
+    r, _ = ask.chosen()
     _needs_mag(r)
-    sweep = _role(r, part, "sweep", notes)
+    sweep = ask.role("sweep")
     idx, _, m = evaluate.distinct_samples(sweep)
     return sweep, idx, m
 
 
+def _stages(m) -> dict[str, tuple[str, np.ndarray]]:
+    """The sweep's readings at each stage of calibration: ``{label: (name in values, readings)}``."""
+    minmax = mag.calibrate_minmax(m, check="off")
+    fit = mag.calibrate_ellipsoid(m, check="off")
+    stages = {"raw": m, "hard iron only": m - minmax.h, "min/max": minmax.apply(m), "ellipsoid fit": fit.apply(m)}
+    return {label: (label.replace(" ", "_").replace("/", ""), mc) for label, mc in stages.items()}
+
+
+def _q1_coverage(ask):
+    _, _, m = _sweep(ask)
+    cov = coverage.coverage(m)
+    worst = max(cov.pole_gap_deg, key=cov.pole_gap_deg.get)
+    lines = [f"{len(m)} distinct readings; {cov.summary()}",
+             f"the axis direction reached worst: {worst}, {cov.pole_gap_deg[worst]:.0f} deg from the nearest "
+             "reading (min/max reads each axis's extremes, so it needs all six)",
+             "min/max: " + (coverage.coverage_problem(cov, "minmax") or "good enough"),
+             "ellipsoid fit: " + (coverage.coverage_problem(cov, "ellipsoid") or "good enough")]
+    return lines, {"n": len(m), "fraction": cov.fraction, "pole_gap_deg": dict(cov.pole_gap_deg),
+                   "worst_direction": worst}
+
+
+def _q2_hard_iron(ask):
+    _, _, m = _sweep(ask)
+    h_mm = mag.calibrate_minmax(m, check="off").h
+    h_fit = mag.calibrate_ellipsoid(m, check="off").h
+    lines = [f"hard iron by min/max:   {_fmt3(np.round(h_mm, 2), '+.2f')} uT",
+             f"hard iron by the fit:   {_fmt3(np.round(h_fit, 2), '+.2f')} uT",
+             f"they differ by {np.linalg.norm(h_mm - h_fit):.2f} uT; min/max reads each axis from two samples"]
+    return lines, {"h_minmax_uT": h_mm, "h_fit_uT": h_fit, "difference_uT": float(np.linalg.norm(h_mm - h_fit))}
+
+
+def _q3_spread(ask):
+    _, _, m = _sweep(ask)
+    lines, values = [], {}
+    for label, (name, mc) in _stages(m).items():
+        s = 100 * coverage.magnitude_spread(mc)
+        lines.append(f"{label:15s}: spread of |m| {s:5.2f} %")
+        values[f"{name}_spread_pct"] = s
+    lines.append("the spread std|m| / mean|m| is the measure of success: the true field has one length")
+    return lines, values
+
+
+def _q4_dip(ask):
+    sweep, idx, m = _sweep(ask)
+    _needs_reference(sweep)
+    ok = np.all(np.isfinite(sweep.ref_quat[idx]), axis=1)
+    if not ok.any():
+        raise _Missing("no magnetometer sample in the sweep has a reference")
+    if not ok.all():
+        ask.notes.append(f"{int((~ok).sum())} readings without a reference left out of the dip")
+    phi, theta, _ = quat_to_euler(sweep.ref_quat[idx[ok]])
+    lines, values = [], {}
+    for label, (name, mc) in _stages(m).items():
+        dip = _deg(coverage.dip_angle(mc[ok], phi, theta))
+        lines.append(f"{label:15s}: dip {dip.mean():5.1f} deg, spread {dip.std():5.2f} deg")
+        values[f"{name}_dip_deg"], values[f"{name}_dip_spread_deg"] = float(dip.mean()), float(dip.std())
+    lines.append("the dip is the same in every attitude, so a good calibration gives one dip")
+    return lines, values
+
+
+QUESTIONS = (("Did the sweep cover the sphere?", _q1_coverage),
+             ("The hard-iron offset, by min/max and by the ellipsoid fit", _q2_hard_iron),
+             ("How much calibration shrank the spread of |m|", _q3_spread),
+             ("The dip angle after each calibration", _q4_dip))
+
+
 def key(rec: Recording) -> dict[str, Answer]:
     """Lesson 05: coverage of the sweep, hard iron two ways, how much calibration shrank |m|, the dip angle."""
-    _key_recording(rec)
-    get = _chooser(rec)
-
-    def q1(notes):
-        _, _, m = _sweep(get, notes)
-        cov = coverage.coverage(m)
-        worst = max(cov.pole_gap_deg, key=cov.pole_gap_deg.get)
-        lines = [f"{len(m)} distinct readings; {cov.summary()}",
-                 f"the axis direction reached worst: {worst}, {cov.pole_gap_deg[worst]:.0f} deg from the nearest "
-                 "reading (min/max reads each axis's extremes, so it needs all six)",
-                 "min/max: " + (coverage.coverage_problem(cov, "minmax") or "good enough"),
-                 "ellipsoid fit: " + (coverage.coverage_problem(cov, "ellipsoid") or "good enough")]
-        return lines, {"n": len(m), "fraction": cov.fraction, "pole_gap_deg": dict(cov.pole_gap_deg),
-                       "worst_direction": worst}
-
-    def q2(notes):
-        _, _, m = _sweep(get, notes)
-        h_mm = mag.calibrate_minmax(m, check="off").h
-        h_fit = mag.calibrate_ellipsoid(m, check="off").h
-        lines = [f"hard iron by min/max:   {_fmt3(np.round(h_mm, 2), '+.2f')} uT",
-                 f"hard iron by the fit:   {_fmt3(np.round(h_fit, 2), '+.2f')} uT",
-                 f"they differ by {np.linalg.norm(h_mm - h_fit):.2f} uT; min/max reads each axis from two samples"]
-        return lines, {"h_minmax_uT": h_mm, "h_fit_uT": h_fit, "difference_uT": float(np.linalg.norm(h_mm - h_fit))}
-
-    def stages(m):
-        minmax = mag.calibrate_minmax(m, check="off")
-        fit = mag.calibrate_ellipsoid(m, check="off")
-        return {"raw": m, "hard iron only": m - minmax.h, "min/max": minmax.apply(m), "ellipsoid fit": fit.apply(m)}
-
-    def q3(notes):
-        _, _, m = _sweep(get, notes)
-        lines, values = [], {}
-        for name, mc in stages(m).items():
-            s = 100 * coverage.magnitude_spread(mc)
-            lines.append(f"{name:15s}: spread of |m| {s:5.2f} %")
-            values[name.replace(" ", "_").replace("/", "") + "_spread_pct"] = s
-        lines.append("the spread std|m| / mean|m| is the measure of success: the true field has one length")
-        return lines, values
-
-    def q4(notes):
-        sweep, idx, m = _sweep(get, notes)
-        _needs_reference(sweep)
-        ok = np.all(np.isfinite(sweep.ref_quat[idx]), axis=1)
-        if not ok.any():
-            raise _Missing("no magnetometer sample in the sweep has a reference")
-        if not ok.all():
-            notes.append(f"{int((~ok).sum())} readings without a reference left out of the dip")
-        phi, theta, _ = quat_to_euler(sweep.ref_quat[idx[ok]])
-        lines, values = [], {}
-        for name, mc in stages(m).items():
-            dip = _deg(coverage.dip_angle(mc[ok], phi, theta))
-            lines.append(f"{name:15s}: dip {dip.mean():5.1f} deg, spread {dip.std():5.2f} deg")
-            key = name.replace(" ", "_").replace("/", "")
-            values[f"{key}_dip_deg"], values[f"{key}_dip_spread_deg"] = float(dip.mean()), float(dip.std())
-        lines.append("the dip is the same in every attitude, so a good calibration gives one dip")
-        return lines, values
-
-    return {"Q1": _answer("Did the sweep cover the sphere?", q1),
-            "Q2": _answer("The hard-iron offset, by min/max and by the ellipsoid fit", q2),
-            "Q3": _answer("How much calibration shrank the spread of |m|", q3),
-            "Q4": _answer("The dip angle after each calibration", q4)}
+    return answer_key(rec, QUESTIONS)

@@ -13,17 +13,8 @@ from ..recordings.recording import Recording
 from ..rotations import Rx, Ry
 from ..tilt import tilt_exact
 from ..validate import IMULabError, numbers, radians
-from .answers import (
-    Answer,
-    _answer,
-    _chooser,
-    _deg,
-    _fmt3,
-    _key_recording,
-    _longest_referenced,
-    _needs_reference,
-    _role,
-)
+from .answers import Answer, _deg, _fmt3, _longest_referenced, answer_key
+from .figures import Live
 from .lesson05 import _sweep
 
 
@@ -145,31 +136,45 @@ def uncompensated_error_where(roll_deg: float = 15.0, pitch_deg: float = 0.0, di
 def show_tilt_compensation(roll_deg: float = 15.0, pitch_deg: float = 0.0, dip_deg: float = 68.0,
                            tilt_error_deg: float = 0.0):
     """Draw :func:`tilt_compensation_demo`: heading error against the true yaw, with and without compensation."""
+    return tilt_compensation_figure(roll_deg, pitch_deg, dip_deg, tilt_error_deg).fig
+
+
+def tilt_compensation_figure(roll_deg: float = 15.0, pitch_deg: float = 0.0, dip_deg: float = 68.0,
+                             tilt_error_deg: float = 0.0) -> Live:
+    """:func:`show_tilt_compensation`'s figure, with an ``update(**values)`` for the sliders."""
     import matplotlib.pyplot as plt
 
-    d = tilt_compensation_demo(roll_deg, pitch_deg, dip_deg, tilt_error_deg)
     fig, ax = plt.subplots(figsize=(8, 4.4))
-    x = np.degrees(d["psi"])
-    ax.plot(x, np.degrees(d["uncompensated"]), color="tab:red", lw=1.5,
-            label=f"no tilt compensation (worst {np.degrees(d['worst_uncompensated']):.1f} deg)")
-    ax.plot(x, np.degrees(d["compensated"]), color="tab:blue", lw=1.5,
-            label=f"compensated, tilt off by {tilt_error_deg:g} deg (worst "
-                  f"{np.degrees(d['worst_compensated']):.1f} deg)")
+    (unc,) = ax.plot([], [], color="tab:red", lw=1.5, label="no tilt compensation")
+    (comp,) = ax.plot([], [], color="tab:blue", lw=1.5, label="compensated, with roll and pitch off by the error set")
     ax.axhline(0, color="k", lw=0.5)
     ax.set_xlim(-180, 180)
-    # the y axis follows the data (up to the 180 deg of a compass pointing backwards), so no curve is clipped
-    worst = np.degrees(max(d["worst_uncompensated"], d["worst_compensated"]))
-    lim = next(v for v in (2, 5, 10, 15, 30, 45, 60, 90, 135, 180) if v >= min(1.1 * worst, 180))
-    ax.set_ylim(-1.04 * lim, 1.04 * lim)
     ax.set_xticks((-180, -90, 0, 90, 180))
-    ax.set_yticks(np.linspace(-lim, lim, 5))
     ax.set_xlabel("true yaw psi (deg)")
     ax.set_ylabel("heading error (deg)")
-    # below the axes, where it covers no part of the curves
+    # below the axes, where it covers no part of the curves; the numbers are in the title (a legend that
+    # changed with every move would cost more to draw than the curves)
     ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2, frameon=False)
-    ax.set_title(f"roll {roll_deg:g} deg, pitch {pitch_deg:g} deg, dip {dip_deg:g} deg", fontsize=10)
-    fig.subplots_adjust(left=0.1, right=0.98, bottom=0.24, top=0.92)
-    return fig
+    title = ax.set_title(" ", fontsize=9)
+    fig.subplots_adjust(left=0.1, right=0.98, bottom=0.24, top=0.88)
+
+    def update(roll_deg, pitch_deg, dip_deg, tilt_error_deg):
+        d = tilt_compensation_demo(roll_deg, pitch_deg, dip_deg, tilt_error_deg)
+        x = np.degrees(d["psi"])
+        unc.set_data(x, np.degrees(d["uncompensated"]))
+        comp.set_data(x, np.degrees(d["compensated"]))
+        # the y axis follows the data (up to the 180 deg of a compass pointing backwards), so no curve is clipped
+        worst = np.degrees(max(d["worst_uncompensated"], d["worst_compensated"]))
+        lim = next(v for v in (2, 5, 10, 15, 30, 45, 60, 90, 135, 180) if v >= min(1.1 * worst, 180))
+        ax.set_ylim(-1.04 * lim, 1.04 * lim)
+        ax.set_yticks(np.linspace(-lim, lim, 5))
+        title.set_text(f"roll {roll_deg:g} deg, pitch {pitch_deg:g} deg, dip {dip_deg:g} deg\nworst error "
+                       f"{np.degrees(d['worst_uncompensated']):.1f} deg without compensation (red), "
+                       f"{np.degrees(d['worst_compensated']):.1f} deg compensated with the tilt "
+                       f"{tilt_error_deg:g} deg off (blue)")
+
+    update(roll_deg, pitch_deg, dip_deg, tilt_error_deg)
+    return Live(fig, update, moving=(unc, comp, title))
 
 
 def tilt_compensation_explorer():
@@ -177,7 +182,7 @@ def tilt_compensation_explorer():
     from .widgets import explorer, slider
 
     return explorer(
-        show_tilt_compensation,
+        tilt_compensation_figure,
         roll_deg=slider(15.0, -45.0, 45.0, 1.0, "roll phi", "deg"),
         pitch_deg=slider(0.0, -45.0, 45.0, 1.0, "pitch theta", "deg"),
         dip_deg=slider(68.0, -80.0, 80.0, 1.0, "dip of the field", "deg"),
@@ -263,78 +268,80 @@ def tilt_error_plot(results: dict, dip: float, centres_deg=(0.0, 15.0, 30.0), ti
 # --------------------------------------------------------------------------------------
 # 06 Heading
 # --------------------------------------------------------------------------------------
-def _calibration(get, notes: list[str]) -> mag.Calibration:
-    _, _, m = _sweep(get, notes)
+def _calibration(ask) -> mag.Calibration:
+    _, _, m = _sweep(ask)
     return mag.calibrate_ellipsoid(m, check="off")
 
 
-def _turns(get, notes: list[str]) -> Recording:
-    r, part = get(notes)
-    _needs_reference(r)
-    return _longest_referenced(_role(r, part, "yaw_turns", notes), notes)
+def _turns(ask) -> Recording:
+    return _longest_referenced(ask.role("yaw_turns", reference=True), ask.notes)
+
+
+def _by_tilt(res) -> dict[float, tuple[float, int]]:
+    out = {}
+    for c in (0.0, 15.0, 30.0):
+        try:
+            out.update(error_by_tilt(res, (c,)))
+        except IMULabError:  # no samples at this tilt in this recording
+            pass
+    return out
+
+
+def _q1_compensation(ask):
+    cal = _calibration(ask)
+    turns = _turns(ask)
+    res_true = evaluate.recording_heading(turns, cal, tilt="true")
+    res_none = evaluate.recording_heading(turns, cal, tilt="none")
+    e_true, e_none = _deg(hd.rms(res_true["error"])), _deg(hd.rms(res_none["error"]))
+    lines = [f"{len(res_true['t'])} magnetometer samples; RMS heading error, full calibration, true tilt: "
+             f"{e_true:.2f} deg; not tilt-compensated: {e_none:.2f} deg"]
+    values = {"n": len(res_true["t"]), "rms_true_deg": float(e_true), "rms_none_deg": float(e_none)}
+    for label, res in (("true tilt", res_true), ("no tilt compensation", res_none)):
+        parts = _by_tilt(res)
+        if parts:
+            lines.append(f"{label:21s}: " + ", ".join(f"at {c:.0f} deg tilt {_deg(e):5.2f} deg"
+                                                     for c, (e, _) in parts.items()))
+            key = "true" if label == "true tilt" else "none"
+            values.update({f"rms_{key}_{c:g}_deg": float(_deg(e)) for c, (e, _) in parts.items()})
+    return lines, values
+
+
+def _q2_accelerometer_tilt(ask):
+    cal = _calibration(ask)
+    turns = _turns(ask)
+    res_acc = evaluate.recording_heading(turns, cal, tilt="accelerometer")
+    res_true = evaluate.recording_heading(turns, cal, tilt="true")
+    idx, _, _ = evaluate.distinct_samples(turns)
+    phi_a, theta_a = tilt_exact(turns.acc[idx])
+    e_roll, e_pitch = _deg(hd.rms(phi_a - res_acc["phi"])), _deg(hd.rms(theta_a - res_acc["theta"]))
+    e_acc, e_true = hd.rms(res_acc["error"]), hd.rms(res_true["error"])
+    added = float(np.sqrt(max(e_acc**2 - e_true**2, 0.0)))
+    lines = [f"accelerometer tilt error: roll RMS {e_roll:.2f} deg, pitch RMS {e_pitch:.2f} deg",
+             f"RMS heading error with the accelerometer's tilt: {_deg(e_acc):.2f} deg (true tilt: "
+             f"{_deg(e_true):.2f} deg); added in quadrature: {_deg(added):.2f} deg"]
+    return lines, {"tilt_rms_roll_deg": float(e_roll), "tilt_rms_pitch_deg": float(e_pitch),
+                   "rms_acc_deg": float(_deg(e_acc)), "rms_true_deg": float(_deg(e_true)),
+                   "added_deg": float(_deg(added))}
+
+
+def _q3_calibrate_first(ask):
+    h = _calibration(ask).h
+    lines, values = [], {}
+    for name, (p, t) in {"level": (0, 0), "roll 15 deg": (15, 0), "pitch 30 deg": (0, 30)}.items():
+        h_h = Ry(np.radians(t)) @ Rx(np.radians(p)) @ h
+        moved = float(np.hypot(*(h_h - h)[:2]))
+        lines.append(f"{name:12s}: R_y R_x h = {_fmt3(h_h, '6.1f')} uT; horizontal part moved by {moved:4.1f} uT")
+        values[f"moved_{name.split()[0]}_uT"] = moved
+    lines.append("the hard iron turns with the sensor: an offset found on tilt-corrected readings holds at one "
+                 "tilt only, so calibrate in the sensor frame first")
+    return lines, values
+
+
+QUESTIONS = (("Heading error with and without tilt compensation", _q1_compensation),
+             ("Heading with the accelerometer's tilt", _q2_accelerometer_tilt),
+             ("Why calibrate before tilt-correcting", _q3_calibrate_first))
 
 
 def key(rec: Recording) -> dict[str, Answer]:
     """Lesson 06: heading error with and without tilt compensation, with the accelerometer's tilt, the offset's move."""
-    _key_recording(rec)
-    get = _chooser(rec)
-
-    def by_tilt(res) -> dict[float, tuple[float, int]]:
-        out = {}
-        for c in (0.0, 15.0, 30.0):
-            try:
-                out.update(error_by_tilt(res, (c,)))
-            except IMULabError:  # no samples at this tilt in this recording
-                pass
-        return out
-
-    def q1(notes):
-        cal = _calibration(get, notes)
-        turns = _turns(get, notes)
-        res_true = evaluate.recording_heading(turns, cal, tilt="true")
-        res_none = evaluate.recording_heading(turns, cal, tilt="none")
-        e_true, e_none = _deg(hd.rms(res_true["error"])), _deg(hd.rms(res_none["error"]))
-        lines = [f"{len(res_true['t'])} magnetometer samples; RMS heading error, full calibration, true tilt: "
-                 f"{e_true:.2f} deg; not tilt-compensated: {e_none:.2f} deg"]
-        values = {"n": len(res_true["t"]), "rms_true_deg": float(e_true), "rms_none_deg": float(e_none)}
-        for label, res in (("true tilt", res_true), ("no tilt compensation", res_none)):
-            parts = by_tilt(res)
-            if parts:
-                lines.append(f"{label:21s}: " + ", ".join(f"at {c:.0f} deg tilt {_deg(e):5.2f} deg"
-                                                         for c, (e, _) in parts.items()))
-                key = "true" if label == "true tilt" else "none"
-                values.update({f"rms_{key}_{c:g}_deg": float(_deg(e)) for c, (e, _) in parts.items()})
-        return lines, values
-
-    def q2(notes):
-        cal = _calibration(get, notes)
-        turns = _turns(get, notes)
-        res_acc = evaluate.recording_heading(turns, cal, tilt="accelerometer")
-        res_true = evaluate.recording_heading(turns, cal, tilt="true")
-        idx, _, _ = evaluate.distinct_samples(turns)
-        phi_a, theta_a = tilt_exact(turns.acc[idx])
-        e_roll, e_pitch = _deg(hd.rms(phi_a - res_acc["phi"])), _deg(hd.rms(theta_a - res_acc["theta"]))
-        e_acc, e_true = hd.rms(res_acc["error"]), hd.rms(res_true["error"])
-        added = float(np.sqrt(max(e_acc**2 - e_true**2, 0.0)))
-        lines = [f"accelerometer tilt error: roll RMS {e_roll:.2f} deg, pitch RMS {e_pitch:.2f} deg",
-                 f"RMS heading error with the accelerometer's tilt: {_deg(e_acc):.2f} deg (true tilt: "
-                 f"{_deg(e_true):.2f} deg); added in quadrature: {_deg(added):.2f} deg"]
-        return lines, {"tilt_rms_roll_deg": float(e_roll), "tilt_rms_pitch_deg": float(e_pitch),
-                       "rms_acc_deg": float(_deg(e_acc)), "rms_true_deg": float(_deg(e_true)),
-                       "added_deg": float(_deg(added))}
-
-    def q3(notes):
-        h = _calibration(get, notes).h
-        lines, values = [], {}
-        for name, (p, t) in {"level": (0, 0), "roll 15 deg": (15, 0), "pitch 30 deg": (0, 30)}.items():
-            h_h = Ry(np.radians(t)) @ Rx(np.radians(p)) @ h
-            moved = float(np.hypot(*(h_h - h)[:2]))
-            lines.append(f"{name:12s}: R_y R_x h = {_fmt3(h_h, '6.1f')} uT; horizontal part moved by {moved:4.1f} uT")
-            values[f"moved_{name.split()[0]}_uT"] = moved
-        lines.append("the hard iron turns with the sensor: an offset found on tilt-corrected readings holds at one "
-                     "tilt only, so calibrate in the sensor frame first")
-        return lines, values
-
-    return {"Q1": _answer("Heading error with and without tilt compensation", q1),
-            "Q2": _answer("Heading with the accelerometer's tilt", q2),
-            "Q3": _answer("Why calibrate before tilt-correcting", q3)}
+    return answer_key(rec, QUESTIONS)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from typing import TYPE_CHECKING, NamedTuple
 
 import control as ct
@@ -12,14 +11,16 @@ import numpy as np
 
 from .. import evaluate, fusion
 from .. import magnetometer as mag
+from ..complementary import _TWO_PI, TAU, recursive, rest_bias, time_constant
 from ..conventions import G, wrap_angle
 from ..evaluate import GROUPS, _recording, _resolve_bias, rms_errors, segment_mask, truth
-from ..fusion import _TWO_PI, TAU, pair, recursive, rest_bias, time_constant
+from ..fusion import pair
 from ..recordings.recording import Recording
 from ..tilt import tilt_exact
 from ..validate import IMULabError, finite, numbers
 from . import parts as lessons
-from .answers import Answer, _answer, _chooser, _deg, _fmt3, _key_recording, _needs_reference, _role, _said
+from .answers import Answer, _deg, _fmt3, answer_key
+from .figures import Live
 from .selfcheck import FAIL, NOT_DONE, PASS, is_todo, say
 
 if TYPE_CHECKING:
@@ -187,16 +188,19 @@ def crossover_study(data: SliderData, tau: float = TAU, remove_bias: bool = True
 def show_crossover(data: SliderData, tau: float = TAU, remove_bias: bool = True) -> Figure:
     """The slider's figure: the pair's magnitude with the crossover (and 2 pi rad/s, a one-second move),
     and pitch against the truth (the accelerometer's and the filter's alone without one)."""
-    res = crossover_study(data, tau, remove_bias)
+    return crossover_figure(data, tau, remove_bias).fig
+
+
+def crossover_figure(data: SliderData, tau: float = TAU, remove_bias: bool = True) -> Live:
+    """:func:`show_crossover`'s figure, with an ``update(tau, remove_bias)`` for the slider and the check box."""
     fig = plt.figure(figsize=(11, 3.9))
     gs = fig.add_gridspec(1, 2, width_ratios=(1, 2.4), left=0.065, right=0.99, bottom=0.13, top=0.8, wspace=0.16)
     axb, axt = fig.add_subplot(gs[0]), fig.add_subplot(gs[1])
     w = data.omega
-    axb.semilogx(w, 20 * np.log10(res["lp"]), color="tab:blue")
-    axb.semilogx(w, 20 * np.log10(res["hp"]), color="tab:orange")
-    axb.semilogx(w, 20 * np.log10(res["sum"]), color="k", lw=1.2)
-    axb.axvline(1.0 / tau, color="tab:red", lw=0.8)
+    pair = [axb.semilogx(w, w * 0, color=c, lw=lw)[0] for c, lw in (("tab:blue", 1.5), ("tab:orange", 1.5), ("k", 1.2))]
+    cross = axb.axvline(1.0, color="tab:red", lw=0.8)
     axb.axvline(_TWO_PI, color="0.5", lw=0.8, ls="--")
+    axb.set_xlim(w[0], w[-1])
     axb.set_ylim(-40, 5)
     axb.set_yticks([-40, -20, -3, 0])
     axb.set_xlabel("frequency (rad/s)")
@@ -205,39 +209,50 @@ def show_crossover(data: SliderData, tau: float = TAU, remove_bias: bool = True)
     axb.xaxis.set_major_formatter(plt.FuncFormatter(lambda v, _: "2π" if abs(v - _TWO_PI) < 1e-9 else f"{v:g}"))
     axb.xaxis.set_minor_locator(plt.NullLocator())
     axb.grid(True, axis="x", lw=0.3)
-    axb.set_title(f"LP (blue), HP (orange), sum (black); 2π rad/s dashed\ncrossover 1/tau = {1 / tau:.3g} rad/s "
-                  "(red)", fontsize=9)
+    head = axb.set_title(" ", fontsize=9)
     k = slice(None, None, 4)  # 50 points a second are plenty on screen, and draw four times faster
     shown = (data.t >= data.shown[0]) & (data.t <= data.shown[1])
     t = data.t[shown][k]
     axt.plot(t, np.degrees(data.acc_theta[shown][k]), color="0.65", lw=0.6)
     if data.true_theta is not None:
         axt.plot(t, np.degrees(data.true_theta[shown][k]), "k", lw=1.4)
-    axt.plot(t, np.degrees(res["theta"][shown][k]), color="tab:orange", lw=1.0)
+    (filt,) = axt.plot(t, t * 0, color="tab:orange", lw=1.0)
     for a, b in data.spans:
         axt.axvspan(a, b, color="0.93", zorder=0)
-    # +/-45 deg, or wider where the filter or the truth goes further (a long tau with the raw gyro drifts off)
-    seen = [np.abs(np.degrees(res["theta"][shown]))]
-    if data.true_theta is not None:
-        seen.append(np.abs(np.degrees(data.true_theta[shown])))
-    top = float(np.nanmax(np.concatenate(seen))) if np.any(np.isfinite(np.concatenate(seen))) else 0.0
-    lim = 45.0 if top <= 40.0 else min(95.0, 10.0 * np.ceil((top + 5.0) / 10.0))
-    axt.set_ylim(-lim, lim)
-    axt.set_yticks(np.arange(-(lim // 20) * 20, (lim // 20) * 20 + 1, 20))
+    axt.set_xlim(t[0], t[-1])
     axt.xaxis.set_major_locator(plt.MaxNLocator(6))
     axt.set_xlabel("time (s)")
     axt.set_ylabel("pitch (deg)")
-    how = f"tau = {tau:g} s, gyro bias {'removed' if remove_bias else 'NOT removed'}"
-    if data.true_theta is None:
-        axt.set_title(f"{how}; no ground truth in this recording\npitch: filter (orange), accelerometer (grey; "
-                      f"{data.moving} shaded)", fontsize=9)
-    else:
-        rms = "; ".join(f"{g} {np.degrees(r[0]):.2f} / {np.degrees(r[1]):.2f}" for g, r in res["rms"].items())
-        axt.set_title(f"{how}. RMS roll / pitch (deg): {rms}\npitch: truth (black), filter (orange), accelerometer "
-                      f"(grey, {np.degrees(res['rms_acc']):.1f} deg RMS in the shaded {data.moving} moves)",
-                      fontsize=9)
+    tail = axt.set_title(" ", fontsize=9)
     fig.text(0.01, 0.97, f"{data.label}, {data.shown[0]:g} to {data.shown[1]:g} s", fontsize=9, va="top")
-    return fig
+
+    def update(tau, remove_bias):
+        res = crossover_study(data, tau, remove_bias)
+        for line, key in zip(pair, ("lp", "hp", "sum"), strict=True):
+            line.set_ydata(20 * np.log10(res[key]))
+        cross.set_xdata([1.0 / tau, 1.0 / tau])
+        head.set_text(f"LP (blue), HP (orange), sum (black); 2π rad/s dashed\ncrossover 1/tau = {1 / tau:.3g} rad/s "
+                      "(red)")
+        filt.set_ydata(np.degrees(res["theta"][shown][k]))
+        # +/-45 deg, or wider where the filter or the truth goes further (a long tau with the raw gyro drifts off)
+        seen = [np.abs(np.degrees(res["theta"][shown]))]
+        if data.true_theta is not None:
+            seen.append(np.abs(np.degrees(data.true_theta[shown])))
+        top = float(np.nanmax(np.concatenate(seen))) if np.any(np.isfinite(np.concatenate(seen))) else 0.0
+        lim = 45.0 if top <= 40.0 else min(95.0, 10.0 * np.ceil((top + 5.0) / 10.0))
+        axt.set_ylim(-lim, lim)
+        axt.set_yticks(np.arange(-(lim // 20) * 20, (lim // 20) * 20 + 1, 20))
+        how = f"tau = {tau:g} s, gyro bias {'removed' if remove_bias else 'NOT removed'}"
+        if data.true_theta is None:
+            tail.set_text(f"{how}; no ground truth in this recording\npitch: filter (orange), accelerometer (grey; "
+                          f"{data.moving} shaded)")
+        else:
+            rms = "; ".join(f"{g} {np.degrees(r[0]):.2f} / {np.degrees(r[1]):.2f}" for g, r in res["rms"].items())
+            tail.set_text(f"{how}. RMS roll / pitch (deg): {rms}\npitch: truth (black), filter (orange), accelerometer "
+                          f"(grey, {np.degrees(res['rms_acc']):.1f} deg RMS in the shaded {data.moving} moves)")
+
+    update(tau, remove_bias)
+    return Live(fig, update, moving=(*pair, cross, head, filt, tail))
 
 
 def crossover_explorer(data: SliderData) -> widgets.interactive:
@@ -246,7 +261,7 @@ def crossover_explorer(data: SliderData) -> widgets.interactive:
 
     from .widgets import explorer, slider
 
-    return explorer(lambda tau, remove_bias: show_crossover(data, tau, remove_bias),
+    return explorer(lambda tau, remove_bias: crossover_figure(data, tau, remove_bias),
                     tau=slider(TAU, 0.1, 20.0, 0.1, "crossover time constant tau", "s"),
                     remove_bias=ipw.Checkbox(value=True, description="remove the gyro bias measured at rest"))
 
@@ -448,6 +463,221 @@ TAUS_07 = np.geomspace(0.1, 30.0, 14)
 TAUS_07_FINE = np.geomspace(1.0, 4.0, 13)
 
 
+def _calibration(ask, required: bool = True) -> mag.Calibration | None:
+    """The lesson's calibration; ``required=False``: None (noted) where the lesson's cell would stop."""
+    r, part = ask.chosen()
+    if r.mag is None:
+        ask.notes.append("no magnetometer: roll and pitch only, the heading from the gyro alone")
+        return None
+
+    def make():
+        _, _, m8 = evaluate.distinct_samples(ask.role("sweep"))
+        return mag.calibrate_ellipsoid(m8, field_uT=ask.said(lessons.field_strength, r, m8))
+
+    try:
+        return ask.once("cal", make)
+    except IMULabError as err:
+        if required:
+            raise
+        ask.notes.append(f"the magnetometer calibration failed ({err}); roll and pitch only")
+        return None
+
+
+def _curves(ask) -> dict[str, dict]:
+    """The lesson's trade-off sweep (``TAUS_07``), with the raw gyro and with the bias from the rest removed."""
+    r, part = ask.chosen(reference=True)
+    return ask.once("curves", lambda: {
+        "raw gyro": tradeoff(r, TAUS_07, bias=None, groups=part.groups),
+        "bias from the opening rest removed": tradeoff(r, TAUS_07, bias="rest", groups=part.groups)})
+
+
+def _q1_crossover(ask):
+    tau = fusion.TAU
+    wc, fc = fusion.crossover(tau), fusion.crossover_hz(tau)
+    resp = pair_response(tau, np.array([0.1, 1.0, 10.0]) / tau)
+    lp_db, hp_db = 20 * np.log10(resp["lp"]), 20 * np.log10(resp["hp"])
+    lines = [f"tau = {tau:g} s: crossover w_c = 1/tau = {wc:.2f} rad/s, f_c = 1/(2 pi tau) = {fc:.4f} Hz"]
+    for i, w in enumerate(resp["omega"]):
+        lines.append(f"omega = {w:5.2f} rad/s: |LP| = {lp_db[i]:6.2f} dB ({resp['lp_phase'][i]:6.1f} deg), "
+                     f"|HP| = {hp_db[i]:6.2f} dB ({resp['hp_phase'][i]:5.1f} deg), "
+                     f"|LP + HP| = {resp['sum'][i]:.6f}")
+    move = {t: float(pair_response(t, [2 * np.pi])["lp"][0]) for t in (0.5, tau)}
+    k = 1.0 - np.exp(-1.0 / (tau * ask.rec.fs))
+    lines += ["at the crossover LP and HP are both at -3 dB, phases -45 and +45 deg; a decade away one passes and "
+              "the other is down 20 dB; their sum is 1 at every frequency, so the true angle passes unchanged",
+              f"a one-second move (omega = 2 pi rad/s) passes LP at {move[0.5]:.2f} for tau 0.5 s and "
+              f"{move[tau]:.3f} for tau {tau:g} s: that share of the accelerometer's error reaches the estimate",
+              f"at this recording's {ask.rec.fs:.1f} Hz the recursive filter moves each angle k = 1 - exp(-dt/tau) "
+              f"= {k:.2e} of the way to the absolute one per sample"]
+    return lines, {"tau_s": tau, "crossover_rad_s": wc, "crossover_hz": fc, "omega": resp["omega"],
+                   "lp_db": lp_db, "hp_db": hp_db, "lp_phase_deg": resp["lp_phase"],
+                   "hp_phase_deg": resp["hp_phase"], "sum": resp["sum"], "lp_move_0.5": move[0.5],
+                   "lp_move_5": move[tau], "k_per_sample": float(k)}
+
+
+def _q2_trade(ask):
+    r, part = ask.chosen()
+    v = ask.said(lessons.peak_speed, ask.role("accelerating"))
+    if v is not None:
+        ask.standins("linear acceleration")
+    sigma = ask.said(lessons.noise_density, r, part, "acc") * np.sqrt(r.fs) / G
+    n_gyr = ask.said(lessons.noise_density, r, part)
+    taus = np.array([0.5, 1.0, 2.0, 5.0, 10.0])
+    bias = np.array([fusion.bias_error(BIAS_07_DPS, t) for t in taus])  # deg/s times s: deg
+    left = _deg([fusion.noise_left(sigma, r.fs, t) for t in taus])
+    walk = _deg([fusion.random_walk_cap(n_gyr, t) for t in taus])
+    leak = (_deg([fusion.acceleration_leak(v, t) if t >= MOVE_07_S else np.nan for t in taus])
+            if v is not None else None)  # n/a where tau is shorter than the move
+    lines = [(f"peak speed of the moves v = {v:.2f} m/s; " if v is not None else "")
+             + f"accelerometer tilt noise {_deg(sigma):.2f} deg per sample",
+             f"tau (s) | bias {BIAS_07_DPS:g} deg/s: b tau | tilt noise left | random walk cap | "
+             "acceleration leak v/(g tau)"]
+    for i, t in enumerate(taus):
+        lines.append(f"{t:7.1f} | {bias[i]:14.2f} deg | {left[i]:11.3f} deg | {walk[i]:11.3f} deg | "
+                     + (f"{leak[i]:10.2f} deg" if leak is not None and np.isfinite(leak[i]) else "       n/a"))
+    values = {"tau_s": taus, "speed_m_s": v, "tilt_noise_deg": float(_deg(sigma)), "bias_error_deg": bias,
+              "noise_left_deg": left, "random_walk_deg": walk, "leak_deg": leak}
+    if v is not None:
+        balance = float(np.sqrt(v / (G * np.radians(BIAS_07_DPS))))  # b tau = v / (g tau)
+        lines.append(f"lowering tau lets the acceleration leak in (as 1/tau), raising it the bias (as tau); the "
+                     f"two balance at tau = sqrt(v / (g b)) = {balance:.1f} s; noise and random walk stay below "
+                     f"{max(left.max(), walk.max()):.2f} deg")
+        values["balance_tau_s"] = balance
+    return lines, values
+
+
+def _q3_sensors(ask):
+    r, part = ask.chosen(reference=True)
+    cal = _calibration(ask)
+    comp = evaluate.on_recording(r, cal, tau=fusion.TAU, tau_heading=fusion.TAU_HEADING, bias="rest")
+    ests = [evaluate.accelerometer_only(r, cal), evaluate.gyro_only(r, cal, bias=None),
+            evaluate.gyro_only(r, cal, bias="rest"), comp]
+    table = evaluate.rms_table(ests, r, part.groups)
+    acc, raw, c = table[ests[0].name], table[ests[1].name], table[comp.name]
+    lines = evaluate.format_table(table).split("\n") + [
+        f"the filter (tau {fusion.TAU:g} s, bias from rest) over the whole recording: roll {c['all'][0]:.2f}, "
+        f"pitch {c['all'][1]:.2f}, heading {c['all'][2]:.2f} deg RMS; while accelerating "
+        f"{c['accelerating'][0]:.2f} / {c['accelerating'][1]:.2f} / {c['accelerating'][2]:.2f} deg",
+        f"the accelerometer alone while accelerating: roll {acc['accelerating'][0]:.2f}, pitch "
+        f"{acc['accelerating'][1]:.2f} deg (it reads the acceleration as tilt); the raw gyro over the recording: "
+        f"heading {raw['all'][2]:.2f} deg (its bias integrates)"]
+    if part.groups["quiet"] == part.groups["accelerating"]:
+        ask.notes.append(f"this recording's one motion segment ({part.accelerating!r}) stands for both groups, "
+                         "quiet and accelerating")
+    return lines, {"table": table, "names": [e.name for e in ests]}
+
+
+def _q4_best_tau(ask):
+    r, part = ask.chosen()
+    lines, values = [], {}
+    for name, cv in _curves(ask).items():
+        worst = np.maximum(cv["quiet"], cv["accelerating"]).max(axis=1)
+        i, k = int(np.argmin(worst)), int(np.argmin(np.abs(cv["tau"] - fusion.TAU)))
+        lines += [f"{name:35s}: best tau on the grid {cv['tau'][i]:5.2f} s, worst RMS (roll or pitch, quiet or "
+                  f"accelerating) {_deg(worst[i]):.2f} deg",
+                  f"{'':35s}  at tau {cv['tau'][k]:.2f} s: quiet {_fmt3(_deg(cv['quiet'][k]), '.2f')}, "
+                  f"accelerating {_fmt3(_deg(cv['accelerating'][k]), '.2f')} deg (roll, pitch)"]
+        key = "raw" if name == "raw gyro" else "rest"
+        values.update({f"best_tau_{key}_s": float(cv["tau"][i]), f"worst_{key}_deg": float(_deg(worst[i])),
+                       f"tau_near_{key}_s": float(cv["tau"][k]), f"quiet_{key}_deg": _deg(cv["quiet"][k]),
+                       f"accelerating_{key}_deg": _deg(cv["accelerating"][k]),
+                       f"worst_{key}_curve_deg": _deg(worst)})
+    rest, k = values["worst_rest_curve_deg"], int(np.argmin(np.abs(TAUS_07 - fusion.TAU)))
+    cv = _curves(ask)["bias from the opening rest removed"]
+    tau_err = cv["tau"] * _deg(cv["accelerating"][:, 1])  # constant if the error fell as 1/tau
+    values["tau_times_pitch_error_deg_s"] = tau_err
+    lines += ["bias removed, accelerating pitch: tau times the RMS error (deg s) "
+              + ", ".join(f"{tau_err[k]:.2f} at {cv['tau'][k]:.2f} s" for k in (0, 5, 7, 9)),
+              f"left of the best tau the acceleration leak dominates (it falls as tau grows, though more slowly "
+              f"than the 1/tau of first-order theory: tau times it grows), right of it the gyro "
+              f"bias (b tau): with the raw gyro they balance at {values['best_tau_raw_s']:.2f} s",
+              f"with the bias removed: worst error {rest[k]:.2f} deg at {TAUS_07[k]:.2f} s, {rest[-1]:.2f} deg at "
+              f"{TAUS_07[-1]:g} s; " + ("the curve flattens, but a bias the rest missed, or one that wanders, "
+                                        "would cost b tau" if rest[-1] < 1.5 * rest[k] else
+                                        "it rises again: the bias measured at rest was not exact or wandered, and "
+                                        "what is left of it costs b tau")
+              + f"; so the lesson takes tau = {fusion.TAU:g} s"]
+    cal = _calibration(ask, required=False)
+    if cal is not None:
+        for t_h in (1.0, 5.0, 20.0):
+            e = evaluate.on_recording(r, cal, tau_heading=t_h)
+            values[f"heading_{t_h:g}_deg"] = psi = float(evaluate.rms_table([e], r, part.groups)[e.name]["all"][2])
+            lines.append(f"tau_heading {t_h:4.1f} s: heading RMS {psi:.2f} deg")
+    return lines, values
+
+
+def _q5_bias(ask):
+    r, part = ask.chosen()
+    b = _deg(fusion.rest_bias(r.gyr, r.acc, r.t))
+    lines = [f"gyro bias from the opening rest: {_fmt3(np.round(b, 3), '+.3f')} deg/s; left in, it costs about "
+             f"b tau = {abs(b[0]) * fusion.TAU:.2f} deg in roll and {abs(b[1]) * fusion.TAU:.2f} deg in pitch at "
+             f"tau {fusion.TAU:g} s (and b t without end in the gyro alone)"]
+    values: dict[str, object] = {"rest_bias_dps": b}
+    cal = _calibration(ask, required=False)
+    after = r.between(r.segments[part.rest][1], r.t[-1])  # as if there had been no rest at the start
+    learned = evaluate.on_recording(after, cal, bias=None, tau_bias=4 * fusion.TAU)
+    values["learned_bias_dps"] = lb = _deg(learned.bias[-1])
+    lines.append(f"learned without a rest (raw gyro from the end of the opening rest, {after.t[0]:.0f} s; "
+                 f"tau_bias = 4 tau = {4 * fusion.TAU:g} s), at the end: "
+                 f"{_fmt3(np.round(lb, 2), '+.2f')} deg/s (from the rest: {_fmt3(np.round(b, 2), '+.2f')})")
+    if not part.truth:
+        ask.notes.append("no ground truth: the errors with and without the bias are left out")
+        return lines, values
+    data = prepare(r, part.groups)
+    for t_, unbiased in ((0.1, True), (2.0, True), (5.0, True), (20.0, True), (1.0, False), (20.0, False)):
+        res = crossover_study(data, t_, unbiased)
+        rq, rm = _deg(res["rms"]["quiet"]), _deg(res["rms"]["accelerating"])
+        how = "removed" if unbiased else "not removed"
+        lines.append(f"tau {t_:4.1f} s, bias {how}: RMS roll / pitch quiet {rq[0]:.2f} / {rq[1]:.2f} deg, "
+                     f"accelerating {rm[0]:.2f} / {rm[1]:.2f} deg")
+        values[f"study_{t_:g}_{'removed' if unbiased else 'kept'}_deg"] = np.concatenate([rq, rm])
+    end = {"rest_end": (part.rest_end,)} if part.rest_end else {}
+    row = evaluate.rms_table([learned], after, end)[learned.name]
+    lines.append(f"raw gyro, bias learned: RMS roll / pitch / heading {row['all'][0]:.2f} / {row['all'][1]:.2f} / "
+                 f"{row['all'][2]:.2f} deg from the end of the rest on"
+                 + (f", {row['rest_end'][0]:.2f} / {row['rest_end'][1]:.2f} / {row['rest_end'][2]:.2f} deg at the "
+                    "closing rest" if end else ""))
+    lines.append("removing the bias measured at rest lets tau grow without the bias pulling the estimate off; "
+                 "learning it (a PI filter) needs no rest, but takes a few tau_bias to settle")
+    values["learned_deg"] = row
+    return lines, values
+
+
+def _q6_exercise(ask):
+    r, part = ask.chosen(reference=True)
+    limits = {g: np.radians(lim) for g, lim in LIMITS_07.items()}
+    fine = tradeoff(r, TAUS_07_FINE, bias=None, groups=part.groups)
+    ratio = np.maximum(fine["accelerating"][:, 0] / limits["accelerating"], fine["quiet"][:, 0] / limits["quiet"])
+    i = int(np.argmin(ratio))
+    tau = float(fine["tau"][i])
+    acc, quiet = _deg(fine["accelerating"][i, 0]), _deg(fine["quiet"][i, 0])
+    # the notebook's self-check on that tau: the filter run at it, against the limits
+    verdict, detail = crossover_verdict(r, tau, LIMITS_07, part.groups)
+    lines = [f"the worked solution's tau (the finer sweep, smallest error as a share of its limit): "
+             f"tau = {tau:.2f} s: roll RMS {acc:.2f} deg accelerating, {quiet:.2f} deg in quiet motion"
+             + ("" if ratio[i] < 1 else " (above a limit: no tau meets both here)"),
+             f"the self-check on it: [tau without a bias] {verdict}: {detail}",
+             f"any tau that keeps roll under {LIMITS_07['accelerating']:g} deg accelerating and "
+             f"{LIMITS_07['quiet']:g} deg quiet passes (the check runs the filter at the student's tau); too short "
+             "lets the accelerations in, too long lets the bias drift in (b tau): the answer is the window between "
+             "the two"]
+    ok = ratio < 1
+    if ok.any():
+        lines.append(f"on the finer grid, tau from {fine['tau'][ok].min():.2f} to {fine['tau'][ok].max():.2f} s "
+                     "meets both")
+    values = {"tau_s": tau, "roll_accelerating_deg": float(acc), "roll_quiet_deg": float(quiet),
+              "meets": bool(ratio[i] < 1), "check_verdict": verdict, "check_detail": detail}
+    return lines, values
+
+
+QUESTIONS = (("The crossover of the lesson's tau", _q1_crossover),
+             ("What lowering or raising tau trades (first-order theory, this sensor)", _q2_trade),
+             ("Each sensor alone and the filter against the reference", _q3_sensors),
+             ("The best tau from the trade-off sweep, and why it sits there", _q4_best_tau),
+             ("What the gyro bias does, removed at rest or learned", _q5_bias),
+             ("A crossover without the bias (the exercise)", _q6_exercise))
+
+
 def key(rec: Recording) -> dict[str, Answer]:
     """Lesson 07: the crossover, what tau trades, each sensor against the filter, the best tau, the bias, the exercise.
 
@@ -456,222 +686,7 @@ def key(rec: Recording) -> dict[str, Answer]:
     segments :func:`imu_lab.lessons.choose` gives, the magnetometer calibrated by the ellipsoid fit
     on the sweep (lesson 05). Errors are RMS against the reference, in degrees.
     """
-    _key_recording(rec)
-    get = _chooser(rec)
-    done: dict[str, object] = {}
-
-    def once(name: str, make: Callable[[], object]):
-        if name not in done:
-            done[name] = make()
-        return done[name]
-
-    def calibration(notes, required: bool = True) -> mag.Calibration | None:
-        """The lesson's calibration; ``required=False``: None (noted) where the lesson's cell would stop."""
-        r, part = get(notes)
-        if r.mag is None:
-            notes.append("no magnetometer: roll and pitch only, the heading from the gyro alone")
-            return None
-
-        def make():
-            _, _, m8 = evaluate.distinct_samples(_role(r, part, "sweep", notes))
-            return mag.calibrate_ellipsoid(m8, field_uT=_said(notes, lessons.field_strength, r, m8))
-
-        try:
-            return once("cal", make)
-        except IMULabError as err:
-            if required:
-                raise
-            notes.append(f"the magnetometer calibration failed ({err}); roll and pitch only")
-            return None
-
-    def curves(notes) -> dict[str, dict]:
-        r, part = get(notes)
-        _needs_reference(r)
-        return once("curves", lambda: {
-            "raw gyro": tradeoff(r, TAUS_07, bias=None, groups=part.groups),
-            "bias from the opening rest removed": tradeoff(r, TAUS_07, bias="rest", groups=part.groups)})
-
-    def q1(notes):
-        tau = fusion.TAU
-        wc, fc = fusion.crossover(tau), fusion.crossover_hz(tau)
-        resp = pair_response(tau, np.array([0.1, 1.0, 10.0]) / tau)
-        lp_db, hp_db = 20 * np.log10(resp["lp"]), 20 * np.log10(resp["hp"])
-        lines = [f"tau = {tau:g} s: crossover w_c = 1/tau = {wc:.2f} rad/s, f_c = 1/(2 pi tau) = {fc:.4f} Hz"]
-        for i, w in enumerate(resp["omega"]):
-            lines.append(f"omega = {w:5.2f} rad/s: |LP| = {lp_db[i]:6.2f} dB ({resp['lp_phase'][i]:6.1f} deg), "
-                         f"|HP| = {hp_db[i]:6.2f} dB ({resp['hp_phase'][i]:5.1f} deg), "
-                         f"|LP + HP| = {resp['sum'][i]:.6f}")
-        move = {t: float(pair_response(t, [2 * np.pi])["lp"][0]) for t in (0.5, tau)}
-        k = 1.0 - np.exp(-1.0 / (tau * rec.fs))
-        lines += ["at the crossover LP and HP are both at -3 dB, phases -45 and +45 deg; a decade away one passes and "
-                  "the other is down 20 dB; their sum is 1 at every frequency, so the true angle passes unchanged",
-                  f"a one-second move (omega = 2 pi rad/s) passes LP at {move[0.5]:.2f} for tau 0.5 s and "
-                  f"{move[tau]:.3f} for tau {tau:g} s: that share of the accelerometer's error reaches the estimate",
-                  f"at this recording's {rec.fs:.1f} Hz the recursive filter moves each angle k = 1 - exp(-dt/tau) "
-                  f"= {k:.2e} of the way to the absolute one per sample"]
-        return lines, {"tau_s": tau, "crossover_rad_s": wc, "crossover_hz": fc, "omega": resp["omega"],
-                       "lp_db": lp_db, "hp_db": hp_db, "lp_phase_deg": resp["lp_phase"],
-                       "hp_phase_deg": resp["hp_phase"], "sum": resp["sum"], "lp_move_0.5": move[0.5],
-                       "lp_move_5": move[tau], "k_per_sample": float(k)}
-
-    def q2(notes):
-        r, part = get(notes)
-        v = _said(notes, lessons.peak_speed, _role(r, part, "accelerating", notes))
-        if v is not None:
-            notes += [line for line in part.standins if line.startswith("linear acceleration:")]
-        sigma = _said(notes, lessons.noise_density, r, part, "acc") * np.sqrt(r.fs) / G
-        n_gyr = _said(notes, lessons.noise_density, r, part)
-        taus = np.array([0.5, 1.0, 2.0, 5.0, 10.0])
-        bias = np.array([fusion.bias_error(BIAS_07_DPS, t) for t in taus])  # deg/s times s: deg
-        left = _deg([fusion.noise_left(sigma, r.fs, t) for t in taus])
-        walk = _deg([fusion.random_walk_cap(n_gyr, t) for t in taus])
-        leak = (_deg([fusion.acceleration_leak(v, t) if t >= MOVE_07_S else np.nan for t in taus])
-                if v is not None else None)  # n/a where tau is shorter than the move
-        lines = [(f"peak speed of the moves v = {v:.2f} m/s; " if v is not None else "")
-                 + f"accelerometer tilt noise {_deg(sigma):.2f} deg per sample",
-                 f"tau (s) | bias {BIAS_07_DPS:g} deg/s: b tau | tilt noise left | random walk cap | "
-                 "acceleration leak v/(g tau)"]
-        for i, t in enumerate(taus):
-            lines.append(f"{t:7.1f} | {bias[i]:14.2f} deg | {left[i]:11.3f} deg | {walk[i]:11.3f} deg | "
-                         + (f"{leak[i]:10.2f} deg" if leak is not None and np.isfinite(leak[i]) else "       n/a"))
-        values = {"tau_s": taus, "speed_m_s": v, "tilt_noise_deg": float(_deg(sigma)), "bias_error_deg": bias,
-                  "noise_left_deg": left, "random_walk_deg": walk, "leak_deg": leak}
-        if v is not None:
-            balance = float(np.sqrt(v / (G * np.radians(BIAS_07_DPS))))  # b tau = v / (g tau)
-            lines.append(f"lowering tau lets the acceleration leak in (as 1/tau), raising it the bias (as tau); the "
-                         f"two balance at tau = sqrt(v / (g b)) = {balance:.1f} s; noise and random walk stay below "
-                         f"{max(left.max(), walk.max()):.2f} deg")
-            values["balance_tau_s"] = balance
-        return lines, values
-
-    def q3(notes):
-        r, part = get(notes)
-        _needs_reference(r)
-        cal = calibration(notes)
-        comp = evaluate.on_recording(r, cal, tau=fusion.TAU, tau_heading=fusion.TAU_HEADING, bias="rest")
-        ests = [evaluate.accelerometer_only(r, cal), evaluate.gyro_only(r, cal, bias=None),
-                evaluate.gyro_only(r, cal, bias="rest"), comp]
-        table = evaluate.rms_table(ests, r, part.groups)
-        acc, raw, c = table[ests[0].name], table[ests[1].name], table[comp.name]
-        lines = evaluate.format_table(table).split("\n") + [
-            f"the filter (tau {fusion.TAU:g} s, bias from rest) over the whole recording: roll {c['all'][0]:.2f}, "
-            f"pitch {c['all'][1]:.2f}, heading {c['all'][2]:.2f} deg RMS; while accelerating "
-            f"{c['accelerating'][0]:.2f} / {c['accelerating'][1]:.2f} / {c['accelerating'][2]:.2f} deg",
-            f"the accelerometer alone while accelerating: roll {acc['accelerating'][0]:.2f}, pitch "
-            f"{acc['accelerating'][1]:.2f} deg (it reads the acceleration as tilt); the raw gyro over the recording: "
-            f"heading {raw['all'][2]:.2f} deg (its bias integrates)"]
-        if part.groups["quiet"] == part.groups["accelerating"]:
-            notes.append(f"this recording's one motion segment ({part.accelerating!r}) stands for both groups, quiet "
-                         "and accelerating")
-        return lines, {"table": table, "names": [e.name for e in ests]}
-
-    def q4(notes):
-        r, part = get(notes)
-        lines, values = [], {}
-        for name, cv in curves(notes).items():
-            worst = np.maximum(cv["quiet"], cv["accelerating"]).max(axis=1)
-            i, k = int(np.argmin(worst)), int(np.argmin(np.abs(cv["tau"] - fusion.TAU)))
-            lines += [f"{name:35s}: best tau on the grid {cv['tau'][i]:5.2f} s, worst RMS (roll or pitch, quiet or "
-                      f"accelerating) {_deg(worst[i]):.2f} deg",
-                      f"{'':35s}  at tau {cv['tau'][k]:.2f} s: quiet {_fmt3(_deg(cv['quiet'][k]), '.2f')}, "
-                      f"accelerating {_fmt3(_deg(cv['accelerating'][k]), '.2f')} deg (roll, pitch)"]
-            key = "raw" if name == "raw gyro" else "rest"
-            values.update({f"best_tau_{key}_s": float(cv["tau"][i]), f"worst_{key}_deg": float(_deg(worst[i])),
-                           f"tau_near_{key}_s": float(cv["tau"][k]), f"quiet_{key}_deg": _deg(cv["quiet"][k]),
-                           f"accelerating_{key}_deg": _deg(cv["accelerating"][k]),
-                           f"worst_{key}_curve_deg": _deg(worst)})
-        rest, k = values["worst_rest_curve_deg"], int(np.argmin(np.abs(TAUS_07 - fusion.TAU)))
-        cv = curves(notes)["bias from the opening rest removed"]
-        tau_err = cv["tau"] * _deg(cv["accelerating"][:, 1])  # constant if the error fell as 1/tau
-        values["tau_times_pitch_error_deg_s"] = tau_err
-        lines += ["bias removed, accelerating pitch: tau times the RMS error (deg s) "
-                  + ", ".join(f"{tau_err[k]:.2f} at {cv['tau'][k]:.2f} s" for k in (0, 5, 7, 9)),
-                  f"left of the best tau the acceleration leak dominates (it falls as tau grows, though more slowly "
-                  f"than the 1/tau of first-order theory: tau times it grows), right of it the gyro "
-                  f"bias (b tau): with the raw gyro they balance at {values['best_tau_raw_s']:.2f} s",
-                  f"with the bias removed: worst error {rest[k]:.2f} deg at {TAUS_07[k]:.2f} s, {rest[-1]:.2f} deg at "
-                  f"{TAUS_07[-1]:g} s; " + ("the curve flattens, but a bias the rest missed, or one that wanders, "
-                                            "would cost b tau" if rest[-1] < 1.5 * rest[k] else
-                                            "it rises again: the bias measured at rest was not exact or wandered, and "
-                                            "what is left of it costs b tau")
-                  + f"; so the lesson takes tau = {fusion.TAU:g} s"]
-        cal = calibration(notes, required=False)
-        if cal is not None:
-            for t_h in (1.0, 5.0, 20.0):
-                e = evaluate.on_recording(r, cal, tau_heading=t_h)
-                values[f"heading_{t_h:g}_deg"] = psi = float(evaluate.rms_table([e], r, part.groups)[e.name]["all"][2])
-                lines.append(f"tau_heading {t_h:4.1f} s: heading RMS {psi:.2f} deg")
-        return lines, values
-
-    def q5(notes):
-        r, part = get(notes)
-        b = _deg(fusion.rest_bias(r.gyr, r.acc, r.t))
-        lines = [f"gyro bias from the opening rest: {_fmt3(np.round(b, 3), '+.3f')} deg/s; left in, it costs about "
-                 f"b tau = {abs(b[0]) * fusion.TAU:.2f} deg in roll and {abs(b[1]) * fusion.TAU:.2f} deg in pitch at "
-                 f"tau {fusion.TAU:g} s (and b t without end in the gyro alone)"]
-        values: dict[str, object] = {"rest_bias_dps": b}
-        cal = calibration(notes, required=False)
-        after = r.between(r.segments[part.rest][1], r.t[-1])  # as if there had been no rest at the start
-        learned = evaluate.on_recording(after, cal, bias=None, tau_bias=4 * fusion.TAU)
-        values["learned_bias_dps"] = lb = _deg(learned.bias[-1])
-        lines.append(f"learned without a rest (raw gyro from the end of the opening rest, {after.t[0]:.0f} s; "
-                     f"tau_bias = 4 tau = {4 * fusion.TAU:g} s), at the end: "
-                     f"{_fmt3(np.round(lb, 2), '+.2f')} deg/s (from the rest: {_fmt3(np.round(b, 2), '+.2f')})")
-        if not part.truth:
-            notes.append("no ground truth: the errors with and without the bias are left out")
-            return lines, values
-        data = prepare(r, part.groups)
-        for t_, unbiased in ((0.1, True), (2.0, True), (5.0, True), (20.0, True), (1.0, False), (20.0, False)):
-            res = crossover_study(data, t_, unbiased)
-            rq, rm = _deg(res["rms"]["quiet"]), _deg(res["rms"]["accelerating"])
-            how = "removed" if unbiased else "not removed"
-            lines.append(f"tau {t_:4.1f} s, bias {how}: RMS roll / pitch quiet {rq[0]:.2f} / {rq[1]:.2f} deg, "
-                         f"accelerating {rm[0]:.2f} / {rm[1]:.2f} deg")
-            values[f"study_{t_:g}_{'removed' if unbiased else 'kept'}_deg"] = np.concatenate([rq, rm])
-        end = {"rest_end": (part.rest_end,)} if part.rest_end else {}
-        row = evaluate.rms_table([learned], after, end)[learned.name]
-        lines.append(f"raw gyro, bias learned: RMS roll / pitch / heading {row['all'][0]:.2f} / {row['all'][1]:.2f} / "
-                     f"{row['all'][2]:.2f} deg from the end of the rest on"
-                     + (f", {row['rest_end'][0]:.2f} / {row['rest_end'][1]:.2f} / {row['rest_end'][2]:.2f} deg at the "
-                        "closing rest" if end else ""))
-        lines.append("removing the bias measured at rest lets tau grow without the bias pulling the estimate off; "
-                     "learning it (a PI filter) needs no rest, but takes a few tau_bias to settle")
-        values["learned_deg"] = row
-        return lines, values
-
-    def q6(notes):
-        r, part = get(notes)
-        _needs_reference(r)
-        limits = {g: np.radians(lim) for g, lim in LIMITS_07.items()}
-        fine = tradeoff(r, TAUS_07_FINE, bias=None, groups=part.groups)
-        ratio = np.maximum(fine["accelerating"][:, 0] / limits["accelerating"], fine["quiet"][:, 0] / limits["quiet"])
-        i = int(np.argmin(ratio))
-        tau = float(fine["tau"][i])
-        acc, quiet = _deg(fine["accelerating"][i, 0]), _deg(fine["quiet"][i, 0])
-        # the notebook's self-check on that tau: the filter run at it, against the limits
-        verdict, detail = crossover_verdict(r, tau, LIMITS_07, part.groups)
-        lines = [f"the worked solution's tau (the finer sweep, smallest error as a share of its limit): "
-                 f"tau = {tau:.2f} s: roll RMS {acc:.2f} deg accelerating, {quiet:.2f} deg in quiet motion"
-                 + ("" if ratio[i] < 1 else " (above a limit: no tau meets both here)"),
-                 f"the self-check on it: [tau without a bias] {verdict}: {detail}",
-                 f"any tau that keeps roll under {LIMITS_07['accelerating']:g} deg accelerating and "
-                 f"{LIMITS_07['quiet']:g} deg quiet passes (the check runs the filter at the student's tau); too short "
-                 "lets the accelerations in, too long lets the bias drift in (b tau): the answer is the window between "
-                 "the two"]
-        ok = ratio < 1
-        if ok.any():
-            lines.append(f"on the finer grid, tau from {fine['tau'][ok].min():.2f} to {fine['tau'][ok].max():.2f} s "
-                         "meets both")
-        values = {"tau_s": tau, "roll_accelerating_deg": float(acc), "roll_quiet_deg": float(quiet),
-                  "meets": bool(ratio[i] < 1), "check_verdict": verdict, "check_detail": detail}
-        return lines, values
-
-    return {"Q1": _answer("The crossover of the lesson's tau", q1),
-            "Q2": _answer("What lowering or raising tau trades (first-order theory, this sensor)", q2),
-            "Q3": _answer("Each sensor alone and the filter against the reference", q3),
-            "Q4": _answer("The best tau from the trade-off sweep, and why it sits there", q4),
-            "Q5": _answer("What the gyro bias does, removed at rest or learned", q5),
-            "Q6": _answer("A crossover without the bias (the exercise)", q6)}
+    return answer_key(rec, QUESTIONS)
 
 
 #: The exercise's limits on the roll RMS error without the bias removed (deg), per group of segments.

@@ -14,7 +14,8 @@ from ..recordings.timing import resample
 from ..tilt import tilt_exact
 from ..units import CHANNEL_NAMES, convert_units
 from ..validate import IMULabError
-from .answers import Answer, _answer, _deg, _fmt3, _key_recording, _needs_mag, _needs_reference, _part
+from .answers import Answer, _deg, _fmt3, _needs_mag, _needs_reference, _segments, answer_key
+from .figures import Live, _steps
 
 if TYPE_CHECKING:
     from ipywidgets import interactive
@@ -51,24 +52,48 @@ def interpolation_error(f_motion: float = 2.0, fs_sensor: float = 50.0, fs_new: 
 
 def show_interpolation_error(f_motion: float = 2.0, fs_sensor: float = 50.0) -> Figure:
     """Figure: a sine sampled at ``fs_sensor``, rebuilt linearly and by holding, and the errors."""
+    return interpolation_figure(f_motion, fs_sensor).fig
+
+
+def interpolation_figure(f_motion: float = 2.0, fs_sensor: float = 50.0) -> Live:
+    """:func:`show_interpolation_error`'s figure, with an ``update(f_motion, fs_sensor)`` for the sliders.
+
+    A new motion frequency rescales the time axis (the whole figure is drawn again); a new
+    sensor rate moves only the curves, as long as the error stays within the error axis' range.
+    """
     import matplotlib.pyplot as plt
 
-    r = interpolation_error(f_motion, fs_sensor)
     fig, (ax, axe) = plt.subplots(2, 1, figsize=(9, 4.6), sharex=True, height_ratios=(2, 1))
-    ax.plot(r["t"], r["truth"], "k", lw=1.2, label="motion sin(2 pi f t)")
-    ax.plot(r["t_s"], r["x_s"], "o", ms=3.5, color="tab:orange", label=f"samples at {fs_sensor:g} Hz")
-    ax.plot(r["t"], r["hold_fit"], color="tab:red", lw=0.9, label="held")
-    ax.plot(r["t"], r["linear_fit"], color="tab:blue", lw=0.9, label="linear")
-    ax.set(ylabel="value / amplitude", xlim=(0, r["t"][-1]))
-    ax.legend(fontsize=8, loc="upper right", ncol=2)
-    ax.set_title(f"motion {f_motion:g} Hz sampled at {fs_sensor:g} Hz: worst error linear {100 * r['linear']:.2f} %, "
-                 f"held {100 * r['hold']:.1f} % of the amplitude", fontsize=10)
-    axe.plot(r["t"], r["hold_fit"] - r["truth"], color="tab:red", lw=0.9)
-    axe.plot(r["t"], r["linear_fit"] - r["truth"], color="tab:blue", lw=0.9)
+    (truth,) = ax.plot([], [], "k", lw=1.2, label="motion sin(2 pi f t)")
+    (samples,) = ax.plot([], [], "o", ms=3.5, color="tab:orange", label="samples")
+    (held,) = ax.plot([], [], color="tab:red", lw=0.9, label="held")
+    (linear,) = ax.plot([], [], color="tab:blue", lw=0.9, label="linear")
+    ax.set(ylabel="value / amplitude", ylim=(-1.1, 1.1))
+    legend = ax.legend(fontsize=8, loc="upper right", ncol=2)
+    title = ax.set_title(" ", fontsize=10)
+    (held_e,) = axe.plot([], [], color="tab:red", lw=0.9)
+    (linear_e,) = axe.plot([], [], color="tab:blue", lw=0.9)
     axe.axhline(0, color="k", lw=0.5)
     axe.set(xlabel="time (s)", ylabel="error")
+
+    def update(f_motion, fs_sensor):
+        r = interpolation_error(f_motion, fs_sensor)
+        truth.set_data(r["t"], r["truth"])
+        samples.set_data(r["t_s"], r["x_s"])
+        held.set_data(r["t"], r["hold_fit"])
+        linear.set_data(r["t"], r["linear_fit"])
+        held_e.set_data(r["t"], r["hold_fit"] - r["truth"])
+        linear_e.set_data(r["t"], r["linear_fit"] - r["truth"])
+        ax.set_xlim(0, r["t"][-1])
+        lim = _steps(1.1 * max(r["hold"], r["linear"], 1e-6))  # 1, 2, 5 x 10^k: changes only now and then
+        axe.set_ylim(-lim, lim)
+        legend.texts[1].set_text(f"samples at {fs_sensor:g} Hz")
+        title.set_text(f"motion {f_motion:g} Hz sampled at {fs_sensor:g} Hz: worst error linear "
+                       f"{100 * r['linear']:.2f} %, held {100 * r['hold']:.1f} % of the amplitude")
+
+    update(f_motion, fs_sensor)
     fig.tight_layout()
-    return fig
+    return Live(fig, update, moving=(truth, samples, held, linear, held_e, linear_e, legend, title))
 
 
 def interpolation_explorer() -> interactive:
@@ -76,7 +101,7 @@ def interpolation_explorer() -> interactive:
     from .widgets import explorer, slider
 
     return explorer(
-        show_interpolation_error,
+        interpolation_figure,
         f_motion=slider(2.0, 0.1, 10.0, 0.1, "motion frequency", "Hz"),
         fs_sensor=slider(50.0, 10.0, 400.0, 5.0, "sensor rate", "Hz"),
     )
@@ -117,39 +142,44 @@ def show_sensor_clocks(path, rec: Recording, t_from: float = 1.0, width: float =
 # --------------------------------------------------------------------------------------
 # 08 Your own recordings
 # --------------------------------------------------------------------------------------
+def _q1_loader(ask):
+    rec = ask.rec
+    listed, segs = _segments(rec)
+    lines = [f"{len(rec)} samples, {rec.duration:.2f} s at {rec.fs:.1f} Hz"
+             + (f", magnetometer at {rec.mag_rate:.1f} Hz (held between its samples)" if rec.mag_rate else ""),
+             listed,
+             f"provenance: {rec.provenance}" if rec.provenance else "provenance: (none given)"]
+    return lines, {"n": len(rec), "duration_s": rec.duration, "fs_hz": rec.fs, "mag_rate_hz": rec.mag_rate,
+                   "segments": segs}
+
+
+def _q2_at_rest(ask):
+    rest = ask.segment("rest")
+    phi, theta = _deg(tilt_exact(rest.acc.mean(axis=0)))
+    lines = [f"{rest.duration:.1f} s at rest: roll {phi:+.2f} deg, pitch {theta:+.2f} deg (exact form, mean "
+             "reading)"]
+    return lines, {"rest_s": rest.duration, "roll_deg": float(phi), "pitch_deg": float(theta)}
+
+
+def _q3_frame(ask):
+    _needs_reference(ask.rec)
+    _needs_mag(ask.rec)
+    ask.segment("rest")
+    c = reference_check(ask.rec)
+    lines = [f"gravity at rest in the world frame: {_fmt3(np.round(c['gravity'], 2), '+.2f')} m/s^2 "
+             "(must point up)",
+             f"field in the world frame: {_fmt3(np.round(c['field'], 1), '+.1f')} uT, heading "
+             f"{c['heading_deg']:.1f} deg from north (must be near 0)",
+             f"rows without a reference: {100 * c['nan_fraction']:.1f} %"]
+    return lines, {"gravity": c["gravity"], "field_uT": c["field"], "heading_deg": c["heading_deg"],
+                   "nan_pct": 100 * c["nan_fraction"]}
+
+
+QUESTIONS = (("What the loader made of the recording", _q1_loader),
+             ("Roll and pitch at rest", _q2_at_rest),
+             ("Is the reference in the course's frame?", _q3_frame))
+
+
 def key(rec: Recording) -> dict[str, Answer]:
     """Lesson 08: what the loader made of a recording, tilt at rest, and (with a reference) the frame check."""
-    _key_recording(rec)
-
-    def q1(notes):
-        segs = {k: (round(a, 2), round(b, 2)) for k, (a, b) in rec.segments.items()}
-        lines = [f"{len(rec)} samples, {rec.duration:.2f} s at {rec.fs:.1f} Hz"
-                 + (f", magnetometer at {rec.mag_rate:.1f} Hz (held between its samples)" if rec.mag_rate else ""),
-                 "segments (s): " + (", ".join(f"{k} {a:g}-{b:g}" for k, (a, b) in segs.items()) or "none"),
-                 f"provenance: {rec.provenance}" if rec.provenance else "provenance: (none given)"]
-        return lines, {"n": len(rec), "duration_s": rec.duration, "fs_hz": rec.fs, "mag_rate_hz": rec.mag_rate,
-                       "segments": segs}
-
-    def q2(notes):
-        rest = _part(rec, "rest", notes, fallback=False)
-        phi, theta = _deg(tilt_exact(rest.acc.mean(axis=0)))
-        lines = [f"{rest.duration:.1f} s at rest: roll {phi:+.2f} deg, pitch {theta:+.2f} deg (exact form, mean "
-                 "reading)"]
-        return lines, {"rest_s": rest.duration, "roll_deg": float(phi), "pitch_deg": float(theta)}
-
-    def q3(notes):
-        _needs_reference(rec)
-        _needs_mag(rec)
-        _part(rec, "rest", notes, fallback=False)
-        c = reference_check(rec)
-        lines = [f"gravity at rest in the world frame: {_fmt3(np.round(c['gravity'], 2), '+.2f')} m/s^2 "
-                 "(must point up)",
-                 f"field in the world frame: {_fmt3(np.round(c['field'], 1), '+.1f')} uT, heading "
-                 f"{c['heading_deg']:.1f} deg from north (must be near 0)",
-                 f"rows without a reference: {100 * c['nan_fraction']:.1f} %"]
-        return lines, {"gravity": c["gravity"], "field_uT": c["field"], "heading_deg": c["heading_deg"],
-                       "nan_pct": 100 * c["nan_fraction"]}
-
-    return {"Q1": _answer("What the loader made of the recording", q1),
-            "Q2": _answer("Roll and pitch at rest", q2),
-            "Q3": _answer("Is the reference in the course's frame?", q3)}
+    return answer_key(rec, QUESTIONS)
