@@ -63,6 +63,7 @@ def setup() -> Path:
                  "Install a newer Python from python.org and run this again with it.")
     py = venv_python()
     if py.exists() and STAMP.exists() and STAMP.read_text().strip() == wanted_stamp():
+        nbconvert_config()
         return py
     if not py.exists():
         print(f"Creating the course environment in {VENV} (first run only; a few minutes) ...", flush=True)
@@ -74,8 +75,21 @@ def setup() -> Path:
     run([py, "-m", "pip", "install", "--disable-pip-version-check", "-q", "-r", ROOT / "environment.txt"])
     run([py, "-m", "pip", "install", "--disable-pip-version-check", "-q", "--no-deps", "-e", ROOT])
     STAMP.write_text(wanted_stamp() + "\n")
+    nbconvert_config()
     print("The course environment is ready.", flush=True)
     return py
+
+
+#: ``jupyter nbconvert --execute`` in the course environment runs kernels with the client of
+#: imu_lab/notebook_client.py, which never waits out a cell whose reply has arrived (see there).
+NBCONVERT_CONFIG = {"AsyncKernelManager": {"client_class": "imu_lab.notebook_client.PromptKernelClient"}}
+
+
+def nbconvert_config() -> None:
+    """Write the course environment's nbconvert settings (``.venv/etc/jupyter/jupyter_nbconvert_config.json``)."""
+    folder = VENV / "etc" / "jupyter"
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "jupyter_nbconvert_config.json").write_text(json.dumps(NBCONVERT_CONFIG, indent=2) + "\n")
 
 
 def free_port(start: int = 8888) -> int:
@@ -97,18 +111,33 @@ def quiet_news() -> None:
     (settings / "overrides.json").write_text(json.dumps(overrides, indent=2) + "\n")
 
 
+def given_port(extra: list[str]) -> int | None:
+    """The port asked for with ``--port N`` or ``--port=N`` (None: none asked for); ValueError if it is no port."""
+    for i, a in enumerate(extra):
+        if a == "--port" or a.startswith("--port="):
+            value = a.split("=", 1)[1] if "=" in a else (extra[i + 1] if i + 1 < len(extra) else "")
+            if not (value.isdigit() and 0 < int(value) < 65536):
+                raise ValueError(f"--port needs a port number, for example --port 8890; got {value or 'nothing'!r}. "
+                                 "Leave --port out and the course picks a free one.")
+            return int(value)
+    return None
+
+
 def lab(py: Path, extra: list[str]) -> int:
     # On this computer only (127.0.0.1), with a login token: JupyterLab never runs without one here.
     # The token goes through the environment, not the command line, which other users can read.
     env = dict(os.environ)
-    token = env.setdefault("JUPYTER_TOKEN", secrets.token_hex(24))
+    if not env.get("JUPYTER_TOKEN", "").strip():
+        if "JUPYTER_TOKEN" in env:  # an empty token: JupyterLab would make its own, unknown to the printed link
+            print("JUPYTER_TOKEN is empty; the course makes a token for this session instead "
+                  "(JupyterLab never runs without one here).", flush=True)
+        env["JUPYTER_TOKEN"] = secrets.token_hex(24)
+    token = env["JUPYTER_TOKEN"]
     cmd = [py, "-m", "jupyter", "lab", "--ip=127.0.0.1", f"--ServerApp.root_dir={ROOT}"]
-    if not any(a.startswith("--port") for a in extra):
+    port = given_port(extra)
+    if port is None:
         port = free_port()
         cmd.append(f"--port={port}")
-    else:
-        port = next(a.split("=", 1)[1] if "=" in a else extra[extra.index(a) + 1] for a in extra
-                    if a.startswith("--port"))
     if hasattr(os, "geteuid") and os.geteuid() == 0:
         cmd.append("--allow-root")  # JupyterLab refuses to run as root without it
     cmd += [*extra, START]
@@ -152,6 +181,12 @@ def main(argv: list[str]) -> int:
     if what in ("student", "key") and not extra:
         print(f"python course.py {what} needs an argument:\n{__doc__}")
         return 2
+    if what == "lab":
+        try:
+            given_port(extra)  # a wrong --port stops here, before any installing
+        except ValueError as err:
+            print(err)
+            return 2
     py = setup()
     if what == "lab":
         return lab(py, extra)

@@ -135,23 +135,25 @@ PROGRESS_JS = """() => {
 }"""
 
 
-def _accept_kernel_dialog(page) -> bool:
-    """Answer JupyterLab's "Select Kernel" dialog (shown when the kernel list arrives late) with Python 3.
+def _kernel_dialog(page) -> str | None:
+    """The text of JupyterLab's "Select Kernel" dialog, if it is open.
 
-    Returns True if one was open. While the list is still empty the dialog offers only
-    "No Kernel", which must not be accepted: then it is left open for the next look.
+    A student who opens a lesson never has to answer it: the lesson names its kernel, and the
+    test starts that kernel on the server first. So a dialog is a failure, not a question to answer.
     """
     dialog = page.locator(".jp-Dialog:has-text('Select Kernel')")
-    if not (dialog.count() and dialog.first.is_visible()):
-        return False
-    select = dialog.locator("select").first
-    labels = [t.strip() for t in select.locator("option").all_inner_texts()] if select.count() else []
-    python = [t for t in labels if t.startswith("Python 3")]
-    if not python:
-        return False
-    select.select_option(label=python[0])
-    dialog.locator(".jp-Dialog-button.jp-mod-accept").first.click()
-    return True
+    if dialog.count() and dialog.first.is_visible():
+        return dialog.first.inner_text()
+    return None
+
+
+def _no_dialog(page, name: str) -> None:
+    text = _kernel_dialog(page)
+    if text is not None:
+        shot = Path(tempfile.gettempdir()) / f"imu-lab-browser-{Path(name).stem}-dialog.png"
+        page.screenshot(path=str(shot))
+        raise RuntimeError(f"{name}: JupyterLab asked for a kernel ({text!r}), which a student would have to "
+                           f"answer; screenshot {shot}")
 
 
 def start_kernel(base: str, token: str, name: str) -> None:
@@ -193,7 +195,7 @@ def _wait_for_kernel(page, base: str, token: str, name: str, timeout: float = 12
     """Wait until the notebook's kernel is started, idle and connected to this page."""
     deadline = time.perf_counter() + timeout
     while True:
-        _accept_kernel_dialog(page)
+        _no_dialog(page, name)
         state = _kernel_state(base, token, name)
         if state is not None and state[0] == "idle" and state[1] >= 1 and page.evaluate(IDLE_JS):
             return
@@ -206,35 +208,32 @@ def _wait_for_kernel(page, base: str, token: str, name: str, timeout: float = 12
         time.sleep(0.2)
 
 
-def _run_all(page, base: str, token: str, name: str, stall_s: float = 20, timeout: float = 300) -> int:
-    """Run All Cells; when every code cell shows an execution number, [12]:, return how many Run Alls it took.
+def _run_all(page, base: str, token: str, name: str, stall_s: float = 60, timeout: float = 300) -> None:
+    """Run All Cells once and wait until every code cell shows an execution number, ``[12]:``.
 
-    A Run All that reaches the cells before the kernel is connected runs nothing, and one
-    that meets the "Select Kernel" dialog runs part of the notebook: when nothing is running
-    and nothing has changed for ``stall_s`` seconds, Run All is repeated. ``timeout`` only
-    guards against a hang.
+    A notebook whose cells stop making progress for ``stall_s`` seconds while some are still
+    waiting has stalled, as it would for a student: that is a failure, with the cells' state,
+    the kernel's and a screenshot. ``timeout`` bounds the whole run.
     """
     t0 = time.perf_counter()
-    last, changed, runs = None, t0, 1
+    last, changed = None, t0
     page.click("li.lm-MenuBar-item:has-text('Run')")
     page.click(".lm-Menu-item:has-text('Run All Cells')")
     while True:
         now = time.perf_counter()
-        if _accept_kernel_dialog(page):
-            _wait_for_kernel(page, base, token, name)
-            last, changed = None, now
+        _no_dialog(page, name)
         progress = page.evaluate(PROGRESS_JS)
         if progress and progress["total"] and progress["done"] == progress["total"] and not progress["queued"]:
-            return runs
+            return
         if progress != last:
             last, changed = progress, now
-        elif now - changed > stall_s and not (progress or {}).get("queued"):
-            page.click("li.lm-MenuBar-item:has-text('Run')")
-            page.click(".lm-Menu-item:has-text('Run All Cells')")
-            changed, runs = now, runs + 1
-        if now - t0 > timeout:
-            raise RuntimeError(f"{name}: Run All did not finish in {timeout:.0f} s; cells: {progress}, "
-                               f"kernel: {_kernel_state(base, token, name)}")
+        elif now - changed > stall_s or now - t0 > timeout:
+            shot = Path(tempfile.gettempdir()) / f"imu-lab-browser-{Path(name).stem}-stalled.png"
+            page.screenshot(path=str(shot))
+            quiet = now - changed > stall_s
+            what = f"no cell finished for {stall_s:.0f} s" if quiet else f"not done in {timeout:.0f} s"
+            raise RuntimeError(f"{name}: Run All stalled ({what}); cells: {progress}, kernel: "
+                               f"{_kernel_state(base, token, name)}; screenshot {shot}")
         time.sleep(0.2)
 
 
@@ -244,8 +243,7 @@ def run_notebook(ctx, base: str, token: str, name: str, screenshot: Path | None 
     The result has ``errors`` (texts of error/stderr outputs), ``sliders`` (one entry per
     slider: did its figure change after each of ``presses`` key presses, and the median
     seconds from key press to the new image),
-    ``run_s`` (seconds from opening to the kernel being idle after Run All) and ``runs``
-    (how many Run Alls that took; more than one when the first met a kernel not yet ready).
+    and ``run_s`` (seconds from opening to the kernel being idle after one Run All).
     """
     page = ctx.new_page()
     try:
@@ -255,7 +253,7 @@ def run_notebook(ctx, base: str, token: str, name: str, screenshot: Path | None 
         page.goto(f"{base}/lab/tree/notebooks/{name}?token={token}&reset")
         page.wait_for_selector(f".lm-TabBar-tab.lm-mod-current:has-text('{name}')", timeout=90_000)
         _wait_for_kernel(page, base, token, name)
-        runs = _run_all(page, base, token, name)
+        _run_all(page, base, token, name)
         page.wait_for_function(IDLE_JS, timeout=60_000, polling=200)
         run_s = time.perf_counter() - t0
         panel = page.locator(".jp-NotebookPanel:not(.lm-mod-hidden)")
@@ -292,7 +290,7 @@ def run_notebook(ctx, base: str, token: str, name: str, screenshot: Path | None 
             screenshot.parent.mkdir(parents=True, exist_ok=True)
             page.screenshot(path=str(screenshot))
         n_cells = panel.locator(".jp-CodeCell").count()
-        return {"name": name, "run_s": run_s, "runs": runs, "errors": errors, "sliders": sliders, "code_cells": n_cells}
+        return {"name": name, "run_s": run_s, "errors": errors, "sliders": sliders, "code_cells": n_cells}
     finally:
         page.close(run_before_unload=False)
         stop_kernel(base, token, name)

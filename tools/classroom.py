@@ -23,6 +23,12 @@ the solution code             ``solution``           autograded answer; the solu
                                                      the check after it outside the region
 ============================  =====================  ==========================================
 
+The tags decide which cell is which (:func:`exercises`), so a self-check may call any check, for
+one answer or several (lesson 07 checks tau by running the filter and the roll RMS it gives).
+``mark`` finds the cells of a notebook not tagged yet by the lesson pattern (a "*Worked solution.*"
+text, before it the nearest cell with an ``imu_lab.check(`` line, before that the cell with ``...``)
+and ``check`` names every exercise cell that lacks its tag.
+
 A cell tagged ``answer-key`` (none in the lessons) is instructor-only and never reaches
 students; ``### BEGIN HIDDEN TESTS`` / ``### END HIDDEN TESTS`` regions are removed too, and
 so is the notebooks' test marker line ``# NBVAL_CHECK_OUTPUT``.
@@ -120,42 +126,94 @@ def _lesson(path: Path) -> str:
 
 
 def exercises(nb) -> list[dict]:
-    """The exercises of a notebook: indices of each one's cells, found by the lesson pattern or by their tags.
+    """The exercises of a marked notebook, found by their cells' tags (the table above).
 
-    Each entry has ``worked`` (the worked-solution markdown), ``check`` (the self-check),
-    ``exercise`` (the student's cell, or None) and ``solutions`` (the solution code cells).
+    Each entry has ``worked`` (the worked-solution markdown), ``check`` (the self-check cell
+    before it), ``exercise`` (the student's cell before that, or None) and ``solutions`` (the
+    solution code cells right after the worked solution). What the check cell holds does not
+    matter: any code that prints a verdict (``imu_lab.check``, a lesson's own ``check_...``),
+    for one answer or several. A notebook not marked yet has none: see :func:`mark`.
     """
-    cells = nb.cells
-    found = []
+    return _find(nb, lambda cell: TAG_CHECK in _tags(cell), lambda w: f"cell {w}: a worked solution with no "
+                 "self-check cell (tagged 'self-check') before it")
+
+
+def _find(nb, is_check, no_check, by_text: bool = False) -> list[dict]:
+    cells, found, after = nb.cells, [], 0
     for w, cell in enumerate(cells):
-        worked = cell.cell_type == "markdown" and (TAG_WORKED in _tags(cell) or cell.source.lstrip().startswith(WORKED))
+        worked = cell.cell_type == "markdown" and (
+            TAG_WORKED in _tags(cell) or (by_text and cell.source.lstrip().startswith(WORKED)))
         if not worked:
             continue
-        code_before = [i for i in range(w) if cells[i].cell_type == "code"]
-        check = next((i for i in reversed(code_before)
-                      if any(CHECK_CALL.match(ln) for ln in cells[i].source.splitlines())), None)
+        check = next((i for i in range(w - 1, after - 1, -1) if cells[i].cell_type == "code" and is_check(cells[i])),
+                     None)
         if check is None:
-            raise ClassroomError(f"cell {w}: a worked solution with no self-check (imu_lab.check...) before it")
-        before = [i for i in code_before if i < check]
-        exercise = before[-1] if before and "..." in cells[before[-1]].source else None
+            raise ClassroomError(no_check(w))
+        before = [i for i in range(after, check) if cells[i].cell_type == "code"]
+        tagged = [i for i in before if TAG_EXERCISE in _tags(cells[i])]
+        exercise = tagged[-1] if tagged else (before[-1] if by_text and before and "..." in cells[before[-1]].source
+                                              else None)
         solutions = []
         for i in range(w + 1, len(cells)):
-            if cells[i].cell_type != "code":
+            if cells[i].cell_type != "code" or not (by_text or TAG_SOLUTION in _tags(cells[i])):
                 break
             solutions.append(i)
         if not solutions:
-            raise ClassroomError(f"cell {w}: a worked solution with no solution code cell after it")
+            raise ClassroomError(f"cell {w}: a worked solution with no solution code cell"
+                                 + ("" if by_text else " (tagged 'solution')") + " after it")
         found.append({"worked": w, "check": check, "exercise": exercise, "solutions": solutions})
+        after = solutions[-1] + 1
     return found
 
 
-def _wrap_solution(source: str) -> str:
-    """Put the solution lines of a solution cell between the markers; the checks at its end stay outside."""
+def _by_pattern(nb) -> list[dict]:
+    """The exercises as :func:`mark` finds them in a notebook not (or not wholly) tagged: by their tags, or by the
+    lesson pattern: a "*Worked solution.*" text, the self-check before it (a cell with an ``imu_lab.check(`` line),
+    the cell with ``...`` before that, the code cells after it."""
+    return _find(nb, lambda c: TAG_CHECK in _tags(c) or any(CHECK_CALL.match(ln) for ln in c.source.splitlines()),
+                 lambda w: f"cell {w}: a worked solution with no self-check (imu_lab.check...) before it",
+                 by_text=True)
+
+
+def tag_problems(nb) -> list[str]:
+    """Exercise cells that lack their tag (``check`` reports them; ``mark`` adds them)."""
+    try:
+        wanted = _by_pattern(nb)
+    except ClassroomError as err:
+        return [str(err)]
+    try:
+        tagged, refused = {ex["worked"]: ex for ex in exercises(nb)}, []
+    except ClassroomError as err:
+        tagged, refused = {}, [str(err)]
+    problems = []
+    for ex in wanted:
+        have = tagged.get(ex["worked"], {})
+        for role, tag in (("exercise", TAG_EXERCISE), ("check", TAG_CHECK), ("worked", TAG_WORKED)):
+            i = ex[role]
+            if i is not None and tag not in _tags(nb.cells[i]):
+                problems.append(f"cell {i} ({role}) lacks the tag {tag!r}")
+            elif i is not None and have and have.get(role) != i:
+                problems.append(f"cell {i} ({role}) is tagged but not where the exercise's cells are")
+        problems += [f"cell {i} (solution) lacks the tag {TAG_SOLUTION!r}" for i in ex["solutions"]
+                     if TAG_SOLUTION not in _tags(nb.cells[i])]
+    return problems or refused
+
+
+def _wrap_solution(source: str, check: str = "") -> str:
+    """Put the solution lines of a solution cell between the markers; the checks at its end stay outside.
+
+    The checks start at the last line that is the self-check cell's (``check``) first line, or failing
+    that at the first ``imu_lab.check(`` line.
+    """
     lines = source.split("\n")
     if any(ln.strip() == BEGIN for ln in lines):
         return source
     start = 1 if lines and lines[0].strip() == NBVAL else 0
-    end = next((i for i in range(start, len(lines)) if CHECK_CALL.match(lines[i])), len(lines))
+    first = next((ln.rstrip() for ln in check.split("\n") if ln.strip()), None)
+    end = next((i for i in range(len(lines) - 1, start, -1) if first is not None and lines[i].rstrip() == first),
+               None)
+    if end is None:
+        end = next((i for i in range(start, len(lines)) if CHECK_CALL.match(lines[i])), len(lines))
     while end > start and not lines[end - 1].strip():
         end -= 1
     if end == start:
@@ -166,7 +224,7 @@ def _wrap_solution(source: str) -> str:
 def mark(nb, lesson: str):
     """A copy of ``nb`` with every exercise's cells tagged, the solutions between markers, nbgrader metadata set."""
     nb = copy.deepcopy(nb)
-    found = exercises(nb)
+    found = _by_pattern(nb)
     for k, ex in enumerate(found):
         base = f"l{lesson}" + (f"-e{k + 1}" if len(found) > 1 else "")
         if ex["exercise"] is not None:
@@ -180,7 +238,7 @@ def mark(nb, lesson: str):
         for j, i in enumerate(ex["solutions"]):
             cell = nb.cells[i]
             _add_tag(cell, TAG_SOLUTION)
-            cell.source = _wrap_solution(cell.source)
+            cell.source = _wrap_solution(cell.source, check.source)
             suffix = "" if len(ex["solutions"]) == 1 else f"-{j + 1}"
             cell.metadata["nbgrader"] = _nbgrader(f"{base}-solution{suffix}", solution=True)
     return nb
@@ -269,7 +327,7 @@ def student_version(nb, lesson: str = "") -> tuple[nbformat.NotebookNode, list[s
     An instructor notebook not yet marked (see :func:`mark`) is marked in memory first.
     """
     notes = []
-    if exercises(nb) and not any(TAG_WORKED in _tags(c) for c in nb.cells):
+    if not any(TAG_WORKED in _tags(c) for c in nb.cells) and _by_pattern(nb):
         nb = mark(nb, lesson)
         notes.append("not marked yet: marked in memory (run: python -m tools.classroom mark <notebook>)")
     else:
@@ -307,6 +365,10 @@ def student_version(nb, lesson: str = "") -> tuple[nbformat.NotebookNode, list[s
 
 def _check_outdir(outdir: Path) -> Path:
     out = outdir.expanduser().resolve()
+    on_the_way = next((p for p in (out, *out.parents) if p.exists()), out)
+    if not on_the_way.is_dir():
+        raise ClassroomError(f"{outdir}: {on_the_way} is a file, not a folder; give the folder the student version "
+                             "goes into (it is made if it does not exist), for example build/student")
     for p in PROTECTED:
         if out == p or p in out.parents:
             raise ClassroomError(f"{outdir} is inside {p.relative_to(ROOT)}/: choose a folder outside the course's "
@@ -317,6 +379,30 @@ def _check_outdir(outdir: Path) -> Path:
     if out.exists() and any(out.iterdir()) and not (out / MARKER).exists():
         raise ClassroomError(f"{outdir} exists and holds files this tool did not write; choose an empty or new folder")
     return out
+
+
+def _target(out: Path, rel: str) -> Path:
+    """``out / rel``, where the tool may write: no link on the way below ``out``, nothing outside it.
+
+    A link in the output folder (``OUTDIR/notebooks -> notebooks/``) would put the student
+    versions over the files it points to, the instructor notebooks among them.
+    """
+    path = out
+    for part in Path(rel).parts:
+        path = path / part
+        if path.is_symlink():
+            raise ClassroomError(f"{path} is a link (to {os.readlink(path)}); the student version is never written "
+                                 "through a link: remove the link, or choose a new folder")
+        if path.exists() and path != out / rel and not path.is_dir():
+            raise ClassroomError(f"{path} is a file where the student version needs a folder: remove it, or choose "
+                                 "a new folder")
+    if path.is_file() and path.stat().st_nlink > 1:
+        raise ClassroomError(f"{path} is a hard link (another name for a file elsewhere); writing it would change "
+                             "that file too: remove it, or choose a new folder")
+    real = path.resolve()
+    if out not in real.parents or any(real == p or p in real.parents for p in PROTECTED):
+        raise ClassroomError(f"{path} leads to {real}, outside {out}: choose a new folder")
+    return path
 
 
 def _title(nb, fallback: str) -> str:
@@ -333,12 +419,12 @@ def _title(nb, fallback: str) -> str:
 # --------------------------------------------------------------------------------------
 def execute(nb, cwd: Path, timeout: int = 300) -> tuple[nbformat.NotebookNode, float, str]:
     """Run a notebook in a fresh kernel (working folder ``cwd``): ``(executed copy, seconds, error or "")``."""
-    from nbclient import NotebookClient
     from nbclient.exceptions import CellExecutionError
 
+    from imu_lab.notebook_client import notebook_client
+
     nb = copy.deepcopy(nb)
-    client = NotebookClient(nb, timeout=timeout, kernel_name="python3", resources={"metadata": {"path": str(cwd)}})
-    client.on_notebook_start = lambda **_: poll_in_slices(client.kc)
+    client = notebook_client(nb, timeout=timeout, cwd=cwd)
     t0 = time.perf_counter()
     try:
         client.execute(stderr=subprocess.DEVNULL)  # the kernel's own log lines are noise here
@@ -346,32 +432,6 @@ def execute(nb, cwd: Path, timeout: int = 300) -> tuple[nbformat.NotebookNode, f
     except CellExecutionError as e:
         err = str(e)
     return nb, time.perf_counter() - t0, err
-
-
-def poll_in_slices(kc, step: float = 1.0) -> None:
-    """Make the kernel client wait for its shell and IOPub messages in slices of ``step`` seconds.
-
-    With pyzmq's asyncio sockets a message can arrive without waking the poll that waits for it
-    (seen on slider cells, whose widgets send many messages, with several kernels at work): the
-    wait then lasts its whole timeout (300 s) before the message is read. Each slice ends with a
-    fresh look at the socket, so such a miss costs at most ``step``.
-    """
-    from queue import Empty
-
-    for channel in (kc.shell_channel, kc.iopub_channel):
-        def get_msg(timeout=None, _get=channel.get_msg):
-            async def wait():
-                deadline = None if timeout is None else time.monotonic() + timeout
-                while True:
-                    left = step if deadline is None else min(step, max(0.0, deadline - time.monotonic()))
-                    try:
-                        return await _get(timeout=left)
-                    except Empty:
-                        if deadline is not None and time.monotonic() >= deadline:
-                            raise
-            return wait()
-
-        channel.get_msg = get_msg
 
 
 def _execute_file(path: str, timeout: int) -> tuple[str, float, str]:
@@ -508,6 +568,13 @@ def build_student(outdir, notebooks=None, handouts: bool = True, jobs: int | Non
     paths = sorted(Path(p) for p in (notebooks or NOTEBOOKS.glob("*.ipynb")))
     if not paths:
         raise ClassroomError("no notebooks to convert")
+    sheets = sorted(LABS.glob("[0-9][0-9]_*.md"))
+    # every file it writes, checked before the first is written
+    writes = [MARKER, "README.md", *(f"notebooks/{p.name}" for p in paths), *(f"labs/{s.name}" for s in sheets)]
+    if handouts:
+        writes += [f"handouts/{s.stem}-lab.html" for s in sheets] + [f"handouts/{p.stem}.html" for p in paths]
+    for rel in writes:
+        _target(out, rel)
     for sub in ("notebooks", "labs") + (("handouts",) if handouts else ()):
         (out / sub).mkdir(parents=True, exist_ok=True)
     (out / MARKER).write_text("written by tools/classroom.py; safe to delete\n")
@@ -523,7 +590,6 @@ def build_student(outdir, notebooks=None, handouts: bool = True, jobs: int | Non
         students[path.stem] = student
         result["notebooks"][path.stem] = {"path": dest, "notes": notes, "title": _title(nb, path.stem)}
         log(f"  {dest.relative_to(out)}" + (f"  ({path.name} {'; '.join(notes)})" if notes else ""))
-    sheets = sorted(LABS.glob("[0-9][0-9]_*.md"))
     for sheet in sheets:
         shutil.copy(sheet, out / "labs" / sheet.name)
         if handouts:
@@ -603,7 +669,8 @@ def main(argv=None) -> int:
                          "02's level stretch")
     mk = sub.add_parser("mark", help="add the markers, tags and nbgrader metadata to instructor notebooks")
     mk.add_argument("notebooks", nargs="+", type=Path)
-    sub.add_parser("check", help="exit 1 unless every instructor notebook is marked and nbgrader-valid")
+    sub.add_parser("check", help="exit 1 unless every instructor notebook's exercise cells are tagged, marked and "
+                   "nbgrader-valid")
     args = ap.parse_args(argv)
     try:
         if args.cmd == "student":
@@ -629,7 +696,13 @@ def main(argv=None) -> int:
             bad = 0
             for path in sorted(NOTEBOOKS.glob("*.ipynb")):
                 nb = nbformat.read(path, as_version=4)
-                problems = ([] if is_marked(nb, _lesson(path)) else ["not marked"]) + nbgrader_problems(nb)
+                problems = tag_problems(nb)
+                if not problems and not is_marked(nb, _lesson(path)):
+                    problems = ["not marked"]
+                if problems:
+                    shown = path.relative_to(ROOT) if ROOT in path.parents else path
+                    problems[-1] += f" (run: python -m tools.classroom mark {shown})"
+                problems += nbgrader_problems(nb)
                 bad += bool(problems)
                 print(f"{path.name}: " + ("; ".join(problems) or "ok"))
             return int(bad > 0)

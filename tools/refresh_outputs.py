@@ -13,10 +13,9 @@ import sys
 from pathlib import Path
 
 import nbformat
-from nbclient import NotebookClient
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-from tools.classroom import poll_in_slices  # noqa: E402
+from imu_lab.notebook_client import notebook_client  # noqa: E402
 
 MARK = "NBVAL_CHECK_OUTPUT"
 
@@ -47,10 +46,7 @@ def main():
     for path in args.notebooks:
         nb = nbformat.read(path, as_version=4)
         if not args.strip_only:
-            client = NotebookClient(nb, timeout=120, kernel_name="python3",
-                                    resources={"metadata": {"path": str(path.parent)}})
-            client.on_notebook_start = lambda client=client, **_: poll_in_slices(client.kc)  # no stalled waits
-            client.execute()
+            notebook_client(nb, timeout=120, cwd=path.parent).execute()
         nbformat.write(apply_policy(nb), path)
         print(f"{path}: {'stripped' if args.strip_only else 'executed and stored checked outputs'}")
 
