@@ -17,7 +17,6 @@ import matplotlib
 matplotlib.use("Agg")
 
 import control as ct  # noqa: E402
-import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from scipy import signal  # noqa: E402
 
@@ -74,4 +73,3 @@ def cases():
     live04 = lesson04.derivative_figure(d04, 80.0, 1.0)
     yield "filters: slider 04, compute + draw + PNG", _mover(live04, [{"wn": 95.0, "zeta": 1.0},
                                                                       {"wn": 90.0, "zeta": 1.0}]), n
-    plt.close("all")

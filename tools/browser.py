@@ -208,6 +208,18 @@ def _wait_for_kernel(page, base: str, token: str, name: str, timeout: float = 12
         time.sleep(0.2)
 
 
+ERROR_JS = """() => {
+  const panel = document.querySelector('.jp-NotebookPanel:not(.lm-mod-hidden)');
+  const err = panel && panel.querySelector(".jp-OutputArea-output[data-mime-type='application/vnd.jupyter.stderr']");
+  return err ? err.innerText : null;
+}"""
+
+
+def _error_text(page) -> str | None:
+    """The text of the first error output of the open notebook, if any."""
+    return page.evaluate(ERROR_JS)
+
+
 def _run_all(page, base: str, token: str, name: str, stall_s: float = 60, timeout: float = 300) -> None:
     """Run All Cells once and wait until every code cell shows an execution number, ``[12]:``.
 
@@ -227,6 +239,9 @@ def _run_all(page, base: str, token: str, name: str, stall_s: float = 60, timeou
             return
         if progress != last:
             last, changed = progress, now
+        elif progress and not progress["queued"] and now - changed > 2 and (failed := _error_text(page)):
+            raise RuntimeError(f"{name}: Run All stopped at an error after {progress['done']} of "
+                               f"{progress['total']} cells: {failed[:600]}")
         elif now - changed > stall_s or now - t0 > timeout:
             shot = Path(tempfile.gettempdir()) / f"imu-lab-browser-{Path(name).stem}-stalled.png"
             page.screenshot(path=str(shot))
