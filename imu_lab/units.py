@@ -39,15 +39,21 @@ UNIT_FACTORS: dict[str, dict[str, float]] = {
     "t": {"s": 1.0, "ms": 1e-3, "us": 1e-6, "ns": 1e-9},
     "acc": {"m/s^2": 1.0, "g": G, "mg": G / 1000.0},
     "gyr": {"rad/s": 1.0, "deg/s": math.pi / 180.0},
-    "mag": {"ut": 1.0, "gauss": 100.0, "mg": 0.1, "nt": 1e-3, "t": 1e6},
+    "mag": {"ut": 1.0, "gauss": 100.0, "mt": 1e3, "mg": 0.1, "nt": 1e-3, "t": 1e6},
 }
+
+#: The median |m| (uT) in which ``units="auto"`` takes a magnetometer to be in a unit other than uT:
+#: narrower than a factor of 10, so that gauss (x 100 uT) and millitesla (x 1000 uT) cannot both
+#: fit. uT itself, and a declared unit, are judged by the wider 5 to 300 uT (a board's hard iron
+#: moves |m| a long way).
+MAG_AUTO_UT = (15.0, 150.0)
 
 
 _ALIASES = {
     "acc": {"m/s2": "m/s^2", "m/s**2": "m/s^2", "m s^-2": "m/s^2", "m/s/s": "m/s^2"},
     "gyr": {"dps": "deg/s", "°/s": "deg/s", "degree/s": "deg/s", "deg s^-1": "deg/s", "rad s^-1": "rad/s"},
     "mag": {"µt": "ut", "μt": "ut", "microtesla": "ut", "g": "gauss", "gs": "gauss", "milligauss": "mg", "mgauss": "mg",
-            "tesla": "t"},
+            "tesla": "t", "millitesla": "mt"},
     "t": {"sec": "s", "second": "s", "seconds": "s", "µs": "us", "μs": "us"},
 }
 
@@ -72,7 +78,7 @@ def shown(unit: str, channel: str = "mag") -> str:
     """A unit key as people write it (the keys are lower case)."""
     if channel != "mag":
         return unit
-    return {"ut": "uT", "nt": "nT", "t": "T", "mg": "mG"}.get(unit, unit)
+    return {"ut": "uT", "nt": "nT", "t": "T", "mg": "mG", "mt": "mT"}.get(unit, unit)
 
 
 def _statistic(channel: str, x: np.ndarray) -> float:
@@ -135,7 +141,10 @@ def infer_unit(channel: str, x) -> str | None:
     if channel == "t" and _slow_ms(stat):
         return "ms"
     for unit, factor in UNIT_FACTORS[channel].items():
-        if _plausible(channel, stat * factor):
+        v = stat * factor
+        if channel == "mag" and unit != "ut" and not MAG_AUTO_UT[0] <= v <= MAG_AUTO_UT[1]:
+            continue
+        if _plausible(channel, v):
             return unit
     return None
 
@@ -186,6 +195,9 @@ def _unit_error(channel: str, x: np.ndarray, declared: str | None) -> str:
                "record the accelerometer with g instead")
     elif channel == "mag" and math.isfinite(stat) and stat * UNIT_FACTORS["mag"][declared or "ut"] > 300.0:
         fix = "; a field this strong is a magnet or a large hard-iron offset near the sensor, or a wrong unit"
+    elif channel == "mag" and declared is None:
+        fix = (f"; units='auto' recognises a median |m| of 5 to 300 uT in uT, or of {MAG_AUTO_UT[0]:g} to "
+               f"{MAG_AUTO_UT[1]:g} uT in gauss, mT, mG, nT or T: declare the unit (units={{'mag': ...}})")
     else:
         fix = ""
     return head + fix + ". If the data really is in the declared unit, pass check_units=False."

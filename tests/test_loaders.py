@@ -383,7 +383,7 @@ def _loads_or_refuses(fn):
     except IMULabError:
         return
     assert isinstance(rec, Recording)
-    assert np.all(np.isfinite(rec.acc)) and np.all(np.isfinite(rec.gyr))
+    assert np.all(np.isfinite(rec.acc)) and (rec.gyr is None or np.all(np.isfinite(rec.gyr)))
 
 
 @FUZZ
@@ -393,7 +393,7 @@ def test_fuzz_csv_on_any_text(text):
         path = Path(d) / "x.csv"
         path.write_text(text, encoding="utf-8", errors="replace")
         _loads_or_refuses(lambda: files.load_csv(path, {"t": 0, "acc": [1, 2, 3], "gyr": [4, 5, 6]}))
-        _loads_or_refuses(lambda: files.load_csv(path, {"acc": [0, 1, 2], "gyr": [0, 1, 2]}, "auto", fs=100.0))
+        _loads_or_refuses(lambda: files.load_csv(path, {"acc": [0, 1, 2]}, "auto", fs=100.0))
 
 
 ROW = st.tuples(st.floats(0.0, 0.05), st.lists(st.floats(-15, 15), min_size=3, max_size=3))
@@ -418,7 +418,7 @@ def test_fuzz_csv_and_phyphox_on_table_like_text(variant, rows, junk, shift):
             (d / f"{name}.csv").write_text("\n".join(lines) + "\n", encoding="utf-8")
         _loads_or_refuses(lambda: phyphox.load_phyphox(d))
         _loads_or_refuses(lambda: files.load_csv(d / "Accelerometer.csv",
-                                                   {"t": 0, "acc": [1, 2, 3], "gyr": [1, 2, 3]}, "auto"))
+                                                   {"t": 0, "acc": [1, 2, 3]}, "auto"))
 
 
 @FUZZ
@@ -470,3 +470,16 @@ def test_common_span_is_the_latest_start_to_the_earliest_end(tmp_path):
     assert t1 - t0 - rec.duration == pytest.approx(0.0, abs=1 / rec.fs)
     with pytest.raises(IMULabError, match="no sensors"):
         phyphox.common_span({})
+
+
+@pytest.mark.parametrize("factor, unit", [(1.0, "ut"), (0.01, "gauss"), (0.001, "mt")])
+def test_auto_tells_gauss_from_millitesla(factor, unit):
+    # a field of 25 to 65 uT in each unit: gauss (x 100 uT) and mT (x 1000 uT) must not both fit, and mT was
+    # once taken for gauss (5 uT instead of 50)
+    rng = np.random.default_rng(1)
+    u = rng.normal(size=(300, 3))
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    for field_uT in (25.0, 50.0, 65.0):
+        x, found = units.convert_units(field_uT * factor * u, "mag", "auto")
+        assert found == unit
+        np.testing.assert_allclose(np.median(np.linalg.norm(x, axis=1)), field_uT)

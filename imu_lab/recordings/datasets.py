@@ -66,8 +66,11 @@ from __future__ import annotations
 import hashlib
 import http.client
 import os
+import re
+import socket
 import sys
 import tempfile
+import threading
 import urllib.request
 from dataclasses import dataclass
 from pathlib import Path
@@ -76,8 +79,10 @@ import numpy as np
 import scipy.io
 
 from ..rotations import quat_multiply
+from ..units import UNIT_FACTORS, infer_unit
 from ..validate import IMULabError
 from .recording import Recording
+from .tables import as_path
 from .timing import held_rate
 
 #: Where BROAD lives (GitHub repository, branch main).
@@ -96,6 +101,9 @@ BROAD_CREDIT = "Laidig et al. 2021, CC BY 4.0"
 ENV_DATA = "IMU_LAB_DATA"
 ENV_BROAD_URL = "IMU_LAB_BROAD_URL"
 
+#: The sampling rates (Hz) a trial may have, as the loaders' unit check allows for an IMU.
+MIN_RATE, MAX_RATE = 1.0, 20000.0
+
 _Q_ENU_TO_NWU = np.array([np.sqrt(0.5), 0.0, 0.0, -np.sqrt(0.5)])  # q_z(-90 deg)
 
 
@@ -108,9 +116,30 @@ class BroadTrial:
     sha1: str
     size: int | None = None
 
+    def __post_init__(self):
+        _plain_name(self.name)
+        if self.size is not None and (not isinstance(self.size, (int, np.integer)) or isinstance(self.size, bool)
+                                      or self.size <= 0):
+            raise IMULabError(f"BroadTrial {self.name!r}: size must be the file's length in bytes (a whole number "
+                              f"above 0) or None; got {self.size!r}")
+
     @property
     def filename(self) -> str:
         return f"{self.name}.mat"
+
+
+_PLAIN = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.+-]{0,199}")
+
+
+def _plain_name(name) -> str:
+    """``name`` if it is a plain file name (letters, digits, ``_ . + -``, no folder, not hidden), else an error."""
+    if not (isinstance(name, str) and _PLAIN.fullmatch(name) and ".." not in name):
+        raise IMULabError(
+            f"a BROAD trial's name must be a plain file name such as '02_undisturbed_slow_rotation_B' (letters, "
+            f"digits, _ . + -; no folders, no '..'), since the file is saved under it in the cache folder; got "
+            f"{name!r}"
+        )
+    return name
 
 
 # The manifest: (git blob sha1, size in bytes or None where not known, trial name).
@@ -228,7 +257,7 @@ def broad_folder(cache_dir=None) -> Path:
 
 def broad_path(trial: int | str | BroadTrial, cache_dir=None) -> Path:
     """Where a trial's file is (or would be) kept in the cache."""
-    return broad_folder(cache_dir) / broad_trial(trial).filename
+    return broad_folder(cache_dir) / (_plain_name(broad_trial(trial).name) + ".mat")
 
 
 def broad_url(trial: int | str | BroadTrial, base_url: str | None = None) -> str:
@@ -274,15 +303,82 @@ def _progress_line(label: str, done: int, total: int | None) -> str:
     return f"\r{label}: {done / 1e6:5.1f} MB"
 
 
+#: The most bytes a download of a trial whose size the manifest does not know may have (the known
+#: ones are 3 to 4 MB; the longest trials are a few times that).
+MAX_UNKNOWN_DOWNLOAD = 64 << 20
+
+
+class _TooLong(OSError):
+    """The download went on past its time limit, or sent more than it may."""
+
+
+def _watched_opener(sockets: list) -> urllib.request.OpenerDirector:
+    """A urllib opener that puts the socket of every connection it opens (redirects too) in ``sockets``."""
+    def watched(base):
+        class Connection(base):
+            def connect(self):
+                super().connect()
+                sockets.append(self.sock)
+        return Connection
+
+    class HTTP(urllib.request.HTTPHandler):
+        def http_open(self, req):
+            return self.do_open(watched(http.client.HTTPConnection), req)
+
+    class HTTPS(urllib.request.HTTPSHandler):
+        def https_open(self, req):
+            return self.do_open(watched(http.client.HTTPSConnection), req, context=self._context)
+
+    return urllib.request.build_opener(HTTP, HTTPS)
+
+
 def _download(url: str, dest, expected_size: int | None, progress: bool, timeout: float, label: str) -> None:
+    """Copy ``url`` into the open file ``dest``: at most ``expected_size`` bytes (``MAX_UNKNOWN_DOWNLOAD`` if
+    None), all of it within ``timeout`` s of wall-clock time, connecting, redirects and headers included: at the
+    deadline a watchdog shuts the connection, so that no trickle of bytes keeps it going."""
+    sockets: list = []
+    fired = threading.Event()
+
+    def cut():
+        fired.set()
+        for sock in sockets:
+            try:
+                sock.shutdown(socket.SHUT_RDWR)
+            except OSError:
+                pass
+
+    watchdog = threading.Timer(timeout, cut)
+    watchdog.daemon = True
+    watchdog.start()
+    try:
+        _copy(_watched_opener(sockets), url, dest, expected_size, progress, timeout, label)
+    except Exception as e:
+        if fired.is_set():
+            raise _TooLong(f"the download took longer than the time limit of {timeout:g} s; the server or the "
+                           "connection is too slow") from e
+        raise
+    finally:
+        watchdog.cancel()
+    if fired.is_set():  # it ended as the watchdog cut it: what arrived may be short
+        raise _TooLong(f"the download took longer than the time limit of {timeout:g} s; the server or the "
+                       "connection is too slow")
+
+
+def _copy(opener, url: str, dest, expected_size: int | None, progress: bool, timeout: float, label: str) -> None:
+    cap = expected_size if expected_size is not None else MAX_UNKNOWN_DOWNLOAD
+    whose = "the manifest gives this trial" if expected_size is not None else "a trial of unknown size may have"
     req = urllib.request.Request(url, headers={"User-Agent": "imu-lab (courseware)"})
-    with urllib.request.urlopen(req, timeout=timeout) as resp:
+    with opener.open(req, timeout=timeout) as resp:
         length = resp.headers.get("Content-Length")
+        if length and length.isdigit() and int(length) > cap:
+            raise _TooLong(f"the server announces {int(length)} bytes, more than the {cap} bytes {whose}")
         total = int(length) if length and length.isdigit() else expected_size
         done, shown = 0, -1
-        while chunk := resp.read(1 << 16):
-            dest.write(chunk)
+        while chunk := resp.read1(1 << 16):  # whatever has arrived, up to 64 KiB: the cap holds while reading
             done += len(chunk)
+            if done > cap:
+                raise _TooLong(f"the server sent more than the {cap} bytes {whose}")
+            dest.write(chunk)
             pct = int(100 * done / total) if total else done >> 20
             if progress and pct != shown:
                 shown = pct
@@ -300,9 +396,13 @@ def fetch_broad(
     base_url: str | None = None,
     cache_dir=None,
     progress: bool = True,
-    timeout: float = 60.0,
+    timeout: float = 300.0,
 ) -> Path:
     """The path of a verified copy of a BROAD trial in the cache, downloading it if needed.
+
+    ``timeout`` (s) limits the whole download, wall-clock (connecting, and waiting for a slow
+    server, included); a download is also cut off past the manifest's size of the file (64 MB
+    where the manifest does not know it).
 
     A file already in the cache is used only if its git blob hash matches the manifest; a
     file that does not match is removed. A download is written to a temporary file in the
@@ -314,8 +414,18 @@ def fetch_broad(
     dest = broad_path(tr, cache_dir)
     url = broad_url(tr, base_url)
     removed = ""
+    if dest.is_dir():
+        raise IMULabError(
+            f"the cache path of BROAD trial {tr.name}, {dest}, is a folder, not the trial's file; move or remove "
+            f"that folder (or set {ENV_DATA} to use another data folder) and run this again"
+        )
     if dest.exists():
-        why = _mismatch(dest.read_bytes(), tr)
+        try:
+            data = dest.read_bytes()
+        except OSError as e:
+            raise IMULabError(f"cannot read the cached BROAD trial {dest}: {e.strerror or e}; remove it, or set "
+                              f"{ENV_DATA} to use another data folder") from e
+        why = _mismatch(data, tr)
         if why is None:
             return dest
         dest.unlink()
@@ -334,7 +444,7 @@ def fetch_broad(
         try:
             with os.fdopen(fd, "wb") as f:
                 _download(url, f, tr.size, progress, timeout, f"BROAD {tr.filename}")
-        except (OSError, http.client.HTTPException, ValueError) as e:
+        except (OSError, http.client.HTTPException, ValueError) as e:  # _TooLong is an OSError
             code = getattr(e, "code", None)
             reason = f"HTTP {code} {e.reason}" if code else (getattr(e, "reason", None) or e)
             raise IMULabError(
@@ -366,7 +476,14 @@ def enu_to_nwu(q_enu) -> np.ndarray:
 
 
 def _mat_array(d: dict, key: str, width: int | None, n: int | None, path: Path) -> np.ndarray:
-    a = np.asarray(d[key], dtype=float)
+    raw = np.asarray(d[key])
+    if raw.dtype.kind not in "biuf":
+        what = {"U": "text (a MATLAB char array)", "S": "text", "O": "a cell array or struct",
+                "c": "complex numbers"}.get(raw.dtype.kind, f"{raw.dtype} values")
+        raise IMULabError(f"{path.name}: {key!r} holds {what}; BROAD's structure has real numbers there. The file "
+                          "is damaged or not a BROAD trial: re-download it, or load another structure with "
+                          "imu_lab.load_mat")
+    a = raw.astype(float)
     if width is not None:
         if a.ndim != 2 or a.shape[1] != width or (n is not None and a.shape[0] != n):
             want = f"({n if n is not None else 'N'}, {width})"
@@ -405,7 +522,7 @@ def read_broad_mat(path) -> Recording:
     No hash check here (:func:`load_broad` checks trials from the manifest). See the module
     docstring for the keys, units and the ENU -> NWU conversion of the reference.
     """
-    path = Path(path)
+    path = as_path(path, "read_broad_mat")
     if not path.exists():
         raise IMULabError(f"no file at {path}; check the path (relative paths start at {Path.cwd()})")
     try:
@@ -427,11 +544,24 @@ def read_broad_mat(path) -> Recording:
     gyr = _mat_array(d, "imu_gyr", 3, n, path)
     mag = _mat_array(d, "imu_mag", 3, n, path)
     q_enu = _mat_array(d, "opt_quat", 4, n, path)
-    fs = np.asarray(d["sampling_rate"], dtype=float).ravel()
-    if fs.size != 1 or not np.isfinite(fs[0]) or fs[0] <= 0:
-        raise IMULabError(f"{path.name}: sampling_rate must be one positive number (Hz); got {d['sampling_rate']!r}")
+    fs = _mat_array(d, "sampling_rate", None, None, path).ravel()
+    if fs.size != 1 or not np.isfinite(fs[0]) or not MIN_RATE <= fs[0] <= MAX_RATE:
+        raise IMULabError(
+            f"{path.name}: sampling_rate must be one number from {MIN_RATE:g} Hz to {MAX_RATE:g} Hz (an IMU's rate; "
+            f"BROAD records at {2000 / 7:.1f} Hz); got {np.asarray(d['sampling_rate']).ravel()[:3].tolist()}. The "
+            "file is damaged or was written with the rate in another unit"
+        )
     fs = float(fs[0])
-    moving = np.asarray(d["movement"]).ravel().astype(bool)
+    fits = infer_unit("mag", mag)
+    if fits is not None and UNIT_FACTORS["mag"][fits] > 1:  # gauss or tesla: numbers far too small for uT
+        med = float(np.nanmedian(np.linalg.norm(mag, axis=1)))
+        raise IMULabError(
+            f"{path.name}: imu_mag does not look like uT, BROAD's unit: its median |m| is {med:.3g}, and the Earth's "
+            f"field is 25 to 65 uT; the numbers fit {'gauss' if fits == 'gauss' else 'tesla'}. Multiply imu_mag by "
+            f"{UNIT_FACTORS['mag'][fits]:g} before saving the file, or load it with imu_lab.load_mat(path, "
+            f"{{'acc': 'imu_acc', 'gyr': 'imu_gyr', 'mag': 'imu_mag'}}, units={{'mag': '{fits}'}}, fs=...)"
+        )
+    moving = _mat_array(d, "movement", None, None, path).ravel() != 0
     if moving.size != n:
         raise IMULabError(f"{path.name}: movement has {moving.size} entries for {n} samples")
     t = np.arange(n) / fs

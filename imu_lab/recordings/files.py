@@ -41,7 +41,7 @@ from .frames import (
     warn_gravity,
 )
 from .recording import Recording
-from .tables import read_table
+from .tables import as_path, read_table
 from .timing import held_rate, median_rate, rate_from, resample, segments_for, timeline
 
 _WIDTHS = {"acc": 3, "gyr": 3, "mag": 3, "ref_quat": 4}
@@ -390,31 +390,66 @@ def load_csv(
     peak memory is about three times that of its numbers (8 bytes each), under twice the
     file's size, and never the whole text at once.
     """
-    path = Path(path)
-    try:
-        header, table = read_table(path, path.name)
-    except OSError as e:
-        raise IMULabError(f"cannot read {path}: {e.strerror or e}") from e
+    path = as_path(path, "load_csv")
     if not isinstance(columns, dict):
         raise IMULabError("columns must be a dict such as {'t': 'time', 'acc': ['ax', 'ay', 'az'], 'gyr': [...]}")
     unknown = set(columns) - {"t", "segment", *_WIDTHS}
     if unknown:
         raise IMULabError(f"unknown channels {sorted(unknown)} in columns; use t, acc, gyr, mag, ref_quat, segment")
-    width = table.shape[1]
-    chans = {}
     for k, w in _WIDTHS.items():
+        if k in columns and not _names_list(columns[k], w, (str, int, np.integer)):
+            axes = "w, x, y, z" if w == 4 else "x, y, z"
+            raise IMULabError(f"columns[{k!r}] must list {w} columns ({axes}) by header name or 0-based index, "
+                              f"e.g. ['ax', 'ay', 'az'] or [1, 2, 3]; got {columns[k]!r}")
+    for k in ("t", "segment"):
+        if k in columns and not _one_name(columns[k], (str, int, np.integer)):
+            raise IMULabError(f"columns[{k!r}] must name one column, by header name or 0-based index; "
+                              f"got {columns[k]!r}")
+    if path.is_dir():
+        raise IMULabError(f"{path} is a folder; give the CSV file")
+    try:
+        header, table = read_table(path, path.name)
+    except OSError as e:
+        raise IMULabError(f"cannot read {path}: {e.strerror or e}") from e
+    width = table.shape[1]
+    where = {}
+    for k in (*_WIDTHS, "t", "segment"):
         if k in columns:
-            specs = columns[k]
-            if isinstance(specs, (str, int)) or len(specs) != w:
-                axes = "w, x, y, z" if w == 4 else "x, y, z"
-                raise IMULabError(f"columns[{k!r}] must list {w} columns ({axes}); got {specs!r}")
-            chans[k] = table[:, [_column(header, s, width, path.name) for s in specs]]
-    t = table[:, _column(header, columns["t"], width, path.name)].copy() if "t" in columns else None
-    codes = table[:, _column(header, columns["segment"], width, path.name)].copy() if "segment" in columns else None
+            specs = [columns[k]] if k in ("t", "segment") else columns[k]
+            where[k] = [_column(header, s, width, path.name) for s in specs]
+    _refuse_shared(where, lambda j: repr(header[j]) if header else f"column {j}", path.name, "columns", "column")
+    chans = {k: table[:, where[k]] for k in _WIDTHS if k in where}
+    t = table[:, where["t"][0]].copy() if "t" in where else None
+    codes = table[:, where["segment"][0]].copy() if "segment" in where else None
     del table  # the mapped columns are copies: let a large table go
     return _assemble(path, t, chans, units, fs=fs, name=name, segments=segments, check_units=check_units,
                      simulated=simulated, notes=[], max_gap=max_gap, axes=axes, ref_frame=ref_frame, codes=codes,
                      segment_names=segment_names)
+
+
+def _one_name(spec, kinds) -> bool:
+    return isinstance(spec, kinds) and not isinstance(spec, bool)
+
+
+def _names_list(spec, width: int, kinds) -> bool:
+    """True for a list (or tuple) of ``width`` names or indices."""
+    return isinstance(spec, (list, tuple)) and len(spec) == width and all(_one_name(s, kinds) for s in spec)
+
+
+def _refuse_shared(where: dict, label, source: str, mapping: str, what: str) -> None:
+    """Refuse a column (variable) mapped twice: to two channels, or twice within one."""
+    seen: dict = {}
+    for k, items in where.items():
+        for j in items:
+            seen.setdefault(j, []).append(k)
+    shared = {j: ks for j, ks in seen.items() if len(ks) > 1}
+    if shared:
+        text = "; ".join(f"{label(j)} to {' and '.join(_CHANNEL_NAMES.get(k, k) for k in ks)}"
+                         for j, ks in shared.items())
+        raise IMULabError(
+            f"{source}: the {mapping} map one {what} to two places ({text}); each {what} of the file is one axis of "
+            f"one sensor: check the mapping (copied lines of it?)"
+        )
 
 
 def _mat_var(d: dict, spec, n: int | None, width: int, source: str) -> np.ndarray:
@@ -469,7 +504,7 @@ def load_mat(
     ``"ENU"`` or ``"NED"``, converted to NWU), ``"segment"`` (a per-sample code variable) and
     ``segment_names``. A BROAD trial on disk loads with :func:`imu_lab.load_broad` (its path).
     """
-    path = Path(path)
+    path = as_path(path, "load_mat")
     if not path.exists():
         raise IMULabError(f"no file at {path}; check the path (relative paths start at {Path.cwd()})")
     try:
@@ -484,6 +519,14 @@ def load_mat(
     unknown = set(variables) - {"t", "segment", *_WIDTHS}
     if unknown:
         raise IMULabError(f"unknown channels {sorted(unknown)} in variables; use t, acc, gyr, mag, ref_quat, segment")
+    for k, v in variables.items():
+        w = _WIDTHS.get(k, 1)
+        if not (_one_name(v, str) or (k in _WIDTHS and _names_list(v, w, str))):
+            form = (f"one variable of shape (N, {w}) or a list of {w} variables of N values, e.g. 'imu_acc' or "
+                    "['ax', 'ay', 'az']") if k in _WIDTHS else "one variable name, e.g. 'time'"
+            raise IMULabError(f"variables[{k!r}] must be {form}; got {v!r}")
+    where = {k: [v] if isinstance(v, str) else list(v) for k, v in variables.items()}
+    _refuse_shared(where, repr, path.name, "variables", "variable")
     chans = {"acc": _mat_var(d, variables["acc"], None, 3, path.name)}
     n = chans["acc"].shape[0]
     for k, w in _WIDTHS.items():

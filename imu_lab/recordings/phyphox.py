@@ -56,7 +56,7 @@ from ..units import CHANNEL_NAMES, convert_units, unit_key
 from ..validate import IMULabError
 from .frames import apply_axes, axis_maps, axis_text, warn_gravity
 from .recording import Recording
-from .tables import NAME_UNIT, SEPARATORS, decode, read_table, split_fields
+from .tables import NAME_UNIT, SEPARATORS, as_path, decode, export_csvs, read_table, split_fields, text_stream
 from .timing import check_gap, median_rate, rate_from, resample, segments_for, timeline
 
 
@@ -112,32 +112,19 @@ def _kind_of(filename: str, header: list[str] | None):
     return None
 
 
-def _export_files(path: Path) -> tuple[dict[str, str], dict[str, str]]:
-    """The CSV texts of an export (zip or folder): ({file name: text}, {meta file name: text})."""
+def _export_files(path: Path) -> tuple[dict[str, bytes], dict[str, str]]:
+    """The CSV files of an export (zip or folder): ({file name: bytes}, {meta file name: text}).
+
+    A damaged zip, a file too large for an IMU's export and two files of one name are refused
+    (:func:`~imu_lab.recordings.tables.export_csvs`).
+    """
     data, meta = {}, {}
-
-    def put(name: str, raw: bytes):
+    for name, raw in export_csvs(path, "phyphox"):
         p = Path(name)
-        if p.suffix.lower() != ".csv" or p.name.startswith("._"):
-            return
-        (meta if p.parent.name.lower() == "meta" else data)[p.name] = decode(raw)
-
-    if path.is_dir():
-        for f in sorted(path.rglob("*.csv")):
-            put(str(f.relative_to(path)), f.read_bytes())
-    elif zipfile.is_zipfile(path):
-        try:
-            with zipfile.ZipFile(path) as z:
-                for info in z.infolist():
-                    if not info.is_dir():
-                        put(info.filename, z.read(info))
-        except (zipfile.BadZipFile, zipfile.LargeZipFile, OSError, RuntimeError, NotImplementedError, EOFError,
-                ValueError) as e:
-            raise IMULabError(f"{path.name} is a damaged zip file ({e}); export it again from the app") from e
-    else:
-        raise IMULabError(
-            f"{path} is neither a folder nor a zip file; give the zip phyphox exported (or the folder it unpacks to)"
-        )
+        if p.parent.name.lower() == "meta":
+            meta[p.name] = decode(raw)
+        else:
+            data[p.name] = raw  # read as a stream (tables.text_stream): no copy of a large file's text
     return data, meta
 
 
@@ -148,8 +135,8 @@ def _read_phyphox(path: Path) -> tuple[dict[str, SensorSeries], dict[str, str]]:
     if not data:
         raise IMULabError(f"{path.name} holds no CSV files; export the experiment from phyphox as CSV (not Excel)")
     found: dict[str, SensorSeries] = {}
-    for fname, text in data.items():
-        header, table = read_table(text, fname)
+    for fname, raw in data.items():
+        header, table = read_table(text_stream(raw), fname)
         kind = _kind_of(fname, header)
         if kind is None:
             continue
@@ -177,7 +164,7 @@ def read_phyphox(path) -> dict[str, SensorSeries]:
     present. Rows with NaN (phyphox pads short columns with NaN) are dropped; time stamps
     are sorted and duplicates dropped.
     """
-    return _read_phyphox(Path(path))[0]
+    return _read_phyphox(as_path(path, "read_phyphox"))[0]
 
 
 #: The file in ``meta/`` where :func:`write_phyphox_export` keeps the source's name and provenance
@@ -245,7 +232,7 @@ def load_phyphox(
     :func:`write_phyphox_export` from a simulated recording). See the module docstring for
     the format, the axes and the unit checks.
     """
-    path = Path(path)
+    path = as_path(path, "load_phyphox")
     series, device = _read_phyphox(path)
     if "acc" not in series:
         if "lin" in series:

@@ -30,15 +30,22 @@ write and read it.
 
 A recording checks what it is given and refuses, with a message that says what to
 do: a transposed channel, time that does not increase, NaN or inf outside the
-reference, and an accelerometer or gyroscope whose numbers fit g or deg/s instead of
-the course's units (the loaders' unit test; pass ``check_units=False`` when the
-numbers really are right, a very fast spin say).
+reference, complex numbers, and an accelerometer or gyroscope whose numbers fit g or
+deg/s instead of the course's units (the loaders' unit test; pass ``check_units=False``
+when the numbers really are right, a very fast spin say). A file keeps that choice:
+:func:`load_recording` checks the units again unless the recording was made with
+``check_units=False``, and refuses a damaged file, a header of the wrong shape, and
+arrays that would unpack to more than ``MAX_FILE_ARRAY_BYTES``.
 """
 
 from __future__ import annotations
 
 import json
 import math
+import struct
+import tokenize
+import zipfile
+import zlib
 from dataclasses import InitVar, dataclass, field
 from pathlib import Path
 
@@ -46,6 +53,7 @@ import numpy as np
 
 from ..units import infer_unit
 from ..validate import IMULabError, positive
+from .tables import as_path
 
 FORMAT = "imu-lab recording"
 FORMAT_VERSION = 1
@@ -70,6 +78,8 @@ class Recording:
     check_units: InitVar[bool] = True
 
     def __post_init__(self, check_units: bool = True):
+        self._units_checked = bool(check_units)  # saved in the file's header, so that a load checks the same
+        _refuse_complex(self.name, "t", self.t)
         try:
             self.t = np.asarray(self.t, dtype=float)
         except (TypeError, ValueError):
@@ -96,6 +106,7 @@ class Recording:
             a = getattr(self, ch)
             if a is None:
                 continue
+            _refuse_complex(self.name, ch, a)
             try:
                 a = np.asarray(a, dtype=float)
             except (TypeError, ValueError):
@@ -230,8 +241,10 @@ class Recording:
             "simulated": self.simulated,
             "mag_rate": self.mag_rate,
             "segments": self.segments,
-            "units": {"t": "s", "acc": "m/s^2", "gyr": "rad/s", "mag": "uT", "ref_quat": "1"},
+            "units": dict(_UNITS),
             "extras": sorted(self.extras),
+            # False: made with check_units=False (or a part of a recording), and loaded the same way
+            "check_units": getattr(self, "_units_checked", True),
         }
         arrays = {"t": self.t, "acc": self.acc}
         for ch in ("gyr", "mag", "ref_quat"):
@@ -242,37 +255,174 @@ class Recording:
         return path
 
 
-def load_recording(path) -> Recording:
-    """Read a recording written by :meth:`Recording.save`."""
-    path = Path(path)
-    if not path.exists():
-        raise IMULabError(f"no recording at {path}; check the path (relative paths start at {Path.cwd()})")
-    try:
-        with np.load(path, allow_pickle=False) as z:
-            header = json.loads(str(z["header"]))
-            arrays = {k: z[k] for k in z.files if k != "header"}
-    except (OSError, ValueError, KeyError) as e:
-        raise IMULabError(f"{path} is not an imu-lab recording (.npz written by Recording.save): {e}") from e
+#: The course's units, as a recording's file header names them.
+_UNITS = {"t": "s", "acc": "m/s^2", "gyr": "rad/s", "mag": "uT", "ref_quat": "1"}
+
+#: The most bytes the arrays of a recording file may unpack to (their declared sizes, read before loading):
+#: 1 GiB is about 10 million samples of acc, gyr, mag and a reference (10 hours at 285 Hz), more than a
+#: lesson's computer can work on.
+MAX_FILE_ARRAY_BYTES = 1 << 30
+
+#: What a damaged zip (an ``.npz`` is one) raises in zipfile, zlib and numpy's reader.
+_DAMAGED = (OSError, EOFError, zipfile.BadZipFile, zipfile.LargeZipFile, zlib.error, struct.error,
+            NotImplementedError, RuntimeError, OverflowError, KeyError, IndexError, ValueError, TypeError,
+            SyntaxError, tokenize.TokenError)  # the last two: numpy parsing a damaged .npy header
+
+
+def _refuse_complex(name: str, channel: str, x) -> None:
+    if x is not None and np.iscomplexobj(x):
+        raise IMULabError(
+            f"recording {name!r}: {channel} holds complex numbers; a sensor reads real ones, and casting would "
+            f"drop the imaginary parts silently. Pass np.real({channel}) if they are only rounding, or look at "
+            "how it was computed (an FFT?)"
+        )
+
+
+def _not_a_recording(path: Path, why: str) -> IMULabError:
+    return IMULabError(f"{path} is not an imu-lab recording (.npz written by Recording.save): {why}. "
+                       "Save it again with rec.save(path), or load the original file with its loader "
+                       "(load_csv, load_phyphox, load_broad ...)")
+
+
+def _npz_array_sizes(path: Path) -> dict[str, int]:
+    """{array name: bytes it unpacks to} of an ``.npz``, from each member's ``.npy`` header, nothing loaded."""
+    sizes = {}
+    with zipfile.ZipFile(path) as z:
+        for info in z.infolist():
+            if not info.filename.endswith(".npy"):  # numpy would read it as bytes
+                sizes[info.filename] = info.file_size
+                continue
+            with z.open(info) as f:
+                version = np.lib.format.read_magic(f)
+                if version == (1, 0):
+                    shape, _, dtype = np.lib.format.read_array_header_1_0(f)
+                elif version == (2, 0):
+                    shape, _, dtype = np.lib.format.read_array_header_2_0(f)
+                else:
+                    raise ValueError(f"member {info.filename} is a .npy of version {version}, which imu-lab never "
+                                     "writes")
+            if dtype.hasobject:
+                raise ValueError(f"member {info.filename} holds Python objects, which a recording never has")
+            sizes[info.filename[:-4]] = math.prod(int(k) for k in shape) * int(dtype.itemsize)
+    return sizes
+
+
+def _header_of(path: Path, header) -> dict:
+    """The header checked: a dict with the keys and types :meth:`Recording.save` writes."""
+    if not isinstance(header, dict):
+        raise _not_a_recording(path, f"its header is {type(header).__name__}, not a JSON object (dict)")
     if header.get("format") != FORMAT:
         raise IMULabError(f"{path} is not an imu-lab recording (its header names {header.get('format')!r})")
-    if header.get("version", 0) > FORMAT_VERSION:
+    version = header.get("version", 0)
+    if not isinstance(version, int) or isinstance(version, bool):
+        raise _not_a_recording(path, f"its header's version is {version!r}, not a whole number")
+    if version > FORMAT_VERSION:
         raise IMULabError(
-            f"{path} was written by a newer imu-lab (format version {header['version']}); update the course"
+            f"{path} was written by a newer imu-lab (format version {version}); update the course"
         )
-    return Recording(
-        t=arrays["t"],
-        acc=arrays["acc"],
-        gyr=arrays.get("gyr"),
-        mag=arrays.get("mag"),
-        ref_quat=arrays.get("ref_quat"),
-        name=header["name"],
-        provenance=header["provenance"],
-        simulated=bool(header["simulated"]),
-        mag_rate=header.get("mag_rate"),
-        segments={k: tuple(v) for k, v in header.get("segments", {}).items()},
-        extras={k: arrays[f"extra_{k}"] for k in header.get("extras", [])},
-        check_units=False,  # checked when it was made (or deliberately not)
-    )
+    want = {"name": (str,), "provenance": (str,), "simulated": (bool,)}
+    optional = {"mag_rate": (int, float, type(None)), "segments": (dict,), "extras": (list,), "units": (dict,),
+                "check_units": (bool,)}
+    missing = [k for k in want if k not in header]
+    if missing:
+        raise _not_a_recording(path, f"its header lacks {', '.join(missing)}")
+    for k, types in {**want, **optional}.items():
+        if k in header and (not isinstance(header[k], types) or (bool not in types and isinstance(header[k], bool))):
+            kinds = ["null" if t is type(None) else {"str": "text", "bool": "true/false", "dict": "an object",
+                                                     "list": "a list"}.get(t.__name__, "a number") for t in types]
+            names = " or ".join(dict.fromkeys(kinds))
+            raise _not_a_recording(path, f"its header's {k!r} is {header[k]!r} ({type(header[k]).__name__}); "
+                                         f"it must be {names}")
+    for k, span in header.get("segments", {}).items():
+        if not (isinstance(span, list) and len(span) == 2
+                and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in span)):
+            raise _not_a_recording(path, f"its header's segment {k!r} is {span!r}; a segment is [start, end] in s")
+    extras = header.get("extras", [])
+    if not all(isinstance(k, str) for k in extras):
+        raise _not_a_recording(path, f"its header's extras {extras!r} must be names (text)")
+    units = header.get("units", _UNITS)
+    wrong = {k: v for k, v in units.items() if k in _UNITS and v != _UNITS[k]}
+    if wrong:
+        raise _not_a_recording(path, "its header declares " + ", ".join(f"{k} in {v!r}" for k, v in wrong.items())
+                               + "; a recording holds the course's units ("
+                               + ", ".join(f"{k} {v}" for k, v in _UNITS.items()) + "): convert the arrays first")
+    return header
+
+
+def load_recording(path, *, check_units: bool | None = None) -> Recording:
+    """Read a recording written by :meth:`Recording.save`.
+
+    The accelerometer and gyroscope are checked for g and deg/s as a new :class:`Recording`
+    checks them, unless the file was saved from a recording made with ``check_units=False``
+    (its header says so); ``check_units`` (True or False) overrides what the header says.
+    A damaged or foreign file, a header without the keys or types ``save`` writes, and arrays
+    that would unpack to more than ``MAX_FILE_ARRAY_BYTES`` are refused before anything large
+    is read.
+    """
+    path = as_path(path, "load_recording")
+    if not path.exists():
+        raise IMULabError(f"no recording at {path}; check the path (relative paths start at {Path.cwd()})")
+    if path.is_dir():
+        raise IMULabError(f"{path} is a folder; give the .npz file written by Recording.save")
+    try:
+        with path.open("rb") as f:
+            magic = f.read(6)
+    except OSError as e:
+        raise IMULabError(f"cannot read {path}: {e.strerror or e}") from e
+    if not magic:
+        raise _not_a_recording(path, "the file is empty (0 bytes): it was cut off while saving or copying")
+    if magic == b"\x93NUMPY":
+        raise _not_a_recording(path, "it is a single NumPy array (.npy saved with np.save), not an .npz archive")
+    if not magic.startswith(b"PK"):
+        raise _not_a_recording(path, f"it is not a zip archive (it starts with {magic!r})")
+    try:
+        sizes = _npz_array_sizes(path)
+        total = sum(sizes.values())
+        if total > MAX_FILE_ARRAY_BYTES:
+            big = max(sizes, key=sizes.get)
+            raise IMULabError(
+                f"{path}: its arrays would unpack to {total / 2**20:.0f} MiB (the largest, {big!r}, "
+                f"{sizes[big] / 2**20:.0f} MiB), more than the {MAX_FILE_ARRAY_BYTES / 2**20:.0f} MiB "
+                "(about 10 million samples) a recording file may hold; the file is damaged or not a recording. "
+                "Cut a long recording into parts (rec.between(t0, t1).save(...))"
+            )
+        for k in ("header", "t", "acc"):
+            if k not in sizes:
+                raise _not_a_recording(path, f"it has no {k!r} array (it has {', '.join(sorted(sizes)) or 'none'})")
+        with np.load(path, allow_pickle=False) as z:
+            text = z["header"]
+            if text.dtype.kind not in "US" or text.ndim != 0:
+                raise _not_a_recording(path, f"its header is a {text.dtype} array of shape {text.shape}, not text")
+            header = _header_of(path, json.loads(str(text)))
+            wanted = ["t", *_CHANNELS, *(f"extra_{k}" for k in header.get("extras", []))]
+            arrays = {k: z[k] for k in wanted if k in z.files}
+    except IMULabError:
+        raise
+    except _DAMAGED as e:
+        raise _not_a_recording(path, f"it is damaged or not a NumPy .npz archive ({type(e).__name__}: {e})") from e
+    missing = [k for k in header.get("extras", []) if f"extra_{k}" not in arrays]
+    if missing:
+        raise _not_a_recording(path, f"its header names extras {missing} that it has no arrays for")
+    if check_units is None:
+        check_units = header.get("check_units", True)  # as a new recording, unless it was made unchecked
+    try:
+        return Recording(
+            t=arrays["t"],
+            acc=arrays["acc"],
+            gyr=arrays.get("gyr"),
+            mag=arrays.get("mag"),
+            ref_quat=arrays.get("ref_quat"),
+            name=header["name"],
+            provenance=header["provenance"],
+            simulated=header["simulated"],
+            mag_rate=header.get("mag_rate"),
+            segments={k: tuple(v) for k, v in header.get("segments", {}).items()},
+            extras={k: arrays[f"extra_{k}"] for k in header.get("extras", [])},
+            check_units=bool(check_units),
+        )
+    except IMULabError as e:
+        way_out = " (for this file: load_recording(path, check_units=False))" if "check_units" in str(e) else ""
+        raise IMULabError(f"{path}: {e}{way_out}") from None
 
 
 #: What the accelerometer and gyroscope of a body on Earth read, in the course's units.

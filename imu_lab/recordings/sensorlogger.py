@@ -51,7 +51,7 @@ from ..units import CHANNEL_NAMES
 from ..validate import IMULabError
 from .frames import apply_axes, axis_maps, axis_text, frame_key, from_nwu, to_nwu, warn_gravity
 from .recording import Recording
-from .tables import decode, read_table
+from .tables import as_path, decode, export_csvs, read_table
 from .timing import check_gap, median_rate, rate_from, resample, segments_for, timeline
 
 #: The files, in the order the loader prefers them for each channel.
@@ -67,25 +67,12 @@ METADATA = "Metadata.csv"
 
 
 def _files(path: Path) -> dict[str, str]:
-    """{file name: text} of the CSV files of an export (zip or folder), at any depth."""
-    out = {}
-    if path.is_dir():
-        for f in sorted(path.rglob("*.csv")):
-            if not f.name.startswith("._"):
-                out[f.name] = decode(f.read_bytes())
-    elif zipfile.is_zipfile(path):
-        try:
-            with zipfile.ZipFile(path) as z:
-                for info in z.infolist():
-                    name = Path(info.filename).name
-                    if not info.is_dir() and name.lower().endswith(".csv") and not name.startswith("._"):
-                        out[name] = decode(z.read(info))
-        except (zipfile.BadZipFile, OSError, RuntimeError, NotImplementedError, EOFError, ValueError) as e:
-            raise IMULabError(f"{path.name} is a damaged zip file ({e}); export it again from the app") from e
-    else:
-        raise IMULabError(f"{path} is neither a folder nor a zip file; give the zip Sensor Logger exported "
-                          "(or the folder it unpacks to)")
-    return out
+    """{file name: text} of the CSV files of an export (zip or folder), at any depth.
+
+    A damaged zip, a file too large for an IMU's export and two files of one name are refused
+    (:func:`~imu_lab.recordings.tables.export_csvs`).
+    """
+    return {Path(name).name: decode(raw) for name, raw in export_csvs(path, "Sensor Logger")}
 
 
 def _series(text: str, fname: str, names: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
@@ -154,7 +141,7 @@ def load_sensorlogger(
     wrote it, or converted from ``phone_frame`` to NWU), never into ``ref_quat``. ``axes``
     as in :func:`imu_lab.load_csv`.
     """
-    path = Path(path)
+    path = as_path(path, "load_sensorlogger")
     if not path.exists():
         raise IMULabError(f"no Sensor Logger export at {path}; check the path (relative paths start at {Path.cwd()})")
     files = _files(path)

@@ -7,6 +7,11 @@ Files may be UTF-8 (with or without a byte-order mark), UTF-16 with its mark (a 
 recognised from the lines. Text where a number should be is refused with its line. A clean
 file is read in chunks by numpy's C reader, so memory follows the number of values, not the
 size of the text.
+
+An app's export (a zip of CSV files, or the folder it unpacks to) is read by
+:func:`export_csvs`: a damaged zip, two files of one name, and a file that would unpack to
+more than ``MAX_CSV_BYTES`` (checked from the zip's directory before anything is read) are
+refused with a message naming the files.
 """
 
 from __future__ import annotations
@@ -16,8 +21,12 @@ import csv
 import io
 import itertools
 import math
+import os
 import re
+import struct
 import warnings
+import zipfile
+import zlib
 from pathlib import Path
 from typing import TextIO
 
@@ -29,6 +38,100 @@ SEPARATORS = ("\t", ";", ",")
 NAME_UNIT = re.compile(r"^(.*?)\s*\(([^()]*)\)\s*$")
 
 
+def as_path(path, what: str = "the loader") -> Path:
+    """``path`` (text or a path-like object) as a Path, or a clear error for anything else (None, a number)."""
+    if isinstance(path, (str, os.PathLike)) and str(os.fspath(path)).strip():
+        return Path(path)
+    raise IMULabError(f"{what} needs the path of a file (text or a pathlib.Path), e.g. 'data/log.csv'; "
+                      f"got {path!r}")
+
+
+#: The most bytes one CSV file of a phone's export may unpack to: 256 MiB, about 4 million rows of a
+#: phone app's 60-byte rows (over 2 hours at 500 Hz, more than a lesson uses). Checked from the zip's
+#: directory (or the folder's file sizes) before anything is read, so that a damaged zip or a "zip bomb"
+#: (a small zip of a huge file) cannot fill the memory.
+MAX_CSV_BYTES = 256 << 20
+#: The most bytes all CSV files of one export may unpack to together.
+MAX_EXPORT_BYTES = 3 * MAX_CSV_BYTES
+
+#: What a damaged zip raises in zipfile and zlib while its members are read.
+ZIP_ERRORS = (zipfile.BadZipFile, zipfile.LargeZipFile, zlib.error, struct.error, OSError, EOFError, RuntimeError,
+              NotImplementedError, OverflowError, ValueError, KeyError, IndexError)
+
+
+def _too_big(source: str, name: str, size: int, total: bool = False) -> IMULabError:
+    limit = MAX_EXPORT_BYTES if total else MAX_CSV_BYTES
+    what = "its CSV files would unpack to" if total else f"{name} would unpack to"
+    return IMULabError(
+        f"{source}: {what} {size / 2**20:.0f} MiB, more than the {limit / 2**20:.0f} MiB "
+        f"{'an export' if total else 'one file'} may hold here (about {limit / 60e6:.0f} million rows of 60 "
+        "bytes, hours of logging at a phone's rates); the file is damaged or not an export of one session. "
+        "Record shorter sessions, or export them in parts"
+    )
+
+
+def export_csvs(path: Path, app: str) -> list[tuple[str, bytes]]:
+    """The CSV files of an app's export, a zip or the folder it unpacks to, as (name inside it, bytes).
+
+    Skips macOS's ``._`` and ``__MACOSX/`` copies. Refuses, naming the files: a damaged zip, a
+    file that would unpack to more than ``MAX_CSV_BYTES`` (``MAX_EXPORT_BYTES`` for all of them),
+    and two CSV files with one name (a zip with a repeated member, or one file name in two
+    folders: two exports in one zip), since which one is meant cannot be told.
+    """
+    def wanted(name: str) -> bool:
+        parts = Path(name).parts
+        return (bool(parts) and parts[-1].lower().endswith(".csv") and not parts[-1].startswith("._")
+                and "__MACOSX" not in parts)
+
+    again = f"export it again from {app}"
+    if path.is_dir():
+        found = [(f, str(f.relative_to(path)), f.stat().st_size) for f in sorted(path.rglob("*.csv"))
+                 if f.is_file() and wanted(str(f.relative_to(path)))]
+        _same_names(path, [(n, s) for _, n, s in found], app)
+        return [(name, f.read_bytes()) for f, name, _ in found]
+    if not zipfile.is_zipfile(path):
+        raise IMULabError(f"{path} is neither a folder nor a zip file; give the zip {app} exported "
+                          "(or the folder it unpacks to)")
+    try:
+        with zipfile.ZipFile(path) as z:
+            infos = [i for i in z.infolist() if not i.is_dir() and wanted(i.filename)]
+            _same_names(path, [(i.filename, i.file_size) for i in infos], app)
+            out = []
+            for info in infos:
+                with z.open(info) as f:
+                    raw = f.read(MAX_CSV_BYTES + 1)  # never more than the limit, whatever the directory says
+                if len(raw) > MAX_CSV_BYTES:
+                    raise _too_big(path.name, info.filename, len(raw))
+                out.append((info.filename, raw))
+            return out
+    except IMULabError:
+        raise
+    except ZIP_ERRORS as e:
+        raise IMULabError(f"{path.name} is a damaged zip file ({type(e).__name__}: {e}); {again}") from e
+
+
+def _same_names(path: Path, files: list[tuple[str, int]], app: str) -> None:
+    """Refuse a repeated CSV file name and sizes above the limits (``files``: (name inside, bytes))."""
+    by_name: dict[str, list[str]] = {}
+    for name, _ in files:
+        by_name.setdefault(Path(name).name.lower(), []).append(name)
+    for names in by_name.values():
+        if len(names) > 1:
+            where = ("one name twice in the zip's directory" if len(set(names)) == 1
+                     else "in different folders: two exports put together?")
+            raise IMULabError(
+                f"{path.name} holds {len(names)} files named {Path(names[0]).name} ({', '.join(names)}; {where}); "
+                f"which one is meant cannot be told. Give one export of {app}: unpack it and load the folder of "
+                "the one you mean, or zip that folder alone"
+            )
+    for name, size in files:
+        if size > MAX_CSV_BYTES:
+            raise _too_big(path.name, name, size)
+    total = sum(size for _, size in files)
+    if total > MAX_EXPORT_BYTES:
+        raise _too_big(path.name, "", total, total=True)
+
+
 def decode(raw: bytes) -> str:
     """Bytes as text: UTF-16 when it starts with its byte-order mark, else UTF-8 (a BOM is skipped), else Latin-1."""
     if raw.startswith((codecs.BOM_UTF16_LE, codecs.BOM_UTF16_BE)):
@@ -37,6 +140,21 @@ def decode(raw: bytes) -> str:
         return raw.decode("utf-8-sig")
     except UnicodeDecodeError:
         return raw.removeprefix(codecs.BOM_UTF8).decode("latin-1")
+
+
+def text_stream(raw: bytes) -> TextIO:
+    """Bytes as a text stream (encoding judged from the first 64 KiB as in :func:`decode`), without a copy of
+    the text: :func:`read_table` reads it a line at a time, so a large file costs its bytes, not 5 times them."""
+    start = raw[: 1 << 16]
+    if start.startswith((codecs.BOM_UTF16_LE, codecs.BOM_UTF16_BE)):
+        encoding = "utf-16"
+    else:
+        try:
+            codecs.getincrementaldecoder("utf-8")().decode(start, final=len(raw) <= len(start))
+            encoding = "utf-8-sig"
+        except UnicodeDecodeError:
+            encoding = "latin-1"
+    return io.TextIOWrapper(io.BytesIO(raw), encoding=encoding, errors="replace", newline=None)
 
 
 def _encoding(path: Path) -> str:
