@@ -66,7 +66,7 @@ from .conventions import wrap_angle
 from .drift import _detect_stationary, _estimate_bias, _still_inputs
 from .tilt import _exact
 from .units import rad_per_s
-from .validate import IMULabError, UnitWarning, caller_level, finite, positive, vectors
+from .validate import IMULabError, UnitWarning, caller_level, finite, numbers, positive, vectors
 
 #: The crossover time constants this lesson chooses (s), for roll and pitch and for heading.
 TAU = 5.0
@@ -100,7 +100,7 @@ def time_constant(tau: float | None = None, crossover_hz: float | None = None) -
 def _tau(value, name: str = "tau", unit: str = "s") -> float:
     """A time constant (or a crossover frequency) as a positive, finite float, or a clear error naming it."""
     try:
-        v = float(np.asarray(value, dtype=float).reshape(-1)[0]) if np.size(value) == 1 else None
+        v = float(numbers(value, name).reshape(-1)[0]) if np.size(value) == 1 else None
     except (TypeError, ValueError):
         v = None
     if v is None:
@@ -127,7 +127,7 @@ def _below_nyquist(tau: float, fs: float, name: str = "tau") -> None:
 
 
 def _bias3(bias, warn: bool = True) -> np.ndarray:
-    b = np.asarray(bias, dtype=float)
+    b = numbers(bias, "bias")
     if b.shape not in ((), (3,)):
         raise IMULabError(f"bias must be one number or 3 values (rad/s, x y z); got shape {b.shape}")
     b = finite(np.broadcast_to(b, (3,)).copy(), "bias")
@@ -281,7 +281,8 @@ def recursive(acc, gyr, fs: float, tau: float, mag=None, mag_new=None, tau_headi
     of roll and pitch. ``mag`` (N, 3): *calibrated* body-frame readings (uT, any unit),
     held between samples; ``mag_new`` (N,) bool marks the samples where a new reading
     arrived (default: every sample); ``tau_heading`` (s, default ``tau``) its crossover.
-    Without ``mag`` the heading is the integrated yaw rate from 0 (relative to the start).
+    Without ``mag`` the heading is the integrated yaw rate from 0 (relative to the start);
+    zero-length ``mag`` readings are refused (they hold no direction).
     ``bias`` (rad/s, 3 values) is subtracted from ``gyr``; ``tau_bias`` (s) adds the slow
     integral term that keeps learning it. The filter starts at the mean tilt and heading of
     the first ``init_s`` seconds. A plain Python loop: about 1 us per sample, 2 us with a new
@@ -300,6 +301,12 @@ def recursive(acc, gyr, fs: float, tau: float, mag=None, mag_new=None, tau_headi
         finite(m, "mag")
         if m.shape != w.shape:
             raise IMULabError(f"mag must have the shape of gyr, {w.shape}; got {m.shape}")
+        zero = ~np.any(m, axis=1)
+        if zero.any():  # atan2(0, 0) = 0 would pull the heading to north without a word
+            raise IMULabError(f"mag has {int(zero.sum())} zero-length readings of {n} (first at row "
+                              f"{int(np.argmax(zero))}): no heading can be read from them. Hold the last reading "
+                              "there (imu_lab.recordings.timing.resample(..., method='hold')), or pass mag=None "
+                              "for a heading from the gyro alone")
         new = np.ones(n, bool) if mag_new is None else np.asarray(mag_new)
         if new.dtype != bool:
             raise IMULabError(f"mag_new must be True/False per sample (dtype bool); got dtype {new.dtype}")

@@ -147,14 +147,18 @@ def coverage(m, center=None, bin_deg: float = 20.0) -> Coverage:
     least-squares sphere through the readings (:func:`sphere_fit`), which stays near
     the hard iron even when the readings cover one side only. The sphere is cut into
     bands of ``bin_deg`` colatitude, each band into about ``360 sin(colatitude) /
-    bin_deg`` azimuth bins (near-equal area); the fraction of bins hit is returned with
-    the regions missed (see :class:`Coverage`).
+    bin_deg`` azimuth bins (near-equal area; ``bin_deg`` from 1 to 90); the fraction of bins
+    hit is returned with the regions missed (see :class:`Coverage`).
     """
     a = _mag(m, min_rows=4, what="coverage")
     bin_deg = positive(bin_deg, "bin_deg", "deg")
     if bin_deg > 90:
         raise IMULabError(f"bin_deg must be at most 90 deg (bins narrower than a quarter turn); got {bin_deg:g}")
-    c = sphere_fit(a)[0] if center is None else np.asarray(center, float)
+    if bin_deg < 1:
+        raise IMULabError(f"bin_deg must be at least 1 deg; got {bin_deg:g}. The sphere holds about 41,000 / "
+                          f"bin_deg^2 bins ({41253 / bin_deg**2:.3g} here, each held in memory), and a sweep of a few "
+                          "thousand readings cannot fill more than a few thousand: the default 20 deg suits it")
+    c = sphere_fit(a)[0] if center is None else finite(numbers(center, "center"), "center")
     v = a - c
     n = np.linalg.norm(v, axis=1)
     u = v[n > 0] / n[n > 0, None]

@@ -25,6 +25,7 @@ Units: rad/s, rad, s, m/s^2. Arrays of samples are (N,) or (N, 3), one row per s
 
 from __future__ import annotations
 
+import warnings
 from typing import NamedTuple
 
 import numpy as np
@@ -32,7 +33,7 @@ from scipy.ndimage import uniform_filter1d
 
 from .conventions import G
 from .gyro import _DPS, _bias3, _gyr, _seconds, _times, rates
-from .validate import IMULabError, finite, nonnegative, numbers, positive, vectors
+from .validate import IMULabError, UnitWarning, caller_level, finite, nonnegative, numbers, positive, vectors
 
 
 # --------------------------------------------------------------------------------------
@@ -40,7 +41,7 @@ from .validate import IMULabError, finite, nonnegative, numbers, positive, vecto
 # --------------------------------------------------------------------------------------
 def bias_drift(t, bias) -> np.ndarray:
     """Angle error (rad) of a constant bias ``b`` (rad/s) after ``t`` seconds: ``b t``."""
-    return np.asarray(bias, dtype=float) * np.asarray(t, dtype=float)
+    return finite(numbers(bias, "bias"), "bias") * finite(numbers(t, "t"), "t")
 
 
 def random_walk_drift(t, noise_density) -> np.ndarray:
@@ -79,11 +80,12 @@ def wander_drift(t, std, corr_time, rest_s: float = 0.0) -> np.ndarray:
     rest, has the variance ``F(t, t) - 2 (t/R) F(t, R) + (t/R)^2 F(R, R)`` (``R = rest_s``;
     ``F(t, t)`` alone for ``rest_s = 0``). For ``t >> Tc`` it grows like
     ``std sqrt(2 Tc t)``, a random walk; for ``t << Tc`` like a constant bias, ``std t``.
+    A ``std`` above :data:`MAX_WANDER` warns (:class:`~imu_lab.validate.UnitWarning`): deg/h?
     """
     t = finite(numbers(t, "t"), "t")
     if np.any(t < 0):
         raise IMULabError("wander_drift: times must be >= 0 (s since the integration started)")
-    s2 = nonnegative(std, "std", "rad/s", "It is the wander's standard deviation, in rad/s (not deg/h)") ** 2
+    s2 = _wander_std(std) ** 2
     tc = _seconds(corr_time, "corr_time", "It is the wander's correlation time, e.g. 100")
     r = nonnegative(rest_s, "rest_s", "s", "It is the length of the rest the bias was estimated on")
 
@@ -96,6 +98,22 @@ def wander_drift(t, std, corr_time, rest_s: float = 0.0) -> np.ndarray:
 
     var = f_same(t) if r == 0 else f_same(t) - 2.0 * (t / r) * f(t, r) + (t / r) ** 2 * f_same(r)
     return np.sqrt(np.maximum(var, 0.0))
+
+
+#: rad/s (about 3 deg/s, 10^4 deg/h): a bias wander larger than this looks like a std given in deg/h or deg/s.
+MAX_WANDER = 0.05
+
+
+def _wander_std(std) -> float:
+    """The wander's std (rad/s); warns (:class:`UnitWarning`) above :data:`MAX_WANDER`, which looks like deg/h."""
+    s = nonnegative(std, "std", "rad/s", "It is the wander's standard deviation, in rad/s (not deg/h)")
+    if s > MAX_WANDER:
+        warnings.warn(
+            f"std looks like deg/h (or deg/s), not rad/s: {s:g} rad/s is a bias wandering by {np.degrees(s):.3g} "
+            "deg/s, while a MEMS gyro's bias instability is a few to tens of deg/h (1e-5 to 1e-4 rad/s). Convert "
+            "with np.radians(std) / 3600 from deg/h, np.radians(std) from deg/s (if the wander really is this "
+            "large, ignore imu_lab.validate.UnitWarning)", UnitWarning, stacklevel=caller_level())
+    return s
 
 
 def crossover_time(bias, noise_density) -> float:
@@ -126,7 +144,8 @@ def stationary_mask(
 ) -> np.ndarray:
     """Samples (N,) bool where the sensor looks still.
 
-    Both readings are first averaged over ``window`` seconds (centred), then a sample is
+    Both readings are first averaged over ``window`` seconds (centred; at most the
+    recording's duration, or 1 s), then a sample is
     still when ``|omega - b| < rate_threshold`` (rad/s) and ``| |a| - g | < acc_threshold``
     (m/s^2). ``bias`` (rad/s, 3 values) defaults to 0: a MEMS gyro's zero-rate offset
     can reach several deg/s, so without it the rate threshold must lie above it
@@ -135,7 +154,7 @@ def stationary_mask(
     table can look still.
     """
     w, a, t = _still_inputs(gyr, acc, t)
-    rate_threshold, acc_threshold, window, g = _thresholds(rate_threshold, acc_threshold, window, g)
+    rate_threshold, acc_threshold, window, g = _thresholds(rate_threshold, acc_threshold, window, g, t)
     return _stationary_mask(w, a, t, rate_threshold, acc_threshold, window, None if bias is None else _bias3(bias), g)
 
 
@@ -155,9 +174,21 @@ def _still_inputs(gyr, acc, t, argument_order: bool = False) -> tuple[np.ndarray
     return w, a, t
 
 
-def _thresholds(rate_threshold, acc_threshold, window, g) -> tuple[float, float, float, float]:
+def _thresholds(rate_threshold, acc_threshold, window, g, t) -> tuple[float, float, float, float]:
     return (positive(rate_threshold, "rate_threshold", "rad/s", "For 0.5 deg/s pass np.radians(0.5)"),
-            positive(acc_threshold, "acc_threshold", "m/s^2"), _seconds(window, "window"), positive(g, "g", "m/s^2"))
+            positive(acc_threshold, "acc_threshold", "m/s^2"), _window(window, t), positive(g, "g", "m/s^2"))
+
+
+def _window(window, t: np.ndarray) -> float:
+    """The averaging window (s), at most the recording's duration (or 1 s): a longer one averages nothing more,
+    and would ask for ``window * fs`` samples of memory (10^9 s at 200 Hz: 1.6 TB)."""
+    window = _seconds(window, "window", "It is the averaging window in seconds, e.g. 0.2")
+    span = float(t[-1] - t[0])
+    if window > max(span, 1.0):
+        raise IMULabError(f"window = {window:g} s is longer than the recording ({span:.3g} s): the readings are "
+                          "averaged over window seconds (not samples), so it can be at most that long; a fraction of "
+                          "a second suits a stillness test, e.g. window=0.2 (the default)")
+    return window
 
 
 def _stationary_mask(w, a, t, rate_threshold: float, acc_threshold: float, window: float, bias, g: float):
@@ -251,7 +282,7 @@ def _detect_stationary(w, a, t, rate_threshold: float = 0.5 * _DPS, acc_threshol
     """:func:`detect_stationary` of checked arrays (a Recording's, or :func:`_still_inputs`'); checks the numbers."""
     min_duration = _min_duration(min_duration)
     first_pass = positive(first_pass, "first_pass", "rad/s", "For 10 deg/s pass np.radians(10)")
-    rate_threshold, acc_threshold, window, g = _thresholds(rate_threshold, acc_threshold, window, g)
+    rate_threshold, acc_threshold, window, g = _thresholds(rate_threshold, acc_threshold, window, g, t)
     loose = segments_mask(t, _segments(
         _stationary_mask(w, a, t, first_pass, acc_threshold, window, None, g), t, min_duration))
     if not loose.any():

@@ -74,6 +74,11 @@ def _calibrated(rec: Recording, cal: Calibration | None):
     if cal.frame != "sensor":
         raise IMULabError("the filter needs a sensor-frame calibration (magnetometer.calibrate_ellipsoid or "
                           f"calibrate_minmax); this one is for the {cal.frame} frame")
+    dead = ~np.any(rec.mag, axis=1)  # a reading of exactly 0 on all three axes is a dropout, not a field
+    if dead.any():
+        raise IMULabError(f"recording {rec.name!r}: the magnetometer reads 0 on all three axes in {int(dead.sum())} "
+                          f"of {len(rec)} samples (first at t = {rec.t[np.argmax(dead)]:.3f} s): a sensor that "
+                          "dropped out, not a field. Cut that stretch out (rec.between), or pass cal=None")
     new = np.zeros(len(rec), bool)
     new[distinct_indices(rec.t, rec.mag_rate)] = True
     # m_cal = S (m - h), as magnetometer.apply_calibration computes it, on readings the Recording has checked

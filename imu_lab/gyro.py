@@ -45,7 +45,8 @@ How the integrated angle drifts, and the bias from a still stretch: :mod:`imu_la
 
 Units: rad/s, rad, s, m/s^2. Arrays of samples are (N,) or (N, 3), one row per sample.
 Rates whose numbers fit deg/s rather than rad/s (the recording's test, 99th-percentile
-``|w|`` above 40) raise a :class:`~imu_lab.validate.UnitWarning`.
+``|w|`` above 40) raise a :class:`~imu_lab.validate.UnitWarning`, and so do time stamps that
+look like ms (:data:`SLOW_STEP_S`); rates beyond any body's (:data:`MAX_RATE`) are refused.
 """
 
 from __future__ import annotations
@@ -57,13 +58,20 @@ import numpy as np
 from scipy.integrate import cumulative_trapezoid
 
 from .units import rad_per_s
-from .validate import IMULabError, finite, numbers, per_reading, positive, radians, vectors
+from .validate import IMULabError, UnitWarning, caller_level, finite, numbers, per_reading, positive, radians, vectors
 
 _DPS = np.pi / 180.0
 _METHODS = ("rectangle", "trapezoid")
 
 #: Euler-angle rates warn within this many degrees of pitch +/-90 deg, where 1/cos(theta) passes 19.
 GIMBAL_MARGIN_DEG = 3.0
+
+#: rad/s: refused beyond (95,000 rpm; a MEMS gyro's full scale is 35 rad/s): a corrupted column, not a motion.
+MAX_RATE = 1e4
+
+#: Time stamps warn as ms when more than SLOW_LOG_SAMPLES of them step by SLOW_STEP_S (s) or more on average:
+#: 2 Hz or slower for over 8 minutes, too slow for an IMU log (a 200 Hz log in ms steps by 5).
+SLOW_STEP_S, SLOW_LOG_SAMPLES = 0.5, 1000
 
 
 class GimbalLockWarning(UserWarning):
@@ -75,8 +83,22 @@ class GimbalLockWarning(UserWarning):
 # --------------------------------------------------------------------------------------
 def _gyr(gyr, name: str = "gyr") -> tuple[np.ndarray, bool]:
     w, single = vectors(gyr, name)
+    return _rates(w, name), single
+
+
+def _rates(w: np.ndarray, name: str) -> np.ndarray:
+    """Refuse NaN, inf and rates beyond :data:`MAX_RATE`; warn about deg/s (:func:`imu_lab.units.rad_per_s`)."""
     finite(w, name)
-    return rad_per_s(w, name), single
+    peak = max(float(w.max()), -float(w.min())) if w.size else 0.0
+    if peak > MAX_RATE:
+        k = np.unravel_index(int(np.argmax(np.abs(w))), w.shape)
+        raise IMULabError(
+            f"{name} reaches {peak:.3g} rad/s (at index {tuple(int(i) for i in k)}), beyond any body's rate: a MEMS "
+            f"gyro's full scale is 35 rad/s (2000 deg/s) and imu-lab refuses more than {MAX_RATE:g} rad/s, where "
+            "the angle of one step loses its digits or overflows. Is the column corrupted, or in another unit "
+            "(raw counts: divide by the sensitivity, LSB per rad/s)?")
+    # rad_per_s warns only where some |w| passes 40 rad/s: with every row's |w| below that, skip its own max pass
+    return w if peak * math.sqrt(w.shape[-1] if w.ndim > 1 else 1) <= 40.0 else rad_per_s(w, name)
 
 
 def _times(t, n: int) -> np.ndarray:
@@ -85,13 +107,30 @@ def _times(t, n: int) -> np.ndarray:
         raise IMULabError(f"t must be a 1-D array of {n} sample times (s), one per row of the rates; got shape "
                           f"{t.shape}. Pass the times of the same samples (rec.t, or rec.t[sel] with the rates' sel)")
     finite(t, "t")
-    step = np.diff(t)
+    with np.errstate(over="ignore"):  # steps beyond 1e308 s are refused below, by name
+        step = np.diff(t)
+        span = float(t[-1] - t[0]) if n else 0.0
     if np.any(step <= 0):
         k = int(np.argmax(step <= 0)) + 1
         how = "repeats" if step[k - 1] == 0 else "steps back"
         raise IMULabError(f"t must be strictly increasing, but t[{k}] = {t[k]:g} follows t[{k - 1}] = {t[k - 1]:g} "
                           f"(time {how}); sort the samples by time and drop duplicate time stamps")
+    if not np.isfinite(span):
+        raise IMULabError(f"t spans {t[0]:g} to {t[-1]:g} s, a time step too long to hold as a number; pass t - t[0]")
+    if n > SLOW_LOG_SAMPLES and span >= SLOW_STEP_S * (n - 1):
+        _slow_times(span / (n - 1), n)
     return t
+
+
+def _slow_times(step: float, n: int) -> None:
+    """Warn (:class:`UnitWarning`) that time stamps stepping by ``step`` (read as s) look like ms (or us, ns)."""
+    fit = next((u for u in (("ms", 1e3, "1e3"), ("us", 1e6, "1e6"), ("ns", 1e9, "1e9")) if 1 <= u[1] / step <= 2e4), 0)
+    fits = f"as {fit[0]} it is {fit[1] / step:.4g} Hz: pass t / {fit[2]}" if fit else "convert t to seconds"
+    warnings.warn(
+        f"t looks like milliseconds (or another unit), not seconds: its {n} time stamps step by {step:.3g} on "
+        f"average, which read as seconds is {1 / step:.3g} Hz over {step * (n - 1) / 3600:.3g} h, too slow for "
+        f"an IMU log; {fits} (if these really are seconds, ignore imu_lab.validate.UnitWarning)",
+        UnitWarning, stacklevel=caller_level())
 
 
 def _method(method: str) -> str:
@@ -126,7 +165,7 @@ def rates(gyr, bias=None) -> np.ndarray:
 
 
 def _bias3(bias) -> np.ndarray:
-    b = np.asarray(bias, dtype=float)
+    b = numbers(bias, "bias")
     if b.shape not in ((), (3,)):
         raise IMULabError(f"bias must be one number or 3 values (rad/s, x y z); got shape {b.shape}")
     return finite(np.broadcast_to(b, (3,)), "bias")
@@ -225,7 +264,7 @@ def integrate(rate, t, angle0=0.0, method: str = "trapezoid") -> np.ndarray:
     if w.ndim == 2 and 3 < w.shape[1] and w.shape[0] < w.shape[1]:
         raise IMULabError(f"rate must have one row per sample, shape (N,) or (N, k); got {w.shape}. "
                           "It looks transposed: pass rate.T")
-    rad_per_s(finite(w, "rate"), "rate")
+    _rates(w, "rate")
     t = _times(t, w.shape[0])
     method = _method(method)
     a0 = finite(numbers(angle0, "angle0"), "angle0")
@@ -336,6 +375,9 @@ def integrate_quat(gyr, t, q0=(1.0, 0.0, 0.0, 0.0), method: str = "trapezoid") -
     if q0.shape != (4,) or not np.all(np.isfinite(q0)) or not np.any(q0):
         raise IMULabError(f"q0 must be one attitude quaternion [w, x, y, z]: 4 finite values, not all 0; got "
                           f"{q0.tolist()}. Use (1, 0, 0, 0) to start level with heading 0")
+    with np.errstate(over="ignore"):  # the norm of 1e308s overflows, of 1e-320s underflows: scale them first
+        if not 0 < np.linalg.norm(q0) < np.inf:
+            q0 = q0 / np.abs(q0).max()
     q0 = q0 / np.linalg.norm(q0)
     out = np.empty((w.shape[0], 2), dtype=complex)  # viewed as (N, 4) floats [w, x, y, z] below
     out[0] = q0[0] + 1j * q0[1], q0[2] + 1j * q0[3]
@@ -343,4 +385,16 @@ def integrate_quat(gyr, t, q0=(1.0, 0.0, 0.0, 0.0), method: str = "trapezoid") -
         z1, z2 = _increments(w, t, method)
         z1[:1], z2[:1] = _qmul(out[0, :1], out[0, 1:], z1[:1], z2[:1])  # q0 * e_0, then * e_1 * ...
         out[1:, 0], out[1:, 1] = _prefix_product(z1, z2)
+        if not np.isfinite(out[-1]).all():  # a non-finite step spoils every product after it: one look suffices
+            raise IMULabError(_overflow(w, t))
     return out.view(float)
+
+
+def _overflow(w: np.ndarray, t: np.ndarray) -> str:
+    """Why :func:`integrate_quat` overflowed: the step whose angle ``|omega| dt`` is too large to hold."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        angle = np.linalg.norm(w[:-1], axis=1) * np.diff(t)
+    k = int(np.argmax(np.where(np.isfinite(angle), angle, np.inf)))
+    return (f"the attitude overflowed: the step from t[{k}] = {t[k]:g} s to t[{k + 1}] = {t[k + 1]:g} s turns by "
+            f"{angle[k]:.3g} rad (|omega| dt), too large to hold as a number. Check the time stamps (s) and the "
+            "rates (rad/s) there")

@@ -56,7 +56,7 @@ import numpy as np
 from .conventions import wrap_angle
 from .magnetometer import Calibration, apply_calibration, hard_iron_minmax, soft_iron_course
 from .rotations import Rx, Ry
-from .validate import IMULabError, finite, numbers, per_reading, positive, radians, vectors
+from .validate import IMULabError, broadcast, finite, numbers, per_reading, positive, radians, vectors
 
 
 def _dip(dip) -> None:
@@ -110,11 +110,18 @@ def heading_uncompensated(m_cal) -> np.ndarray | float:
 
 
 def heading_error(psi_est, psi_true) -> np.ndarray | float:
-    """Estimate minus truth, wrapped to (-pi, pi] (rad): 359 deg against 1 deg is -2 deg, not 358."""
+    """Estimate minus truth, wrapped to (-pi, pi] (rad): 359 deg against 1 deg is -2 deg, not 358.
+
+    NaN or inf in either is refused (an error of a missing heading is not a number).
+    """
     est, true = numbers(psi_est, "psi_est"), numbers(psi_true, "psi_true")
     if est.ndim and true.ndim and est.shape != true.shape:
         raise IMULabError(f"psi_est and psi_true must have one shape; got {est.shape} and {true.shape}")
-    return wrap_angle(est - true)
+    with np.errstate(over="ignore"):
+        d = finite(est, "psi_est") - finite(true, "psi_true")
+    if not np.all(np.isfinite(d)):  # angles near 1e308 overflow their difference: wrap each first
+        d = wrap_angle(est) - wrap_angle(true)
+    return wrap_angle(d)
 
 
 def rms(err) -> float:
@@ -193,7 +200,11 @@ def heading_course_order(m_raw, phi, theta, cal: Calibration) -> np.ndarray | fl
 # On a recording
 # --------------------------------------------------------------------------------------
 def tilt_angle(phi, theta) -> np.ndarray:
-    """Total tilt (rad): the angle between the body's z axis and the vertical, ``acos(cos phi cos theta)``."""
+    """Total tilt (rad): the angle between the body's z axis and the vertical, ``acos(cos phi cos theta)``.
+
+    ``phi``, ``theta`` (rad) scalars or arrays that broadcast; NaN or inf is refused.
+    """
+    phi, theta = (finite(a, name) for a, name in zip(broadcast(phi=phi, theta=theta), ("phi", "theta"), strict=True))
     radians(phi, "phi")
     radians(theta, "theta")
     return np.arccos(np.clip(np.cos(phi) * np.cos(theta), -1.0, 1.0))

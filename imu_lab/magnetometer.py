@@ -100,6 +100,11 @@ class Calibration:
         return apply_calibration(m, self)
 
 
+#: The course's soft-iron scale refuses an axis whose spread is under this fraction of the largest axis's: a real
+#: soft iron stretches an axis by tens of %, so a smaller spread means the readings missed that axis's directions.
+MIN_AXIS_SPREAD = 0.2
+
+
 def _field(field_uT) -> float | None:
     return None if field_uT is None else positive(field_uT, "field_uT", "the field magnitude in uT")
 
@@ -127,7 +132,7 @@ def distort(m_true, h=(0.0, 0.0, 0.0), D=None) -> np.ndarray:
     with ``S = D^-1``.
     """
     a, single = vectors(m_true, "m_true")
-    D = np.eye(3) if D is None else np.asarray(D, float)
+    D = np.eye(3) if D is None else finite(numbers(D, "D"), "D")
     if D.shape != (3, 3):
         raise IMULabError(f"the soft-iron matrix D must be 3x3; got shape {D.shape}")
     h = numbers(h, "h")
@@ -154,16 +159,20 @@ def soft_iron_course(m, h, field_uT: float | None = None) -> np.ndarray:
         S_ii = r / max|m_iH|,   r = sqrt(max|m_xH|^2 + max|m_yH|^2 + max|m_zH|^2)
 
     or ``r = field_uT`` when given (then the calibrated readings have about the field's
-    magnitude; with the course's r they have about sqrt(3) times it).
+    magnitude; with the course's r they have about sqrt(3) times it). Refuses an axis whose
+    ``max|m_iH|`` is under :data:`MIN_AXIS_SPREAD` of the largest: the readings hardly vary along
+    it (a turn about that axis only), so its scale would be the noise's.
     """
     a = _mag(m, min_rows=2, what="the soft-iron scale") - np.asarray(h, float)
     field_uT = _field(field_uT)
     peak = np.abs(a).max(axis=0)
-    if np.any(peak == 0):
-        axis = "xyz"[int(np.argmin(peak))]
-        raise IMULabError(f"the hard-iron corrected readings on axis {axis} are all zero: they do not vary along it "
-                          "(a turn about that axis only?), so no scale can be read; sweep every way, or leave the "
-                          "soft iron out (soft=False)")
+    if np.any((peak == 0) | (peak < MIN_AXIS_SPREAD * peak.max())):
+        i, j = int(np.argmin(peak)), int(np.argmax(peak))
+        raise IMULabError(
+            f"the hard-iron corrected readings hardly vary along axis {'xyz'[i]}: they reach {peak[i]:.3g} uT from the "
+            f"centre there, against {peak[j]:.3g} uT along {'xyz'[j]} (under {MIN_AXIS_SPREAD:.0%} of it), as in a "
+            "turn about that axis only. An axis with no spread cannot be scaled (its S would scale the noise): sweep "
+            "every way (a figure-8), or leave the soft iron out (soft=False)")
     r = float(np.sqrt(np.sum(peak**2))) if field_uT is None else float(field_uT)
     return np.diag(r / peak)
 

@@ -43,7 +43,7 @@ import numpy as np
 
 from .conventions import G
 from .rotations import Rx, Ry, euler_to_matrix
-from .validate import IMULabError, broadcast, finite, no_zero_rows, radians, vectors
+from .validate import IMULabError, broadcast, finite, no_zero_rows, numbers, positive, radians, vectors
 
 
 def _acc(acc):
@@ -121,17 +121,21 @@ def gravity_in_body(phi, theta, psi=0.0, g: float = G, order: str = "zyx"):
     the course's printed matrix); ``order="xy"`` uses ``R = Rx(phi) Ry(theta)``, the
     order the course's formulas invert (yaw ignored). The result does not depend on
     ``psi`` for ``"zyx"``: that is why yaw is unobservable from gravity. Angles beyond a
-    full turn look like degrees and give a :class:`~imu_lab.validate.UnitWarning`.
+    full turn look like degrees and give a :class:`~imu_lab.validate.UnitWarning`. NaN or inf
+    angles, and a ``g`` that is not a positive number, are refused.
     """
+    if order not in ("zyx", "xy"):
+        raise IMULabError(f"order must be 'zyx' or 'xy'; got {order!r}")
+    angles = dict(phi=phi, theta=theta, psi=psi) if order == "zyx" else dict(phi=phi, theta=theta)
+    for name, a in zip(angles, broadcast(**angles), strict=True):
+        angles[name] = finite(a, name)
+    if order == "xy":
+        finite(numbers(psi, "psi"), "psi")  # ignored by "xy", but NaN is a mistake there too
+    g = positive(g, "g", "m/s^2", "Only the direction matters to the tilt: pass g=1 for unit vectors")
+    phi, theta = angles["phi"], angles["theta"]
     radians(phi, "phi")
     radians(theta, "theta")
-    if order == "zyx":
-        R = euler_to_matrix(phi, theta, psi)
-    elif order == "xy":
-        phi, theta = broadcast(phi=phi, theta=theta)
-        R = Rx(phi) @ Ry(theta)
-    else:
-        raise IMULabError(f"order must be 'zyx' or 'xy'; got {order!r}")
+    R = euler_to_matrix(phi, theta, angles["psi"]) if order == "zyx" else Rx(phi) @ Ry(theta)
     up = np.array([0.0, 0.0, g])
     return np.einsum("...ji,j->...i", R, up)
 

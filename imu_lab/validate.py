@@ -37,15 +37,34 @@ def vectors(x, name: str, width: int = 3) -> tuple[np.ndarray, bool]:
 
 
 def numbers(x, name: str) -> np.ndarray:
-    """``x`` as a float array, or a clear error if it holds something else (text, None, ragged lists)."""
+    """``x`` as a float array, or a clear error if it holds something else (text, None, ragged lists, complex)."""
+    if getattr(getattr(x, "dtype", None), "kind", "") == "c":  # one attribute look-up: no cost on real arrays
+        raise _complex(x, name)
     try:
         return np.asarray(x, dtype=float)
     except (TypeError, ValueError):
+        if _is_complex(x):
+            raise _complex(x, name) from None
         raise IMULabError(f"{name} must be numbers (a float array); got {_short(x)}") from None
 
 
+def _is_complex(x) -> bool:
+    try:
+        return bool(np.iscomplexobj(x))
+    except (TypeError, ValueError):
+        return False
+
+
+def _complex(x, name: str) -> IMULabError:
+    """The error for complex numbers: numpy would drop their imaginary parts with only a ComplexWarning."""
+    return IMULabError(
+        f"{name} holds complex numbers (got {_short(x)}); the sensors measure real numbers, and casting would "
+        f"silently drop the imaginary parts. Pass np.real({name}) if they are only rounding noise (after an FFT "
+        "round trip, say), or the magnitudes np.abs(...) if that is what you mean")
+
+
 def _short(x) -> str:
-    text = repr(x)
+    text = " ".join(repr(x).split())  # one line: an array's repr breaks its rows
     return text if len(text) <= 60 else text[:57] + "..."
 
 
@@ -69,6 +88,8 @@ def nonnegative(x, name: str, unit: str = "", fix: str = "") -> float:
 
 def _scalar(x) -> float:
     # one number (a size-1 array too); NaN for anything else, which the callers refuse
+    if getattr(getattr(x, "dtype", None), "kind", "") == "c":
+        return float("nan")  # complex: refused, not cast (a Python complex fails the cast below)
     try:
         a = np.asarray(x, dtype=float)
         return float(a.reshape(-1)[0]) if a.size == 1 else float("nan")
@@ -100,7 +121,7 @@ def radians(x, name: str, limit: float = 2 * np.pi, what: str = "2 pi rad (a ful
     An attitude angle beyond a full turn, or a dip beyond pi/2 (``limit``, described by
     ``what``), is almost surely in degrees. A warning, not an error: the numbers may be right.
     """
-    a = np.abs(np.asarray(x, dtype=float))
+    a = np.abs(numbers(x, name))
     a = a[np.isfinite(a)]
     if a.size and a.max() > limit:
         warnings.warn(

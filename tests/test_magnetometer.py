@@ -216,8 +216,11 @@ def test_a_level_turn_is_too_little_for_either_method(rec):
     assert cov.fraction < 0.2 and cov.thickness < 0.05
     with pytest.raises(IMULabError, match=r"cover 17% .*close to one plane"):
         mg.calibrate_ellipsoid(ring, field_uT=F)
+    # min/max warns about the coverage and refuses to scale z, along which the circle hardly varies (issue 16:
+    # it scaled z by 13, read from 2 uT of wobble)
     with pytest.warns(coverage.CoverageWarning, match="min/max needs readings near all six axis directions"):
-        mg.calibrate_minmax(ring)
+        with pytest.raises(IMULabError, match=r"hardly vary along axis z: they reach 2\.1 uT"):
+            mg.calibrate_minmax(ring)
 
 
 def test_a_circle_of_readings_is_refused_by_the_fit():

@@ -43,13 +43,20 @@ def drift_demo(
     (rad/s/sqrt(Hz), per-sample std ``N sqrt(fs)``); each run is integrated from 0 by the
     rectangle rule. Returns a dict of arrays: ``t`` (s), ``runs`` (n_runs, n) angle
     errors (rad), ``rms`` and ``mean`` over the runs, and the predictions ``bias_line``
-    (``b t``), ``walk`` (``N sqrt(t)``) and ``total``.
+    (``b t``), ``walk`` (``N sqrt(t)``) and ``total``. ``n_runs`` times the number of samples
+    may be at most 10^7 (80 MB of angles; the default is 1.2 x 10^6).
     """
     duration, fs = _seconds(duration, "duration"), positive(fs, "fs", "Hz")
     bias = float(finite(numbers(bias, "bias"), "bias"))
     noise_density = _density(noise_density)
-    if not isinstance(n_runs, int | np.integer) or n_runs < 2:
+    if not isinstance(n_runs, int | np.integer) or isinstance(n_runs, bool) or n_runs < 2:
         raise IMULabError(f"n_runs must be a whole number of runs, at least 2; got {n_runs!r}")
+    size, limit = float(n_runs) * (np.round(duration * fs) + 1.0), 10**7  # floats: 1e300 s must not overflow an int
+    if size > limit:
+        raise IMULabError(
+            f"drift_demo would hold {int(n_runs)} runs x {size / n_runs:.4g} samples = {size:.3g} angles "
+            f"({8e-9 * size:.3g} GB, and as much again for each result), more than the {limit:.0e} it allows: use "
+            "fewer runs (200 give the rms to within about 5 %), a shorter duration or a lower fs")
     n = int(round(duration * fs)) + 1
     t = np.arange(n) / fs
     # integral of y = b + n is b t + N W(t), W the walk of unit density (drawn once per seed)
