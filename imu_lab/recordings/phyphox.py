@@ -57,7 +57,7 @@ from ..validate import IMULabError
 from .frames import apply_axes, axis_maps, axis_text, warn_gravity
 from .recording import Recording
 from .tables import NAME_UNIT, SEPARATORS, as_path, decode, export_csvs, read_table, split_fields, text_stream
-from .timing import check_gap, median_rate, rate_from, resample, segments_for, timeline
+from .timing import check_gap, clip_span, median_rate, rate_from, resample, segments_for, timeline
 
 
 @dataclass
@@ -247,13 +247,7 @@ def load_phyphox(
     for k, s in used.items():
         s.t, _ = convert_units(s.t, "t", s.t_unit, check=check_units)
         conv[k], _ = convert_units(s.values, k, s.unit, check=check_units)
-    t0, t1 = common_span(used)
-    if t_span is not None:
-        try:
-            a, b = (float(v) for v in t_span)
-        except (TypeError, ValueError):
-            raise IMULabError(f"t_span must be (start, end) in seconds of experiment time; got {t_span!r}") from None
-        t0, t1 = max(t0, a), min(t1, b)
+    t0, t1 = clip_span(*common_span(used), t_span, "seconds of experiment time")
     if not t1 > t0:
         spans = ", ".join(f"{CHANNEL_NAMES[k]} {s.t[0]:.2f}-{s.t[-1]:.2f} s" for k, s in used.items())
         raise IMULabError(f"{path.name}: the sensors' time spans do not overlap (in the span asked for): {spans}")

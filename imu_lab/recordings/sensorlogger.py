@@ -52,7 +52,7 @@ from ..validate import IMULabError
 from .frames import apply_axes, axis_maps, axis_text, frame_key, from_nwu, to_nwu, warn_gravity
 from .recording import Recording
 from .tables import as_path, decode, export_csvs, read_table
-from .timing import check_gap, median_rate, rate_from, resample, segments_for, timeline
+from .timing import check_gap, clip_span, median_rate, rate_from, resample, segments_for, timeline
 
 #: The files, in the order the loader prefers them for each channel.
 FILES = {
@@ -181,13 +181,7 @@ def load_sensorlogger(
     t_first = min(s[0][0] for s in series.values())
     series = {k: (t - t_first, v) for k, (t, v) in series.items()}
     t0 = max(s[0][0] for s in series.values())
-    t1 = min(s[0][-1] for s in series.values())
-    if t_span is not None:
-        try:
-            a, b = (float(v) for v in t_span)
-        except (TypeError, ValueError):
-            raise IMULabError(f"t_span must be (start, end) in seconds; got {t_span!r}") from None
-        t0, t1 = max(t0, a), min(t1, b)
+    t0, t1 = clip_span(t0, min(s[0][-1] for s in series.values()), t_span)
     if not t1 > t0:
         raise IMULabError(f"{path.name}: the sensors' time spans do not overlap (in the span asked for)")
     for k, (t, _) in series.items():

@@ -196,3 +196,14 @@ def distinct_indices(t, mag_rate: float | None) -> np.ndarray:
     keep = np.ones(t.size, dtype=bool)
     keep[1:] = period[1:] != period[:-1]
     return np.flatnonzero(keep)
+
+
+def clip_span(t0: float, t1: float, t_span, clock: str = "seconds") -> tuple[float, float]:
+    """The span ``t0 .. t1`` (s) cut to ``t_span = (start, end)`` where given (None: as it is)."""
+    if t_span is None:
+        return t0, t1
+    try:
+        a, b = (float(v) for v in t_span)
+    except (TypeError, ValueError):
+        raise IMULabError(f"t_span must be (start, end) in {clock}; got {t_span!r}") from None
+    return max(t0, a), min(t1, b)
