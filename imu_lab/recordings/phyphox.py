@@ -46,7 +46,6 @@ import csv
 import io
 import math
 import re
-import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -56,7 +55,17 @@ from ..units import CHANNEL_NAMES, convert_units, unit_key
 from ..validate import IMULabError
 from .frames import apply_axes, axis_maps, axis_text, warn_gravity
 from .recording import Recording
-from .tables import NAME_UNIT, SEPARATORS, as_path, decode, export_csvs, read_table, split_fields, text_stream
+from .tables import (
+    NAME_UNIT,
+    SEPARATORS,
+    as_path,
+    decode,
+    export_csvs,
+    read_table,
+    split_fields,
+    text_stream,
+    write_export,
+)
 from .timing import check_gap, clip_span, median_rate, rate_from, resample, segments_for, timeline
 
 
@@ -387,15 +396,6 @@ def write_phyphox_export(
         + sep.join(['"START"', _java_number(0.0, decimal), f"0{decimal}000", '"1970-01-01 00:00:00.000 UTC+00:00"'])
         + "\n"
     )
-    if path.suffix.lower() == ".zip":
-        path.parent.mkdir(parents=True, exist_ok=True)
-        with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as z:
-            for fname, text in files.items():
-                z.writestr(fname, text.encode("utf-8"))
-    else:
-        for fname, text in files.items():
-            (path / fname).parent.mkdir(parents=True, exist_ok=True)
-            (path / fname).write_bytes(text.encode("utf-8"))
-    return path
+    return write_export(path, files)
 
 

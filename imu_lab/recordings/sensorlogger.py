@@ -42,7 +42,6 @@ from __future__ import annotations
 
 import csv
 import io
-import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -51,7 +50,7 @@ from ..units import CHANNEL_NAMES
 from ..validate import IMULabError
 from .frames import apply_axes, axis_maps, axis_text, frame_key, from_nwu, to_nwu, warn_gravity
 from .recording import Recording
-from .tables import as_path, decode, export_csvs, read_table
+from .tables import as_path, decode, export_csvs, read_table, write_export
 from .timing import check_gap, clip_span, median_rate, rate_from, resample, segments_for, timeline
 
 #: The files, in the order the loader prefers them for each channel.
@@ -311,13 +310,4 @@ def write_sensorlogger_export(
         ("version", "device name", "recording time", "platform"),
         ("3", f"imu-lab ({rec.name})", "1970-01-01_00-00-00", "iOS" if platform == "ios" else "Android")])
     files[METADATA] = meta.getvalue()
-    if path.suffix.lower() == ".zip":
-        path.parent.mkdir(parents=True, exist_ok=True)
-        with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as z:
-            for fname, text in files.items():
-                z.writestr(fname, text.encode("utf-8"))
-    else:
-        path.mkdir(parents=True, exist_ok=True)
-        for fname, text in files.items():
-            (path / fname).write_bytes(text.encode("utf-8"))
-    return path
+    return write_export(path, files)

@@ -320,3 +320,15 @@ def _parse_block(block: list[tuple[int, str]], sep: str, width: int, decimal_com
     return out
 
 
+def write_export(path: Path, files: dict[str, str]) -> Path:
+    """Write an export's text files ``{name: text}`` as a zip (``path`` ending in .zip) or into the folder ``path``."""
+    if path.suffix.lower() == ".zip":
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as z:
+            for fname, text in files.items():
+                z.writestr(fname, text.encode("utf-8"))
+    else:
+        for fname, text in files.items():
+            (path / fname).parent.mkdir(parents=True, exist_ok=True)
+            (path / fname).write_bytes(text.encode("utf-8"))
+    return path
