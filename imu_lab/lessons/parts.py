@@ -151,15 +151,24 @@ def _crop_to_reference(rec: Recording) -> tuple[Recording, str | None]:
     if not runs:
         raise IMULabError(f"recording {rec.name!r}: its reference (ref_quat) is NaN everywhere; "
                           "set rec.ref_quat = None to use it without ground truth")
-    a, b = max(runs, key=lambda r: r[1] - r[0])
     n_nan = int(np.sum(~np.all(np.isfinite(rec.ref_quat), axis=1)))
     if n_nan == 0:
         return rec, None
+    longest = max(runs, key=lambda r: r[1] - r[0])
+    # the lessons need a rest at the start (bias, noise): prefer the longest stretch that begins in
+    # the recording's first still stretch over a longer one that begins in the middle of a motion
+    first = _still(rec, 0)
+    at_rest = [r for r in runs if first is not None and rec.t[r[0]] <= first[1] - 1.0]
+    a, b = max(at_rest, key=lambda r: r[1] - r[0]) if at_rest else longest
     out = rec.between(rec.t[a], rec.t[b - 1])
     out.ref_quat = q[a:b]
     filled = int(np.sum(~np.all(np.isfinite(rec.ref_quat[a:b]), axis=1)))
+    why = "the longest stretch with it"
+    if (a, b) != longest:
+        why = (f"the longest stretch with it that begins at rest ({rec.t[longest[0]]:.2f} s to "
+               f"{rec.t[longest[1] - 1]:.2f} s is longer but begins in motion)")
     line = (f"reference: missing in {n_nan} rows ({100 * n_nan / len(rec):.1f} %); the lesson uses "
-            f"{rec.t[a]:.2f} s to {rec.t[b - 1]:.2f} s, the longest stretch with it"
+            f"{rec.t[a]:.2f} s to {rec.t[b - 1]:.2f} s, {why}"
             + (f" ({filled} rows in gaps under {MAX_GAP_S:g} s filled by slerp)" if filled else ""))
     return out, line
 
@@ -227,6 +236,29 @@ def _still(rec: Recording, which: int) -> tuple[float, float] | None:
     return segs[-1] if len(segs) > 1 else None
 
 
+def _trim_to_still(rec: Recording, name: str, which: int) -> str | None:
+    """Cut a named rest segment to the still stretch inside it (in place); the line to print, if it changed.
+
+    A segment named "rest" in a file is what its maker marked, not what the sensor saw: BROAD's
+    movement flag, for one, starts a little after the motion does. The still stretch is found
+    from the gyroscope and accelerometer (``drift.detect_stationary``) inside the segment.
+    """
+    a, b = rec.segments[name]
+    inside = rec.between(a, b)
+    if len(inside) < 10:
+        return None
+    span = _still(inside, which)
+    if span is None:
+        if which != 0 and not _still(inside, 0):
+            return None
+        span = _still(inside, 0)
+    if span is None or (span[0] - a < 0.05 and b - span[1] < 0.05):
+        return None
+    rec.segments[name] = span
+    return (f"{WHAT['rest' if which == 0 else 'rest_end']}: segment {name!r} ({a:.1f} s to {b:.1f} s) holds motion "
+            f"at its {'end' if which == 0 else 'start'}; its still part, {span[0]:.1f} s to {span[1]:.1f} s, is used")
+
+
 def choose(rec: Recording, verbose: bool = True) -> tuple[Recording, Parts]:
     """The recording a lesson runs on, and the segment that plays each role (see the module docstring).
 
@@ -244,9 +276,13 @@ def choose(rec: Recording, verbose: bool = True) -> tuple[Recording, Parts]:
         rec, line = _crop_to_reference(rec)
         lines += [line] if line else []
     names = {}
+    scripted = _is_scripted(rec)
     for role, course in COURSE_NAMES.items():
         if course in rec.segments:
             names[role] = course
+            if role in ("rest", "rest_end") and not scripted:
+                line = _trim_to_still(rec, course, 0 if role == "rest" else -1)
+                lines += [line] if line else []
             continue
         if role in ("rest", "rest_end"):
             span = _still(rec, 0 if role == "rest" else -1)
@@ -284,7 +320,7 @@ def choose(rec: Recording, verbose: bool = True) -> tuple[Recording, Parts]:
     if verbose:
         for line in lines:
             print(line)
-    return rec, Parts(**names, truth=rec.ref_quat is not None, scripted=_is_scripted(rec),
+    return rec, Parts(**names, truth=rec.ref_quat is not None, scripted=scripted,
                       simulated=rec.simulated, standins=tuple(lines))
 
 
