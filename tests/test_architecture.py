@@ -13,7 +13,7 @@ PACKAGE = Path(__file__).resolve().parent.parent / "imu_lab"
 CORE = {"imu_lab.validate", "imu_lab.units", "imu_lab.conventions", "imu_lab.rotations"}
 ESTIMATORS = {f"imu_lab.{m}" for m in (
     "tilt", "gyro", "drift", "noise", "filters", "frequency", "magnetometer", "coverage", "heading", "fusion",
-    "complementary")}
+    "complementary", "attitude_filters")}
 
 
 def _module(path: Path) -> str:
@@ -28,7 +28,7 @@ def _layer(mod: str) -> str:
         return "estimators"
     if mod.startswith("imu_lab.recordings"):
         return "recordings"
-    if mod == "imu_lab.evaluate":
+    if mod in ("imu_lab.evaluate", "imu_lab.broad"):  # estimators run on recordings, and scored
         return "evaluate"
     if mod.startswith("imu_lab.lessons"):
         return "lessons"
