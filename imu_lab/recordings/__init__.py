@@ -16,6 +16,8 @@ module              what it holds
 ``simulate``        the course's digital twin (a simulated ICM-20948)
 ``tables``          reading delimited text (separators, decimal commas, encodings)
 ``timing``          time lines, resampling, sample rates and segments
+``live``            live data from a phone running phyphox (its remote interface, over Wi-Fi)
+``fake_phone``      a fake phyphox server replaying a recording (demos without a phone, tests)
 ==================  ============================================================
 
 Units and their checks are in :mod:`imu_lab.units`. Nothing here imports an estimator:
@@ -24,9 +26,10 @@ recordings are data, the estimators are mathematics on arrays.
 
 from .datasets import load_broad, read_broad_mat
 from .files import load_csv, load_mat
+from .live import PhyphoxLive
 from .phyphox import load_phyphox
 from .recording import Recording, load_recording
 from .sensorlogger import load_sensorlogger
 
-__all__ = ["Recording", "load_broad", "load_csv", "load_mat", "load_phyphox", "load_recording", "load_sensorlogger",
+__all__ = ["PhyphoxLive", "Recording", "load_broad", "load_csv", "load_mat", "load_phyphox", "load_recording", "load_sensorlogger",
            "read_broad_mat"]

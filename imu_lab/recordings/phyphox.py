@@ -252,33 +252,17 @@ def load_phyphox(
             )
         raise IMULabError(_missing(path, series, "accelerometer"))
     used = {k: series[k] for k in ("acc", "gyr", "mag") if k in series}
-    conv = {}
-    for k, s in used.items():
+    for s in used.values():
         s.t, _ = convert_units(s.t, "t", s.t_unit, check=check_units)
-        conv[k], _ = convert_units(s.values, k, s.unit, check=check_units)
-    t0, t1 = clip_span(*common_span(used), t_span, "seconds of experiment time")
-    if not t1 > t0:
-        spans = ", ".join(f"{CHANNEL_NAMES[k]} {s.t[0]:.2f}-{s.t[-1]:.2f} s" for k, s in used.items())
-        raise IMULabError(f"{path.name}: the sensors' time spans do not overlap (in the span asked for): {spans}")
-    for k, s in used.items():
-        check_gap(CHANNEL_NAMES[k], s.t, t0, t1, max_gap)
-    rates = {k: s.rate for k, s in used.items()}
-    fs = rate_from(fs) if fs is not None else min(rates["acc"], rates.get("gyr", rates["acc"]))
-    t_new = timeline(t0, t1, fs)
-    if t_new.size < 2:
-        raise IMULabError(
-            f"{path.name}: the sensors overlap for only {t1 - t0:.3g} s, less than two samples at {fs:g} Hz"
-        )
+    t, acc, gyr, mag, fs, (t0, t1) = align(used, fs, t_span=t_span, max_gap=max_gap, axes=axes,
+                                           check_units=check_units, where=path.name)
     maps = axis_maps(axes)
-    acc = apply_axes(resample(used["acc"].t, conv["acc"], t_new, "linear"), maps["acc"])
-    gyr = apply_axes(resample(used["gyr"].t, conv["gyr"], t_new, "linear"), maps["gyr"]) if "gyr" in used else None
-    mag = apply_axes(resample(used["mag"].t, conv["mag"], t_new, "hold"), maps["mag"]) if "mag" in used else None
+    rates = {k: s.rate for k, s in used.items()}
     if simulated is None:
         simulated = device.get("deviceBrand") == "imu-lab" and "simulated" in device.get("deviceModel", "").lower()
     phone = " ".join(v for v in (device.get("deviceBrand"), device.get("deviceModel")) if v) or "unknown phone"
     version = device.get("version")
     rate_text = ", ".join(f"{CHANNEL_NAMES[k]} {r:.1f} Hz ({used[k].source})" for k, r in rates.items())
-    t = t_new - t0
     if check_units:
         warn_gravity(t, acc, path.name, axes is not None)
     axes_text = ""
@@ -305,6 +289,36 @@ def load_phyphox(
         segments=segments_for(t, gyr, segments, acc=acc),
         check_units=check_units,
     )
+
+
+def align(used: dict, fs: float | None = None, *, t_span=None, max_gap: float | None = 0.5, axes=None,
+          check_units: bool = True, where: str = "", more: str = ""):
+    """The sensors of ``used`` (``{"acc": SensorSeries, ...}``, time in s) on one timeline.
+
+    Over the span where all of them have samples (``t_span`` narrows it), at ``fs`` Hz (default:
+    the slower of the accelerometer's and gyroscope's rates): accelerometer and gyroscope
+    resampled linearly, the magnetometer held; units converted to the course's, ``axes`` applied.
+    Returns ``(t, acc, gyr, mag, fs, (t0, t1))`` with ``t = 0`` at ``t0``; ``gyr``/``mag`` None
+    when missing. ``where`` names the source in errors, ``more`` ends them with a hint.
+    """
+    lead = f"{where}: " if where else ""
+    conv = {k: convert_units(s.values, k, s.unit, check=check_units)[0] for k, s in used.items()}
+    t0, t1 = clip_span(*common_span(used), t_span, "seconds of experiment time")
+    if not t1 > t0:
+        spans = ", ".join(f"{CHANNEL_NAMES[k]} {s.t[0]:.2f}-{s.t[-1]:.2f} s" for k, s in used.items())
+        raise IMULabError(f"{lead}the sensors' time spans do not overlap (in the span asked for): {spans}{more}")
+    for k, s in used.items():
+        check_gap(CHANNEL_NAMES[k], s.t, t0, t1, max_gap)
+    rates = {k: s.rate for k, s in used.items()}
+    fs = rate_from(fs) if fs is not None else min(rates["acc"], rates.get("gyr", rates["acc"]))
+    t_new = timeline(t0, t1, fs)
+    if t_new.size < 2:
+        raise IMULabError(f"{lead}the sensors overlap for only {t1 - t0:.3g} s, less than two samples at {fs:g} Hz"
+                          f"{more}")
+    maps = axis_maps(axes)
+    out = {k: apply_axes(resample(used[k].t, conv[k], t_new, "hold" if k == "mag" else "linear"), maps[k])
+           if k in used else None for k in ("acc", "gyr", "mag")}
+    return t_new - t0, out["acc"], out["gyr"], out["mag"], fs, (t0, t1)
 
 
 def _missing(path: Path, series: dict, what: str) -> str:
