@@ -493,11 +493,203 @@ def static_widgets(nb) -> nbformat.NotebookNode:
     return nb
 
 
-def to_html(nb, title: str) -> str:
-    from nbconvert import HTMLExporter
+# Formulas are typeset when the handout is built: each $...$ / $$...$$ becomes MathML, which
+# browsers lay out natively (Chromium, Firefox, Safari: MathML Core), so a page needs no
+# MathJax, no CDN and no network. A formula latex2mathml cannot convert faithfully stays
+# visible as TeX in a <code class="tex-fallback"> and is named in the build log.
+FALLBACK_CLASS = "tex-fallback"
+_MATH_CSS = (
+    'math{font-family:"STIX Two Math","Latin Modern Math","Cambria Math","DejaVu Math TeX Gyre",math}'
+    ' math[display="block"]{margin:.6em 0} code.tex-fallback{color:#a00}'
+    " .tex-overline{border-top:.06em solid;padding-top:.1em}"
+    " .tex-underline{border-bottom:.06em solid;padding-bottom:.1em}"
+)
+_TEX_ALIASES = (  # what the course's LaTeX (and MathJax) knows but latex2mathml spells otherwise
+    (re.compile(r"\\arg(?![A-Za-z])"), r"\\operatorname{arg}"),
+    (re.compile(r"\\(begin|end)\{aligned\}"), r"\\\1{align*}"),
+    (re.compile(r"\\(?:begin|end)\{equation\*?\}"), ""),
+)
+_OPERATORNAME = re.compile(r"\\operatorname\s*\{([^{}]*)\}")
+_TEX_ENV = re.compile(r"\\begin\{([^}]*)\}")
+_UNKNOWN_COMMAND = re.compile(r"\\[A-Za-z]+")  # latex2mathml writes a command it does not know as text
+_VARIANTS = {"bold": "BOLD", "italic": "ITALIC", "bold-italic": "BOLD ITALIC", "sans-serif": "SANS-SERIF",
+             "bold-sans-serif": "SANS-SERIF BOLD", "sans-serif-italic": "SANS-SERIF ITALIC", "monospace": "MONOSPACE",
+             "script": "SCRIPT", "fraktur": "FRAKTUR", "double-struck": "DOUBLE-STRUCK"}
+_MATHML = "{http://www.w3.org/1998/Math/MathML}"
+_ROW = {"math", "mrow", "mstyle", "mtd", "msqrt", "mpadded", "mphantom", "menclose"}  # children laid out in a row
+_ORD = {"mi", "mn", "mtext", "mrow", "mstyle", "msub", "msup", "msubsup", "mover", "munder", "munderover", "mfrac",
+        "msqrt", "mroot", "mtable"}
+_NAME = re.compile(r"[A-Za-z][A-Za-z0-9]+")  # an operator name: sin, arctan, atan2 (one letter is a variable)
+_ORD_SIGNS = ("|", "\u2016", "/")  # ordinary symbols in TeX, spaced as operators by MathML unless told
+_CLOSING = (")", "]", "}", "|", "\u2016", "\u27e9", "\u232a")
 
-    exporter = HTMLExporter(exclude_input_prompt=True, exclude_output_prompt=True)
-    body, _ = exporter.from_notebook_node(nb, resources={"metadata": {"name": title}})
+
+def _variant_letters(style: str, text: str) -> str | None:
+    """``text`` in Unicode's mathematical letters (Chromium draws no mathvariant but "normal"), or None."""
+    import unicodedata
+
+    try:
+        return "".join(unicodedata.lookup(f"MATHEMATICAL {_VARIANTS[style]} {'CAPITAL' if c.isupper() else 'SMALL'} "
+                                          f"{c.upper()}") for c in text)
+    except KeyError:  # not ASCII letters, or one Unicode keeps elsewhere (script B, ...): left to the browser
+        return None
+
+
+def _polish(root, names: list[str]) -> None:
+    """What latex2mathml leaves for a browser to get wrong, put right in the MathML tree ``root``."""
+    import xml.etree.ElementTree as ET
+
+    for el in root.iter():
+        tag, text = el.tag.removeprefix(_MATHML), el.text or ""
+        bad = _UNKNOWN_COMMAND.search(text)
+        if bad:
+            raise ValueError(f"unknown command {bad.group(0)}")
+        if tag == "mo" and text.startswith("imulabop"):  # \operatorname{...}: an upright name, like \sin
+            el.tag, el.text = _MATHML + "mi", names[int("".join(str(ord(c) - ord("a")) for c in text[8:]))]
+            el.attrib.clear()
+        elif tag == "mi" and el.get("mathvariant") in _VARIANTS:  # \mathsf T, \mathbf v
+            letters = _variant_letters(el.get("mathvariant"), text)
+            if letters:
+                el.text = letters
+                del el.attrib["mathvariant"]
+        elif tag == "mo" and text in _ORD_SIGNS and "form" not in el.attrib:  # |a|, a/b: no space, as in TeX
+            el.set("lspace", "0")
+            el.set("rspace", "0")
+    for el in list(root.iter()):  # \overline, \underline: Chromium stretches no bar, so a CSS border draws it
+        side = {_MATHML + "mover": "over", _MATHML + "munder": "under"}.get(el.tag)
+        if side and len(el) == 2 and el[1].tag == _MATHML + "mo" and el[1].text == "\u2015":
+            el.remove(el[1])
+            el.tag, el.attrib = _MATHML + "mrow", {"class": f"tex-{side}line"}
+    for parent in root.iter():
+        if parent.tag.removeprefix(_MATHML) not in _ROW:
+            continue
+        kids, row = list(parent), []
+        for i, kid in enumerate(kids):
+            tag = kid.tag.removeprefix(_MATHML)
+            prev = next((k for k in reversed(row) if k.tag != _MATHML + "mspace"), None)
+            # a sign after an opening bracket, a relation or a comma is unary: -a_x, = -A^{-1}u (no space after it)
+            if tag == "mo" and kid.text in ("\u2212", "+", "\u00b1", "\u2213") and prev is not None \
+                    and prev.tag == _MATHML + "mo" and prev.text not in _CLOSING and "form" not in kid.attrib:
+                kid.set("form", "prefix")
+            # TeX puts a thin space between an operator name and a letter, number or group beside it (sin θ,
+            # g cos ϕ), none beside a bracket, sign or space (sin(x), -sin θ); latex2mathml writes none
+            name = tag == "mi" and _NAME.fullmatch(kid.text or "")
+            if name and row and row[-1].tag.removeprefix(_MATHML) in _ORD:
+                row.append(ET.Element(_MATHML + "mspace", width="0.1667em"))
+            row.append(kid)
+            if name and i + 1 < len(kids) and kids[i + 1].tag.removeprefix(_MATHML) not in ("mo", "mspace"):
+                row.append(ET.Element(_MATHML + "mspace", width="0.1667em"))
+        parent[:] = row
+
+
+def tex_to_mathml(tex: str, display: bool = False) -> tuple[str | None, str]:
+    """One formula (TeX without its ``$`` signs) as MathML: ``(mathml, "")``, or ``(None, why)`` if it can't be."""
+    import xml.etree.ElementTree as ET
+
+    from latex2mathml import commands, converter
+
+    for pattern, repl in _TEX_ALIASES:
+        tex = pattern.sub(repl, tex)
+    known_envs = {name.lstrip("\\") for name in getattr(commands, "MATRICES", ())}
+    unknown = sorted({env for env in _TEX_ENV.findall(tex) if env not in known_envs})
+    if unknown:
+        return None, f"environment {', '.join(unknown)} not supported"
+    names = []
+
+    def placeholder(m):  # latex2mathml takes letters only in \operatorname{...} (not atan2): a stand-in
+        names.append(m.group(1).strip())
+        return r"\operatorname{imulabop" + "".join(chr(ord("a") + int(d)) for d in str(len(names) - 1)) + "}"
+
+    tex = _OPERATORNAME.sub(placeholder, tex)
+    try:
+        root = ET.fromstring(converter.convert(tex, display="block" if display else "inline"))
+        _polish(root, names)
+    except Exception as exc:  # noqa: BLE001 - a formula the converter gets wrong falls back, never stops the build
+        return None, f"{type(exc).__name__}: {exc}".rstrip(": ")
+    ET.register_namespace("", _MATHML[1:-1])
+    return ET.tostring(root, encoding="unicode"), ""
+
+
+def _log_stderr(message: str) -> None:
+    print(message, file=sys.stderr)
+
+
+def formula_html(tex: str, display: bool, where: str = "", log=_log_stderr) -> str:
+    """A formula for a page: MathML, or (with a line in the log naming it) its TeX kept visible in a ``<code>``."""
+    mathml, why = tex_to_mathml(tex, display)
+    if mathml is not None:
+        return mathml
+    source = f"$${tex}$$" if display else f"${tex}$"
+    log(f"  {where + ': ' if where else ''}formula kept as TeX, not typeset ({why}): {source}")
+    return f'<code class="{FALLBACK_CLASS}">{html.escape(source)}</code>'
+
+
+_OFFLINE_TEMPLATE = """{%- extends 'index.html.j2' -%}
+{%- block html_head_js_requirejs -%}{%- endblock html_head_js_requirejs -%}
+{%- block html_head_js_mathjax -%}
+<style type="text/css">""" + _MATH_CSS + """</style>
+{%- endblock html_head_js_mathjax -%}
+{%- block html_head_js_mermaidjs -%}{%- endblock html_head_js_mermaidjs -%}
+{% block data_latex scoped %}
+<div class="jp-RenderedLatex jp-OutputArea-output {{ extra_class }}" data-mime-type="text/latex">
+{{ output.data['text/latex'] | latex_output }}
+</div>
+{%- endblock data_latex %}
+"""
+_LATEX_OUTPUT = re.compile(  # one formula: $$...$$, \[...\], $...$ or \(...\)
+    r"\s*(?:\$\$(?P<d1>[^$]+)\$\$|\\\[(?P<d2>.+?)\\\]|\$(?P<i1>[^$]+)\$|\\\((?P<i2>.+?)\\\))\s*", re.S)
+
+
+def _exporter(title: str, log):
+    """nbconvert's HTML exporter (lab template) with no CDN script, its markdown's formulas typeset as MathML."""
+    from jinja2 import DictLoader, pass_context
+    from nbconvert import HTMLExporter
+    from nbconvert.filters.markdown_mistune import IPythonRenderer, MarkdownWithMath
+
+    class Renderer(IPythonRenderer):
+        def block_math(self, body: str) -> str:
+            return formula_html(body, True, title, log)
+
+        def inline_math(self, body: str) -> str:
+            return formula_html(body, False, title, log)
+
+        def latex_environment(self, name: str, body: str) -> str:
+            return formula_html(f"\\begin{{{name}}}{body}\\end{{{name}}}", True, title, log)
+
+    class Exporter(HTMLExporter):
+        @pass_context
+        def markdown2html(self, context, source):  # HTMLExporter.markdown2html with the renderer above
+            cell = context.get("cell", {})
+            renderer = Renderer(
+                escape=False,
+                attachments=cell.get("attachments", {}),
+                embed_images=self.embed_images,
+                path=context.get("resources", {}).get("metadata", {}).get("path", ""),
+                anchor_link_text=self.anchor_link_text,
+                exclude_anchor_links=self.exclude_anchor_links,
+                **self.lexer_options,
+            )
+            return MarkdownWithMath(renderer=renderer).render(source)
+
+        def default_filters(self):
+            yield from super().default_filters()
+            yield ("latex_output", latex_output)
+
+    def latex_output(text: str) -> str:  # a text/latex output (IPython's Math, sympy): typeset if it is a formula
+        m = _LATEX_OUTPUT.fullmatch(text)
+        if not m:
+            return html.escape(text)
+        display = m.group("d1") is not None or m.group("d2") is not None
+        return formula_html(next(g for g in m.groups() if g is not None), display, title, log)
+
+    return Exporter(exclude_input_prompt=True, exclude_output_prompt=True,
+                    extra_loaders=[DictLoader({"imu_lab_offline.html.j2": _OFFLINE_TEMPLATE})],
+                    template_file="imu_lab_offline.html.j2", mathjax_url="")
+
+
+def to_html(nb, title: str, log=_log_stderr) -> str:
+    """A notebook as a page to print (nbconvert's lab template): formulas typeset as MathML, no script from the web."""
+    body, _ = _exporter(title, log).from_notebook_node(nb, resources={"metadata": {"name": title}})
     return body
 
 
@@ -506,18 +698,18 @@ _PAGE = """<!DOCTYPE html>
 <style>body{{font-family:sans-serif;max-width:46em;margin:2em auto;line-height:1.45}}
 code,pre{{background:#f4f4f4}} pre{{padding:.5em;overflow-x:auto}}
 table{{border-collapse:collapse}} td,th{{border:1px solid #bbb;padding:.3em .5em}} td:last-child{{min-width:14em}}
-@media print{{pre{{white-space:pre-wrap}}}}</style>
-<script>window.MathJax = {{tex: {{inlineMath: [["$", "$"]]}}}};</script>
-<script async src="https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-chtml.js"></script>
+@media print{{pre{{white-space:pre-wrap}}}}
+{math_css}</style>
 </head><body>
 {body}
 </body></html>
 """
-_MATH = re.compile(r"\$\$.+?\$\$|\$[^$\n]+\$", re.S)
+# a formula as MathJax and nbconvert find it: $$...$$, or $...$ (which may span a line break, not a blank line)
+_MATH = re.compile(r"\$\$.+?\$\$|\$(?:[^$\n]|\n(?![ \t]*\n))+?\$", re.S)
 
 
-def markdown_to_html(text: str, title: str) -> str:
-    """A lab sheet as a page to print: Markdown with tables; formulas kept for MathJax (typeset when online)."""
+def markdown_to_html(text: str, title: str, log=_log_stderr) -> str:
+    """A lab sheet as a page to print: Markdown with tables; formulas typeset as MathML (no network needed)."""
     import mistune  # comes with nbconvert
 
     maths = []
@@ -526,9 +718,14 @@ def markdown_to_html(text: str, title: str) -> str:
         maths.append(m.group(0))
         return f"MATH{len(maths) - 1}MATH"
 
+    def typeset(m):
+        tex = maths[int(m.group(1))]
+        display = tex.startswith("$$")
+        return formula_html(tex[2:-2] if display else tex[1:-1], display, title, log)
+
     body = mistune.create_markdown(plugins=["table"])(_MATH.sub(keep, text))
-    body = re.sub(r"MATH(\d+)MATH", lambda m: html.escape(maths[int(m.group(1))]), body)
-    return _PAGE.format(title=html.escape(title), body=body)
+    body = re.sub(r"MATH(\d+)MATH", typeset, body)
+    return _PAGE.format(title=html.escape(title), body=body, math_css=_MATH_CSS)
 
 
 def text_of_html(page: str) -> str:
@@ -594,7 +791,7 @@ def build_student(outdir, notebooks=None, handouts: bool = True, jobs: int | Non
         shutil.copy(sheet, out / "labs" / sheet.name)
         if handouts:
             page = out / "handouts" / f"{sheet.stem}-lab.html"
-            page.write_text(markdown_to_html(sheet.read_text(encoding="utf-8"), sheet.stem), encoding="utf-8")
+            page.write_text(markdown_to_html(sheet.read_text(encoding="utf-8"), sheet.stem, log=log), encoding="utf-8")
     log(f"  labs/ ({len(sheets)} lab sheets)" + (", handouts/NN_name-lab.html" if handouts else ""))
     if not handouts:
         return result
@@ -603,7 +800,7 @@ def build_student(outdir, notebooks=None, handouts: bool = True, jobs: int | Non
     for name, (executed, seconds, err) in runs.items():
         info = result["notebooks"][name]
         page = out / "handouts" / f"{name}.html"
-        page.write_text(to_html(static_widgets(executed), info["title"]), encoding="utf-8")
+        page.write_text(to_html(static_widgets(executed), info["title"], log=log), encoding="utf-8")
         info.update(html=page, seconds=seconds, error=err, executed=executed)
         log(f"  {page.relative_to(out)}  ({seconds:.1f} s)" + (f"  FAILED: {err.splitlines()[0]}" if err else ""))
     return result
