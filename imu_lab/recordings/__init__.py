@@ -31,5 +31,5 @@ from .phyphox import load_phyphox
 from .recording import Recording, load_recording
 from .sensorlogger import load_sensorlogger
 
-__all__ = ["PhyphoxLive", "Recording", "load_broad", "load_csv", "load_mat", "load_phyphox", "load_recording", "load_sensorlogger",
-           "read_broad_mat"]
+__all__ = ["PhyphoxLive", "Recording", "load_broad", "load_csv", "load_mat", "load_phyphox", "load_recording",
+           "load_sensorlogger", "read_broad_mat"]

@@ -571,18 +571,25 @@ def read_broad_mat(path) -> Recording:
         extras["ref_pos"] = np.column_stack([pos[:, 1], -pos[:, 0], pos[:, 2]])  # ENU -> NWU
     info = d.get("info", np.array([""]))
     trial, about = _trial_info(info, path.stem)
+    converted = "Reference converted from ENU to NWU: q_NWU = q_z(-90 deg) * q_ENU."
+    if "Trial:" in str(np.asarray(info).ravel()[0] if np.size(info) else ""):
+        name = f"BROAD {trial} ({BROAD_CREDIT})"
+        provenance = (
+            f"BROAD trial {trial}" + (f" ({about})" if about else "") + ": real IMU (myon aktos-t) with optical "
+            f"motion-capture reference (OptiTrack); from {BROAD_REPO} (data_mat/{path.name}); licence {BROAD_LICENSE}; "
+            f"credit: {BROAD_CITATION}. {converted}")
+    else:  # BROAD's layout, but not one of its trials (its info names no trial): say only what the file says
+        name = f"{path.stem} (BROAD layout)"
+        provenance = (f"{path.name}: a MATLAB file in BROAD's structure whose info names no BROAD trial, so its "
+                      f"sensor and reference are whatever its maker recorded. {converted}")
     rec = Recording(
         t=t,
         acc=acc,
         gyr=gyr,
         mag=mag,
         ref_quat=enu_to_nwu(q_enu),
-        name=f"BROAD {trial} ({BROAD_CREDIT})",
-        provenance=(
-            f"BROAD trial {trial}" + (f" ({about})" if about else "") + ": real IMU (myon aktos-t) with optical "
-            f"motion-capture reference (OptiTrack); from {BROAD_REPO} (data_mat/{path.name}); licence {BROAD_LICENSE}; "
-            f"credit: {BROAD_CITATION}. Reference converted from ENU to NWU: q_NWU = q_z(-90 deg) * q_ENU."
-        ),
+        name=name,
+        provenance=provenance,
         simulated=False,
         mag_rate=held_rate(mag, t),
         segments=_segments_from_movement(t, moving),

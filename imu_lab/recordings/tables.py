@@ -39,9 +39,9 @@ NAME_UNIT = re.compile(r"^(.*?)\s*\(([^()]*)\)\s*$")
 
 
 def as_path(path, what: str = "the loader") -> Path:
-    """``path`` (text or a path-like object) as a Path, or a clear error for anything else (None, a number)."""
+    """``path`` (text or a path-like object) as a Path (``~`` expanded), or a clear error for anything else."""
     if isinstance(path, (str, os.PathLike)) and str(os.fspath(path)).strip():
-        return Path(path)
+        return Path(path).expanduser()
     raise IMULabError(f"{what} needs the path of a file (text or a pathlib.Path), e.g. 'data/log.csv'; "
                       f"got {path!r}")
 
