@@ -47,10 +47,8 @@ opening stationary segment (:func:`rest_bias`), to which ``tau_bias`` adds what 
 Every function takes the crossover as ``tau`` (s); for a crossover frequency ``f_c`` (Hz)
 pass ``tau=time_constant(crossover_hz=f_c)``. Conventions (:mod:`imu_lab.conventions`):
 world NWU, ``R = Rz(psi) Ry(theta) Rx(phi)`` body -> world, accelerometer +g on the up axis
-at rest, body rates ``p, q, r`` in rad/s, angles in rad, ``tau`` in s.
-
-The steps are plain Python on floats (the ``math`` module), about 1 us per sample: numpy
-on one sample at a time would be ten times slower.
+at rest, body rates ``p, q, r`` in rad/s, angles in rad, ``tau`` in s. The steps are plain
+Python on floats, about 1 us per sample (numpy on one sample at a time is ten times slower).
 """
 
 from __future__ import annotations
@@ -74,9 +72,6 @@ TAU_HEADING = 5.0
 
 #: A constant gyro bias larger than this (rad/s, about 29 deg/s) is taken for one given in deg/s.
 MAX_BIAS = 0.5
-
-#: Body rates (rad/s, 99th percentile of |w|) above which the gimbal-lock error asks about the unit.
-FAST_RATE = 10.0
 
 _PI = math.pi
 _TWO_PI = 2.0 * math.pi
@@ -104,8 +99,7 @@ def _tau(value, name: str = "tau", unit: str = "s") -> float:
     except (TypeError, ValueError):
         v = None
     if v is None:
-        raise IMULabError(f"{name} must be a number ({unit}); got {value!r}. Pass the number alone, e.g. "
-                          f"{name}=5.0")
+        raise IMULabError(f"{name} must be a number ({unit}); got {value!r}. Pass the number alone, e.g. {name}=5.0")
     if not math.isfinite(v) or v <= 0:
         raise IMULabError(f"{name} must be a positive number ({unit}); got {value!r}. "
                           "A crossover time constant of a few seconds suits a MEMS IMU")
@@ -146,6 +140,14 @@ def _bias3(bias, warn: bool = True) -> np.ndarray:
 # --------------------------------------------------------------------------------------
 class _GimbalLock(Exception):
     """Pitch at +/-90 deg, where the Euler-angle rates are undefined (the filter names the sample)."""
+
+
+class GimbalLockError(IMULabError):
+    """The filter's pitch reached +/-90 deg at sample ``sample``: ``W(phi, theta)`` has ``1/cos(theta)`` there."""
+
+    def __init__(self, message: str, sample: int):
+        super().__init__(message)
+        self.sample = sample
 
 
 def _wrap(x: float) -> float:
@@ -373,24 +375,26 @@ def _run(a: np.ndarray, w: np.ndarray, m: np.ndarray | None, new: np.ndarray | N
             out_theta[k] = theta
             out_psi[k] = psi
     except _GimbalLock:
-        raise IMULabError(_gimbal_lock(k, g)) from None
+        raise GimbalLockError(_gimbal_lock(k, g, theta_a), k) from None
     bias = b0 + (np.array(out_b) if learn else np.zeros((n, 3)))
     return Estimate(np.arange(n) / fs, _wrapped(out_phi), np.array(out_theta), _wrapped(out_psi), bias,
                     "complementary")
 
 
-def _wrapped(angles: list) -> np.ndarray:
-    """Angles (rad) as an array wrapped to (-pi, pi] (:func:`imu_lab.conventions.wrap_angle`)."""
+def _wrapped(angles: list) -> np.ndarray:  # angles (rad) as an array wrapped to (-pi, pi]
     return wrap_angle(np.array(angles))
 
 
-def _gimbal_lock(k: int, w: np.ndarray) -> str:
-    """The gimbal-lock message; it asks whether the rates are in rad/s when they are this large."""
-    msg = f"pitch reached +/-90 deg at sample {k} (gimbal lock): Euler angles fail there"
+def _gimbal_lock(k: int, w: np.ndarray, theta_acc: np.ndarray) -> str:
+    """The gimbal-lock message; it doubts the rates' unit only where gravity shows no such pitch around sample k."""
+    msg = (f"pitch reached +/-90 deg at sample {k} (gimbal lock): Euler angles fail there (the rate matrix "
+           "W(phi, theta) has 1/cos(theta))")
+    acc = float(np.median(np.degrees(np.abs(theta_acc[max(0, k - 50):k + 51]))))
     p99 = float(np.percentile(np.linalg.norm(w, axis=1), 99))
-    if p99 > FAST_RATE:
-        return (msg + f". But first: is gyr in rad/s? Its 99th-percentile |w| is {p99:.3g} rad/s "
-                f"({np.degrees(p99):.3g} deg/s), faster than hand motion; rates in deg/s turn the estimate "
-                "57 times too fast. Convert with np.radians(gyr) (and the bias too); if the rates are right, use "
-                "a quaternion filter (vqf) for such motion")
-    return msg + "; use a quaternion filter (vqf) for such motion"
+    if acc < 45.0:
+        return (msg + f". But first: is gyr in rad/s? Gravity shows no such pitch there (the accelerometer's pitch "
+                f"is {acc:.0f} deg); the 99th-percentile |w| is {p99:.3g} rad/s ({np.degrees(p99):.3g} deg/s), and "
+                "rates in deg/s turn the estimate 57 times too fast. Convert with np.radians(gyr) (and the bias "
+                "too); if the rates are right, use a quaternion filter (vqf)")
+    return (msg + f"; the accelerometer agrees that the body was steep (its pitch there is {acc:.0f} deg), and near "
+            "+/-90 deg Euler angles cannot follow it. Use a quaternion filter (vqf), or this one on calmer stretches")

@@ -339,3 +339,28 @@ def _estimate_bias(w: np.ndarray, mask: np.ndarray | None) -> BiasEstimate:
 def remove_bias(gyr, bias) -> np.ndarray:
     """``gyr - bias``: the readings with a bias (rad/s, one number or 3 values) taken off."""
     return rates(gyr, bias)
+
+
+def quiet_span(gyr, t, k: float = 6.0, edge: float = 1.0, margin: float = 0.1) -> tuple[int, int]:
+    """Sample range ``[i0, i1)`` of a still stretch without the start (or end) of a motion at its edges.
+
+    A still stretch found from smoothed rates (or marked in a file) can reach into the slow start
+    of the next motion: a few samples far off the rest's level that inflate its peak-to-peak
+    spread. A sample is off when an axis departs from the stretch's median by more than ``k``
+    robust standard deviations (1.4826 x the median absolute deviation; white noise reaches 6 of
+    them about once in 10^9 samples); only the first and last ``edge`` seconds are searched, and
+    ``margin`` seconds more are cut beyond the outermost such sample. ``(0, N)`` when none is off.
+    """
+    w, _ = _gyr(gyr)
+    t = _times(t, w.shape[0])
+    dev = np.abs(w - np.median(w, axis=0))
+    sigma = 1.4826 * np.median(dev, axis=0)
+    off = np.any(dev > k * np.maximum(sigma, np.finfo(float).tiny), axis=1)
+    i0, i1 = 0, w.shape[0]
+    head = np.flatnonzero(off & (t < t[0] + edge))
+    tail = np.flatnonzero(off & (t > t[-1] - edge))
+    if head.size:
+        i0 = int(np.searchsorted(t, t[head[-1]] + margin, side="right"))
+    if tail.size:
+        i1 = int(np.searchsorted(t, t[tail[0]] - margin, side="left"))
+    return (i0, i1) if i1 - i0 >= 2 else (0, w.shape[0])

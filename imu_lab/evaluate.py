@@ -227,6 +227,20 @@ def rms_table(estimates, rec: Recording, groups: dict | None = None, heading: st
     ("all"). Returns ``{row: {group: array([roll, pitch, heading])}}`` in **degrees**.
     """
     groups = dict(GROUPS if groups is None else groups)
+    _recording(rec)
+    missing = [s for names in groups.values() for s in ((names,) if isinstance(names, str) else names)
+               if s not in rec.segments]
+    if missing:
+        raise IMULabError(f"recording {rec.name!r} has no segment {missing[0]!r} (groups {groups}); it has: "
+                          + (", ".join(rec.segments) or "none") + ". A recording's own segments are not the "
+                          "course's: rec, part = lessons.choose(rec) names the ones that stand in; pass part.groups")
+    if rec.ref_quat is not None:
+        lost = ~np.all(np.isfinite(rec.ref_quat), axis=1)
+        if lost.any():
+            raise IMULabError(f"recording {rec.name!r} has no ground truth in {int(lost.sum())} of {len(rec)} rows "
+                              f"(NaN in ref_quat from t = {rec.t[lost][0]:.2f} s: the reference was lost there), so "
+                              "every RMS error would read n/a. rec, part = lessons.choose(rec) cuts a recording to "
+                              "its longest stretch with a reference; or compare on rec.between(t0, t1)")
     items = estimates.items() if isinstance(estimates, dict) else ((e.name, e) for e in estimates)
     masks = {g: segment_mask(rec, names) for g, names in groups.items()}
     masks["all"] = np.ones(len(rec), bool)

@@ -72,7 +72,6 @@ from scipy import signal
 from .complementary import _TWO_PI, _below_nyquist, _bias3, _fs
 
 # the crossover and the recursive filter are in imu_lab.complementary; fusion.recursive etc. name them here too
-from .complementary import FAST_RATE as FAST_RATE
 from .complementary import MAX_BIAS as MAX_BIAS
 from .complementary import TAU as TAU
 from .complementary import TAU_HEADING as TAU_HEADING

@@ -41,8 +41,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .conventions import G
-from .rotations import Rx, Ry, euler_to_matrix
+from .conventions import G, wrap_angle
+from .rotations import Rx, Ry, euler_to_matrix, quat_conj, quat_rotate
 from .validate import IMULabError, broadcast, finite, no_zero_rows, numbers, positive, radians, vectors
 
 
@@ -151,9 +151,29 @@ def course_form_error(phi, theta):
     shape = a.shape[:-1]
     est_phi, est_theta = tilt_course(a.reshape(-1, 3))
     return (
-        (np.asarray(est_phi) - np.broadcast_to(phi, shape).ravel()).reshape(shape),
-        (np.asarray(est_theta) - np.broadcast_to(theta, shape).ravel()).reshape(shape),
+        wrap_angle(np.asarray(est_phi) - np.broadcast_to(phi, shape).ravel()).reshape(shape),
+        wrap_angle(np.asarray(est_theta) - np.broadcast_to(theta, shape).ravel()).reshape(shape),
     )
+
+
+def tilt_error(up, ref_quat) -> np.ndarray:
+    """Angle (rad, 0 to pi) between an estimated vertical and the true one, per sample.
+
+    ``up`` (N, 3), in the body frame and of any length: the accelerometer reading itself (whose
+    direction is the exact form's estimate) or ``gravity_in_body(phi, theta)`` of estimated angles.
+    ``ref_quat`` (N, 4) is the true attitude (body -> world); the true vertical in the body is
+    ``q* [0, 0, 1] q``. Unlike differences of roll and pitch, this error is defined at every
+    attitude (roll is not at pitch +/-90 deg) and never exceeds 180 deg. NaN where ``ref_quat`` is.
+    """
+    a, _ = vectors(up, "up")
+    q = np.asarray(ref_quat, dtype=float)
+    if q.shape != (a.shape[0], 4):
+        raise IMULabError(f"ref_quat must have shape ({a.shape[0]}, 4), one quaternion per reading; got {q.shape}")
+    ok = np.all(np.isfinite(q), axis=1)
+    true_up = np.full(a.shape, np.nan)
+    true_up[ok] = quat_rotate(quat_conj(q[ok]), [0.0, 0.0, 1.0])
+    cos = np.sum(a * true_up, axis=1) / np.linalg.norm(a, axis=1)
+    return np.arccos(np.clip(cos, -1.0, 1.0))
 
 
 def course_form_valid_up_to(tol: float, max_angle: float = np.radians(90), n: int = 361) -> float:

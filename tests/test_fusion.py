@@ -1,5 +1,6 @@
 
 import math
+from pathlib import Path
 
 import control as ct
 import numpy as np
@@ -360,16 +361,29 @@ def test_a_bias_in_deg_per_s_warns_once_and_names_the_fix(rec):
 def test_gimbal_lock_with_rates_in_deg_per_s_asks_about_the_unit(rec):
     seg = rec.segment("figure8")
     with pytest.warns(imu_lab.validate.UnitWarning), pytest.raises(
-            IMULabError, match=r"gimbal lock\): Euler angles fail there\. But first: is gyr in rad/s\? Its "
-                               r"99th-percentile \|w\| is .* Convert with np\.radians\(gyr\)"):
+            IMULabError, match=r"gimbal lock\): Euler angles fail there .*\. But first: is gyr in rad/s\? Gravity "
+                               r"shows no such pitch there .* Convert with np\.radians\(gyr\)"):
         fu.recursive(seg.acc, np.degrees(seg.gyr), seg.fs, 5.0)
-    n = 400  # a real pitch-up to 90 deg in rad/s: the plain message
+    n = 400  # a real pitch-up to 90 deg in rad/s, which gravity shows too: no doubt about the unit
     theta = np.linspace(0, D(90), n)
     acc = np.column_stack([-np.sin(theta), np.zeros(n), np.cos(theta)]) * G
     gyr = np.column_stack([np.zeros(n), np.full(n, D(90) * FS / (n - 1)) * 1.05, np.zeros(n)])
-    with pytest.raises(IMULabError, match=r"gimbal lock\): Euler angles fail there; use a quaternion") as err:
+    with pytest.raises(IMULabError, match=r"gimbal lock\): Euler angles fail there \(the rate matrix W\(phi, theta\) "
+                                          r"has 1/cos\(theta\)\); the accelerometer agrees") as err:
         fu.recursive(acc, gyr, FS, 100.0)
-    assert "rad/s" not in str(err.value)
+    assert "rad/s" not in str(err.value) and err.value.sample > 0
+
+
+def test_gimbal_lock_on_a_real_fast_rotation_does_not_doubt_the_unit():
+    """BROAD trial 06 (fast rotation, rad/s): the filter that rides the gyro passes pitch 90 deg near 89.9 s."""
+    path = Path(__file__).resolve().parents[1].parent / "shared" / "reference-data" / "broad"
+    path = path / "06_undisturbed_fast_rotation_A.mat"
+    if not path.exists():
+        pytest.skip(f"BROAD trial 06 is not at {path} (it comes from ../shared in CI)")
+    r = imu_lab.load_broad(path).between(80.0, 95.0)
+    with pytest.raises(IMULabError, match="the accelerometer agrees") as err:
+        fu.recursive(r.acc, r.gyr, r.fs, 30.0)
+    assert "rad/s?" not in str(err.value)
 
 
 def test_the_slider_keeps_the_drifting_filter_in_view():
@@ -389,3 +403,51 @@ def test_the_slider_keeps_the_drifting_filter_in_view():
         ticks = ax.get_yticks()
         assert ticks[0] == -ticks[-1]
         plt.close(fig)
+
+
+def test_rms_table_says_why_where_it_would_read_n_a(rec, lesson):
+    from dataclasses import replace
+
+    q = rec.ref_quat.copy()
+    q[100:200] = np.nan  # the reference lost for a while, as a BROAD trial has it before lessons.choose
+    lost = replace(rec, ref_quat=q, check_units=False)
+    with pytest.raises(IMULabError, match=r"no ground truth in 100 of .* every RMS error would read n/a\. rec, part "
+                                          r"= lessons\.choose\(rec\) cuts"):
+        evaluate.rms_table([lesson], lost)
+    mine = replace(rec, segments={"movement": rec.segments["accelerating"]}, check_units=False)
+    with pytest.raises(IMULabError, match=r"has no segment 'tilts' .* it has: movement\. .* lessons\.choose\(rec\) "
+                                          r"names the ones that stand in; pass part\.groups"):
+        evaluate.rms_table([lesson], mine)
+
+
+def test_the_lesson_keeps_the_course_recording_whole_and_says_what_a_recording_lacks(rec, capsys):
+    from dataclasses import replace
+
+    from imu_lab import lessons
+
+    r, part = lessons.choose(rec, verbose=False)
+    r7, part7 = lesson07.for_filter(r, part)
+    assert r7 is r and part7.groups == part.groups and part7.can_check and capsys.readouterr().out == ""
+    _, blind = lesson07.for_filter(replace(r, gyr=None, check_units=False), part)
+    assert "No gyroscope in this recording" in capsys.readouterr().out
+    assert not blind.needs_gyro("the table") and not blind.compare("the table") and not blind.can_check
+    assert capsys.readouterr().out.count("No gyroscope in this recording (rec.gyr is None): the table skipped.") == 2
+
+
+def test_the_tradeoff_leaves_a_gimbal_lock_out_and_says_so(capsys):
+    from imu_lab.recordings.recording import Recording
+    from imu_lab.rotations import euler_to_quat
+
+    n = 400  # still for 1 s, then a pitch-up to 90 deg at a rate 5 % too high (test_gimbal_lock_is_refused)
+    theta = np.concatenate([np.zeros(int(FS)), np.linspace(0, D(90), n)])
+    up = np.minimum(theta, D(80))  # gravity shows 80 deg at most: a short tau follows it, a long one the gyro
+    acc = np.column_stack([-np.sin(up), np.zeros(theta.size), np.cos(up)]) * G
+    gyr = np.zeros((theta.size, 3))
+    gyr[int(FS):, 1] = D(90) * FS / (n - 1) * 1.05
+    q = np.array([euler_to_quat(0.0, th, 0.0) for th in theta])
+    t = np.arange(theta.size) / FS
+    r = Recording(t=t, acc=acc, gyr=gyr, ref_quat=q, name="pitch-up", segments={"move": (1.0, t[-1])},
+                  check_units=False)
+    res = lesson07.tradeoff(r, [0.5, 100.0], bias=None, groups={"quiet": ("move",)})
+    assert np.isfinite(res["quiet"][0]).all() and np.isnan(res["quiet"][1]).all()
+    assert "tau = 100 s: the filter's pitch reached +/-90 deg" in capsys.readouterr().out

@@ -359,3 +359,34 @@ def test_show_integration_labels_both_panels(course):
     fig = lesson02.show_integration(course.t, course.ref_quat, {"raw": q})
     assert all(ax.get_legend() is not None for ax in fig.axes)
     plt.close(fig)
+
+
+def test_quiet_span_cuts_the_start_of_a_motion_at_a_rest_end_and_nothing_from_white_noise():
+    rng = np.random.default_rng(3)
+    fs = 200.0
+    t = np.arange(int(20 * fs)) / fs
+    w = D(0.2) * rng.standard_normal((t.size, 3))
+    assert drift.quiet_span(w, t) == (0, t.size)
+    moving = w.copy()
+    moving[t > 19.7, 1] += D(3.0) * (t[t > 19.7] - 19.7) / 0.3  # a motion starting 0.3 s before the end
+    i0, i1 = drift.quiet_span(moving, t)
+    # cut 0.1 s before the ramp first reaches 6 sigma (1.2 deg/s, at 19.82 s); the ramp's first 0.1 s is noise-sized
+    assert i0 == 0 and 19.6 < t[i1 - 1] < 19.75
+    moving[t < 0.2, 0] += D(5.0)  # and the last of a motion at the start
+    i0, _ = drift.quiet_span(moving, t)
+    assert 0.2 < t[i0] < 0.4
+
+
+def test_lesson02_on_a_recording_without_a_gyroscope_says_so_and_runs_on_the_simulated_session(capsys):
+    from dataclasses import replace
+
+    from imu_lab import course_recording, lessons
+    from imu_lab.lessons import lesson00
+
+    rec, part = lessons.choose(replace(course_recording(), gyr=None, name="no gyro"), verbose=False)
+    assert not lesson00.has_gyro(rec, "the gyroscope panel")
+    assert "No gyroscope in this recording" in capsys.readouterr().out
+    rec2, part2 = lesson02.with_gyro(rec, part)
+    assert "no gyroscope" in capsys.readouterr().out and rec2.gyr is not None and part2.scripted
+    key = lesson02.key(rec)
+    assert all(a.missing and "gyroscope" in a.missing for a in key.values())

@@ -127,3 +127,27 @@ def test_gravity_in_body_names_degrees_given_for_radians():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         gravity_in_body(np.radians(20.0), np.radians(10.0))
+
+
+def test_tilt_error_is_the_angle_between_the_verticals_and_never_exceeds_180():
+    from imu_lab.rotations import euler_to_quat
+    from imu_lab.tilt import tilt_error
+
+    # a body at roll 179, pitch 85: the reading of the true attitude has no tilt error at all
+    q = euler_to_quat(D(np.array([179.0, -179.0, 30.0])), D(np.array([85.0, -89.0, 0.0])), 0.0)
+    a = gravity_in_body(D(np.array([179.0, -179.0, 30.0])), D(np.array([85.0, -89.0, 0.0])))
+    np.testing.assert_allclose(tilt_error(a, q), 0.0, atol=1e-6)
+    # upside down against level: 180 deg, and only the direction of the reading counts
+    level = np.tile([1.0, 0.0, 0.0, 0.0], (2, 1))
+    np.testing.assert_allclose(np.degrees(tilt_error([[0, 0, -9.81], [0, 0, -0.5]], level)), 180.0, atol=1e-9)
+    # a reading tilted by 30 deg about x, against level
+    np.testing.assert_allclose(np.degrees(tilt_error(gravity_in_body(D(30), 0.0)[None], level[:1])), 30.0, atol=1e-9)
+    out = tilt_error(np.ones((3, 3)), np.array([[1.0, 0, 0, 0], [np.nan] * 4, [1.0, 0, 0, 0]]))
+    assert np.isnan(out[1]) and np.all(np.isfinite(out[[0, 2]]))
+    with pytest.raises(IMULabError, match="one quaternion per reading"):
+        tilt_error(np.ones((3, 3)), np.ones((2, 4)))
+
+
+def test_course_form_error_is_wrapped():
+    err_phi, _ = course_form_error(D(179.0), D(0.0))  # atan answers -1 deg for 179: 180 off, not -180 or 360
+    assert -np.pi < float(err_phi) <= np.pi

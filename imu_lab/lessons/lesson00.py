@@ -9,7 +9,7 @@ from ..conventions import G
 from ..recordings.recording import Recording
 from ..rotations import euler_to_matrix
 from ..tilt import tilt_course, tilt_exact
-from .answers import Answer, _deg, _fmt3, _segments, answer_key
+from .answers import Answer, _deg, _fmt3, _Missing, _segments, answer_key
 from .figures import ESTIMATE_COLORS, Live, _cube, draw_frame, move_arrow, move_frame
 
 
@@ -126,6 +126,27 @@ def tilt_explorer():
 
 
 # --------------------------------------------------------------------------------------
+# A recording without a gyroscope
+# --------------------------------------------------------------------------------------
+#: how to record for the gyroscope lessons (02, 03, 04, 07)
+GYRO_MOTION = ("in phyphox or Sensor Logger tick the gyroscope; hold the phone still for 10 s first, then turn it "
+               "about each of its axes, and still again at the end")
+
+
+def has_gyro(rec: Recording, what: str) -> bool:
+    """True if ``rec`` has a gyroscope; otherwise print that ``what`` is skipped, and how to record one."""
+    if rec.gyr is None:
+        print(f"No gyroscope in this recording (rec.gyr is None): {what} skipped. Lessons 01, 05 and 06 need none; "
+              f"lessons 02, 03, 04 and 07 do: record again with it ({GYRO_MOTION}).")
+    return rec.gyr is not None
+
+
+def _needs_gyro(rec: Recording) -> None:
+    if rec.gyr is None:
+        raise _Missing("needs a gyroscope channel (gyr): record with the gyroscope on")
+
+
+# --------------------------------------------------------------------------------------
 # 00 Start here
 # --------------------------------------------------------------------------------------
 def _q1_holds(ask):
@@ -153,6 +174,7 @@ def _q2_accelerometer(ask):
 
 
 def _q3_gyroscope(ask):
+    _needs_gyro(ask.rec)
     w = _deg(ask.segment("rest").gyr.mean(axis=0))
     lines = [f"mean gyro reading at rest: {_fmt3(np.round(w, 3), '+.3f')} deg/s; the body is still, so this is "
              "the gyro's bias (lesson 02 removes it)"]

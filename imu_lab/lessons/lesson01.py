@@ -8,7 +8,7 @@ import numpy as np
 from ..conventions import G, wrap_angle
 from ..recordings.recording import Recording
 from ..rotations import quat_conj, quat_rotate, quat_to_euler
-from ..tilt import course_form_error, tilt_course, tilt_exact
+from ..tilt import course_form_error, gravity_in_body, tilt_course, tilt_error, tilt_exact
 from .answers import Answer, _deg, _finite_ref, _fmt3, _rms, answer_key
 from .figures import ESTIMATE_COLORS, _title
 
@@ -59,12 +59,14 @@ def tilt_vs_truth(rec, estimates: dict, t0: float | None = None, t1: float | Non
         for label, est in estimates.items():
             color = ESTIMATE_COLORS.get(label)
             ax.plot(t[sel], np.degrees(est[j][sel]), lw=0.8, label=label, color=color)
-            axe.plot(t[sel], np.degrees(est[j][sel] - ref[sel]), lw=0.8, label=label, color=color)
+            # wrapped to (-180, 180]: a roll of +179 against a true -179 is 2 deg off, not 358
+            axe.plot(t[sel], np.degrees(wrap_angle(est[j][sel] - ref[sel])), lw=0.8, label=label, color=color)
         ax.set_ylabel(f"{name} (deg)")
-        axe.set_ylabel("error (deg)")
+        axe.set_ylabel("error (deg, wrapped)")
         axe.set_xlabel("time (s)")
         axe.axhline(0, color="k", lw=0.5)
-        ax.set_title(f"{name}: {_title(rec)}", fontsize=10)
+        ax.set_title(name, fontsize=10)
+    fig.suptitle(_title(rec), fontsize=10)  # once, above both panels: a long recording name would overlap twice
     axs[0, 0].legend(fontsize=8, loc="best")
     fig.tight_layout()
     return fig
@@ -77,7 +79,90 @@ def _tilt_errors(r: Recording) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     out = {}
     for name, f in (("course", tilt_course), ("exact", tilt_exact)):
         phi, theta = f(r.acc[ok])
-        out[name] = (_deg(wrap_angle(phi - phi_ref)), _deg(theta - theta_ref))
+        out[name] = (_deg(wrap_angle(phi - phi_ref)), _deg(wrap_angle(theta - theta_ref)))
+    return out
+
+
+#: |pitch| (deg) beyond which roll is ill-defined enough for a note (gimbal lock at 90 deg)
+NEAR_GIMBAL_LOCK_DEG = 80.0
+
+
+def vertical_errors(r: Recording) -> dict[str, np.ndarray]:
+    """Angle (deg, 0 to 180) between each form's vertical and the true one, on rows with a reference.
+
+    The exact form's vertical is the reading's own direction; the course form's is the vertical its
+    angles give in the Z-Y-X convention (``gravity_in_body``). See :func:`imu_lab.tilt.tilt_error`.
+    """
+    ok = _finite_ref(r)
+    course = gravity_in_body(*tilt_course(r.acc[ok]))
+    return {"course": _deg(tilt_error(course, r.ref_quat[ok])), "exact": _deg(tilt_error(r.acc[ok], r.ref_quat[ok]))}
+
+
+def say_gimbal_lock(r: Recording) -> None:
+    """Print a note when the reference's pitch comes near +/-90 deg in ``r``, where roll errors mean little.
+
+    Prints nothing when it stays within :data:`NEAR_GIMBAL_LOCK_DEG` (the simulated session does).
+    """
+    if r.ref_quat is None:
+        return
+    theta = _deg(quat_to_euler(r.ref_quat[_finite_ref(r)])[1])
+    near = np.abs(theta) > NEAR_GIMBAL_LOCK_DEG
+    if near.any():
+        print(f"  the true pitch comes within {90 - NEAR_GIMBAL_LOCK_DEG:g} deg of +/-90 deg in "
+              f"{100 * near.mean():.1f} % "
+              f"of the samples (up to {np.abs(theta).max():.1f} deg), where roll is ill-defined (gimbal lock): a small "
+              "tilt error there can read as a roll error of up to 180 deg; the angle between the verticals does not "
+              "suffer from it")
+
+
+def tilt_and_acceleration(seg: Recording) -> dict | None:
+    """Print the exact form's tilt error in ``seg`` against what its linear acceleration predicts.
+
+    The tilt error is the angle between the accelerometer's vertical and the true one
+    (:func:`imu_lab.tilt.tilt_error`), at most 180 deg. With the true linear acceleration ``a`` (world
+    frame, ``extras["lin_acc"]``), the reading points along ``a + g`` instead of ``g``: the course's
+    ``atan(a_h / g)`` for the peak horizontal part, and, sample by sample with the vertical part too,
+    the angle between ``a + g`` and ``g``. Without a reference it prints that it skips; without a linear
+    acceleration (no reference position in the file) it prints the observed error and says what the
+    prediction needs. Returns the numbers (deg, m/s^2), or None when skipped.
+    """
+    if seg.ref_quat is None:
+        print("No ground truth in this recording (rec.ref_quat is None): the tilt error against the linear "
+              "acceleration skipped.")
+        return None
+    ok = _finite_ref(seg)
+    err = _deg(tilt_error(seg.acc[ok], seg.ref_quat[ok]))
+    out = {"rms_deg": _rms(err), "worst_deg": float(err.max())}
+    lin = seg.extras.get("lin_acc")
+    if lin is None:
+        print(f"tilt error (exact form, angle between the accelerometer's vertical and the true one): RMS "
+              f"{out['rms_deg']:.1f} deg, worst {out['worst_deg']:.1f} deg")
+        print("No linear acceleration in this recording (no extras['lin_acc'], and no reference position ref_pos to "
+              "derive it from): the prediction atan(a/g) is left out. A recording with motion-capture positions, such "
+              "as a BROAD trial, has it.")
+        return out
+    lin = np.asarray(lin, float)[ok]
+    have = np.all(np.isfinite(lin), axis=1)
+    lin, err_l, t = lin[have], err[have], seg.t[ok][have]
+    horiz = np.hypot(lin[:, 0], lin[:, 1])
+    f = lin + [0.0, 0.0, G]
+    pred = _deg(np.arctan2(np.hypot(f[:, 0], f[:, 1]), f[:, 2]))
+    peak = float(horiz.max())
+    out.update(peak_horizontal_acc=peak, predicted_deg=float(_deg(np.arctan(peak / G))), predicted_rms_deg=_rms(pred),
+               median_gap_deg=float(np.median(np.abs(err_l - pred))))
+    print(f"peak horizontal acceleration {peak:.2f} m/s^2 -> predicted tilt error atan(a/g) = "
+          f"{out['predicted_deg']:.1f} deg; observed worst {out['worst_deg']:.1f} deg (the angle between the "
+          "accelerometer's vertical and the true one)")
+    print(f"sample by sample, with the vertical part too (the angle between a + g and g): predicted RMS "
+          f"{out['predicted_rms_deg']:.1f} deg, observed RMS {_rms(err_l):.1f} deg; half the samples agree to within "
+          f"{out['median_gap_deg']:.1f} deg")
+    k = int(np.argmax(err_l - pred))
+    if err_l[k] - pred[k] > 10.0:
+        out["worst_gap_deg"] = float(err_l[k] - pred[k])
+        print(f"the largest excess, at t = {t[k]:.2f} s, is {err_l[k]:.1f} deg observed against {pred[k]:.1f} deg "
+              "predicted: there the accelerometer reads an acceleration that the reference position (smoothed over "
+              "0.2 s) does not show, such as a tap, a knock or a sharp jerk, or, in a fast rotation, the centripetal "
+              "acceleration of a sensor that sits off the markers' centre")
     return out
 
 
@@ -125,12 +210,17 @@ def _q2_noise(ask):
 
 def _q3_two_forms(ask):
     lines, values = [], {}
-    for name, (e_phi, e_theta) in _tilt_errors(ask.role("tilts", reference=True)).items():
+    tilts = ask.role("tilts", reference=True)
+    vertical = vertical_errors(tilts)
+    for name, (e_phi, e_theta) in _tilt_errors(tilts).items():
         worst = max(np.abs(e_phi).max(), np.abs(e_theta).max())
+        e_up = vertical[name]
         lines.append(f"{name:6s} form: RMS error roll {_rms(e_phi):5.2f} deg, pitch {_rms(e_theta):5.2f} deg; "
-                     f"worst {worst:5.2f} deg")
+                     f"worst {worst:5.2f} deg (roll {np.abs(e_phi).max():.2f}, pitch {np.abs(e_theta).max():.2f}); "
+                     f"vertical off by {_rms(e_up):5.2f} deg RMS, {e_up.max():5.2f} deg at worst")
         values.update({f"{name}_rms_roll_deg": _rms(e_phi), f"{name}_rms_pitch_deg": _rms(e_theta),
-                       f"{name}_worst_deg": float(worst)})
+                       f"{name}_worst_deg": float(worst), f"{name}_rms_vertical_deg": _rms(e_up),
+                       f"{name}_worst_vertical_deg": float(e_up.max())})
     lines.append("the course form adds its rotation-order error where roll and pitch are both large; "
                  "the exact form stays at the rest segment's level (offset plus noise)")
     return lines, values
@@ -138,14 +228,14 @@ def _q3_two_forms(ask):
 
 def _q4_accelerating(ask):
     moving = ask.role("accelerating", reference=True)
-    e_phi, e_theta = _tilt_errors(moving)["exact"]
-    worst = float(np.hypot(e_phi, e_theta).max())
-    lines = [f"worst tilt error while accelerating (exact form): {worst:.1f} deg"]
+    worst = float(vertical_errors(moving)["exact"].max())  # the angle between the verticals: at most 180 deg
+    lines = [f"worst tilt error while accelerating (exact form, angle between the accelerometer's vertical and the "
+             f"true one): {worst:.1f} deg"]
     values = {"worst_tilt_error_deg": worst}
     if "lin_acc" in moving.extras:
         ask.standins("linear acceleration")
         lin = moving.extras["lin_acc"]
-        peak = float(np.hypot(lin[:, 0], lin[:, 1]).max())
+        peak = float(np.nanmax(np.hypot(lin[:, 0], lin[:, 1])))
         pred = float(_deg(np.arctan(peak / G)))
         lines.append(f"peak horizontal acceleration {peak:.2f} m/s^2 -> predicted atan(a/g) = {pred:.1f} deg")
         values.update(peak_horizontal_acc=peak, predicted_deg=pred)

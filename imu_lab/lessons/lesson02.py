@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from functools import lru_cache
+from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -19,6 +20,7 @@ from ..validate import IMULabError, finite, numbers, positive
 from . import parts as lessons
 from .answers import Answer, _deg, _finite_ref, _fmt3, _Missing, _needs_reference, answer_key
 from .figures import Live, _steps
+from .lesson00 import GYRO_MOTION, _needs_gyro
 
 
 @lru_cache(maxsize=8)
@@ -122,7 +124,9 @@ def show_integration(t, ref_quat, estimates: dict, title: str = ""):
     for label, q in estimates.items():
         axs[0].plot(t, np.degrees(np.unwrap(quat_to_euler(q)[2])), lw=0.9, label=label)
         axs[1].plot(t, np.degrees(quat_angle(q, ref_quat)), lw=0.9, label=label)
-    axs[0].set(xlabel="time (s)", ylabel="yaw psi (deg)", title=f"yaw: {title}" if title else "yaw")
+    axs[0].set(xlabel="time (s)", ylabel="yaw psi (deg)", title="yaw")
+    if title:  # once, above both panels: a long recording name would run into the right panel's title
+        fig.suptitle(title, fontsize=10)
     axs[1].set(xlabel="time (s)", ylabel="attitude error (deg)", yscale="log",
                title="angle between estimate and truth")
     axs[0].legend(fontsize=8, loc="best")
@@ -249,7 +253,9 @@ def bias_tuning_figure(t, rate, reference, bias_dps: float = 0.0, title: str = "
     fig, axs = plt.subplots(1, 2, figsize=(11, 3.8))
     axs[0].plot(d["t"], np.degrees(d["reference"]), "k", lw=1.5, label="reference")
     (angle,) = axs[0].plot(d["t"], np.degrees(d["angle"]), "tab:orange", lw=1.0, label="integrated, your bias")
-    axs[0].set(xlabel="time (s)", ylabel="angle (deg)", title=title)
+    axs[0].set(xlabel="time (s)", ylabel="angle (deg)")
+    if title:  # above both panels, clear of the right panel's title
+        fig.suptitle(title, fontsize=10)
     axs[0].legend(fontsize=8, loc="best")
     (error,) = axs[1].plot(d["t"], np.degrees(d["error"]), "tab:orange", lw=1.0)
     axs[1].axhline(0, color="k", lw=0.5)
@@ -331,6 +337,93 @@ def show_psd(f, p, density=None, title: str = "", axes=("x", "y", "z")):
 
 
 # --------------------------------------------------------------------------------------
+# What a real recording lacks or holds beyond the simulated session
+# --------------------------------------------------------------------------------------
+def with_gyro(rec: Recording, part) -> tuple[Recording, object]:
+    """``(rec, part)`` unchanged if ``rec`` has a gyroscope; otherwise, said in one sentence, the course's
+    simulated session and its parts, so that the lesson (which integrates the gyro's rates) still runs."""
+    if rec.gyr is not None:
+        return rec, part
+    from ..recordings.recording import load_recording
+
+    course = Path(__file__).resolve().parents[2] / "data" / "sim_course.npz"  # imu_lab.course_recording()'s file
+    print(f"This recording has no gyroscope (rec.gyr is None), and lesson 02 integrates the gyroscope's rates, so the "
+          f"cells below run on the course's simulated session instead; for your own data, record again with the "
+          f"gyroscope on ({GYRO_MOTION}).")
+    return lessons.choose(load_recording(course), verbose=False)
+
+
+def quiet_rest(rest: Recording, verbose: bool = True) -> Recording:
+    """``rest`` without the start (or end) of a motion at its edges (:func:`imu_lab.drift.quiet_span`).
+
+    Prints what it cuts (if ``verbose``), and nothing when the whole segment is still (as on the simulated session).
+    """
+    i0, i1 = drift.quiet_span(rest.gyr, rest.t)
+    if (i0, i1) == (0, len(rest)):
+        if verbose:
+            _say_jolts(rest, i0, i1)
+        return rest
+    if not verbose:
+        return rest.between(rest.t[i0], rest.t[i1 - 1])
+    cut = np.r_[np.arange(i0), np.arange(i1, len(rest))]
+    dev = float(np.max(np.abs(_deg(rest.gyr[cut] - np.median(rest.gyr, axis=0)))))
+    edges = [f"its first {rest.t[i0] - rest.t[0]:.2f} s" if i0 else "",
+             f"its last {rest.t[-1] - rest.t[i1 - 1]:.2f} s" if i1 < len(rest) else ""]
+    print(f"the rest segment ({rest.t[0]:.1f} s to {rest.t[-1]:.1f} s) holds the edge of a motion in "
+          f"{' and '.join(e for e in edges if e)} (the gyro up to {dev:.1f} deg/s off its level there): the noise "
+          f"figures below use {rest.t[i0]:.2f} s to {rest.t[i1 - 1]:.2f} s")
+    _say_jolts(rest, i0, i1)
+    return rest.between(rest.t[i0], rest.t[i1 - 1])
+
+
+def _say_jolts(rest: Recording, i0: int, i1: int, k: float = 6.0) -> None:
+    """Print where, inside ``[i0, i1)``, the gyro departs from its level by over ``k`` robust standard deviations."""
+    w = rest.gyr[i0:i1]
+    dev = np.abs(w - np.median(w, axis=0))
+    off = np.any(dev > k * 1.4826 * np.median(dev, axis=0), axis=1)
+    if off.any():
+        t = rest.t[i0:i1][off]
+        print(f"inside the rest the gyro departs from its level by more than {k:g} standard deviations between "
+              f"{t[0]:.2f} s and {t[-1]:.2f} s ({int(off.sum())} samples, up to "
+              f"{float(_deg(dev[off].max())):.2f} deg/s): "
+              "a knock or a small motion, which the peak-to-peak below includes")
+
+
+def say_beyond_held_still(rec: Recording, part, bias, observed_deg: float, upper_deg: float) -> dict | None:
+    """When the observed attitude error lies above the held-still prediction's range, print what that
+    prediction leaves out, in this recording's own numbers; print nothing (and return None) when it does not.
+
+    ``bias`` (rad/s) is the opening rest's estimate, ``observed_deg`` the error at the end with it removed,
+    ``upper_deg`` the top of the predicted range. Two things a moving trial adds: the bias changes (measured
+    again in the closing rest, if there is one: a bias moving steadily from one value to the other adds about
+    ``|db| T / 2``), and errors that grow with the turning itself (scale factor, axis misalignment, timing
+    against the reference), held against the total angle turned, ``integral |omega| dt``.
+    """
+    if not observed_deg > upper_deg:
+        return None
+    T = rec.duration
+    turned = float(_deg(np.sum(np.linalg.norm(rec.gyr - bias, axis=1)[1:] * np.diff(rec.t))))
+    out = {"turned_deg": turned, "fraction_of_turned": observed_deg / turned}
+    print(f"the observed {observed_deg:.2f} deg lies above that range: the prediction is for a sensor held still, "
+          "and this recording moves")
+    if part.rest_end:
+        end = quiet_rest(rec.segment(part.rest_end), verbose=False)
+        db = _deg(end.gyr.mean(axis=0) - bias)
+        out["bias_change_dps"] = db
+        out["bias_change_drift_deg"] = float(np.linalg.norm(db) * T / 2)
+        print(f"  the bias measured again in the closing rest ({end.t[0]:.0f} s to {end.t[-1]:.0f} s) differs from the "
+              f"opening one by {_fmt3(np.round(db, 4), '+.4f')} deg/s; a bias moving steadily from the one to the "
+              f"other would add up to about {out['bias_change_drift_deg']:.2f} deg by the end")
+    else:
+        print("  there is no closing rest in this recording to measure the bias again, so how much it changed is "
+              "unknown")
+    print(f"  the body turned through {turned:.0f} deg in all (the integral of |omega|); errors that grow with the "
+          "turning (the gyro's scale factor and axis misalignment, the timing between the gyro and the reference) are "
+          f"not in the prediction: the observed error is {100 * observed_deg / turned:.3f} % of that angle")
+    return out
+
+
+# --------------------------------------------------------------------------------------
 # 02 Gyroscope: integration and drift
 # --------------------------------------------------------------------------------------
 def _opening_bias(rec: Recording):
@@ -340,6 +433,7 @@ def _opening_bias(rec: Recording):
 
 def _q1_bias(ask):
     r, _ = ask.chosen()
+    _needs_gyro(r)
     found, est = _opening_bias(r)
     a, b = found.segments[0]
     lines = [f"first still stretch found: {a:.3f} s to {b:.3f} s ({len(found.segments)} in all)",
@@ -350,6 +444,7 @@ def _q1_bias(ask):
 
 def _q2_drift(ask):
     r, _ = ask.chosen(reference=True)
+    _needs_gyro(r)
     t_rest = ask.role("rest").t[-1]  # the end of the opening rest, as the lesson reads it
     ok = _finite_ref(r)
     i0 = int(np.argmax(ok))
@@ -377,6 +472,11 @@ def _q2_drift(ask):
 
 def _q3_noise(ask):
     rest = ask.role("rest")
+    _needs_gyro(rest)
+    rest = quiet_rest(rest, verbose=False)
+    if len(rest) < len(ask.role("rest")):
+        ask.notes.append(f"the edge of a motion in the rest segment is left out: {rest.t[0]:.2f} s to "
+                         f"{rest.t[-1]:.2f} s")
     f, P = noise.psd(rest.gyr, rest.fs, seconds=1.0)
     dens = _deg(noise.density_from_psd(f, P))
     std = _deg(rest.gyr.std(axis=0))
@@ -392,6 +492,7 @@ def _q3_noise(ask):
 
 def _q4_by_hand(ask):
     r, part = ask.chosen()
+    _needs_gyro(r)
     span = r.segments.get("bias_stretch", ask.given.get("stretch"))
     if span is None:  # the lesson's own stretch
         lab, yaw = ask.said(lessons.bias_lab, r, part)

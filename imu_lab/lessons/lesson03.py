@@ -113,6 +113,8 @@ class LessonData:
     rest_window: slice
     noise_std: float  # std of the measured rate over ``rest``, rad/s
     omega: np.ndarray  # frequency grid of the Bode plots, rad/s, up to just below Nyquist
+    simulated: bool = True  # the recording is simulated: its truth is exact
+    true_std_rest: float | None = None  # std of the truth over ``rest`` (0 for an exact truth), rad/s
 
     @property
     def nyquist(self) -> float:
@@ -144,6 +146,10 @@ def prepare(rec: Recording, motion: str = "figure8", rest: str = "rest", axis: i
     """
     if axis not in (0, 1, 2):
         raise IMULabError(f"axis must be 0, 1 or 2 (p, q, r); got {_plain(axis)!r}")
+    if isinstance(rec, Recording) and rec.gyr is None:
+        raise IMULabError(f"recording {rec.name!r} has no gyroscope (rec.gyr is None); lessons 03 and 04 filter "
+                          "its rates: load a recording with one (lesson03.with_gyro(rec, part) says so and falls "
+                          "back to the simulated session)")
     m0, m1 = _span(rec, motion, "motion")
     r0, r1 = _span(rec, rest, "rest")
     if r1 - r0 < settle_s + 2.0:
@@ -165,6 +171,8 @@ def prepare(rec: Recording, motion: str = "figure8", rest: str = "rest", axis: i
         motion=mot, rest=rst, window=slice(c - half, c + half),
         rest_window=slice(rst.start, min(rst.stop, rst.start + int(round(fs)))),
         noise_std=float(np.std(gyr[rst])), omega=np.geomspace(1.0, 0.995 * _nyquist(1.0 / fs), n_omega),
+        simulated=bool(rec.simulated),
+        true_std_rest=float(np.nanstd(rec.extras["true_gyr"][rst, axis])) if has_truth else None,
     )
 
 
@@ -254,6 +262,12 @@ def _color_key(fig, label: str, entries, y: float = 0.975) -> None:
     fig.text(0.01, y, label, ha="left", va="top", fontsize=9)
     char = 0.065 / fig.get_figwidth()  # about one character of 9 pt text, as a fraction of the width
     x = 0.3
+    if 0.01 + (len(label) + 2) * char > x:  # a long label (a real recording's name and credit): the key goes below it
+        step = 0.2 / fig.get_figheight()  # one line of 9 pt text, as a fraction of the height
+        y -= step
+        for ax in fig.axes:  # make room for the second line
+            pos = ax.get_position()
+            ax.set_position([pos.x0, pos.y0, pos.width, pos.height - step])
     for text, color in entries:
         fig.text(x, y, text, color=color, ha="left", va="top", fontsize=9)
         x += (len(text) + 4) * char
@@ -431,7 +445,7 @@ def plot_tradeoff(res: dict, fs: float, label: str = "", mark=(10, 20, 50, 100, 
                     xytext=(6, 4), fontsize=8)
     ax.set_xlabel("delay at low frequency (ms)")
     ax.set_ylabel("residual noise (% of raw)")
-    ax.set_title("lower wn: less noise, more delay" + (f"; {label}" if label else ""), fontsize=9, y=1.0)
+    ax.set_title("lower wn: less noise, more delay" + (f"\n{label}" if label else ""), fontsize=9, y=1.0)
     ax.legend(fontsize=8)
     ax.grid(True, lw=0.4)
     fig.tight_layout()
@@ -447,16 +461,60 @@ def cutoff_from_spectrum(data: LessonData, factor: float = 2.0, nperseg: int = 1
     floor), ``edge_hz``, ``edge`` (rad/s) and ``wn`` (rad/s). Both spectra use Welch segments
     of ``nperseg`` samples, or of the shorter stretch's length if that is shorter, so that they
     share one frequency grid.
+
+    A real fast motion (or an impact) can keep the spectrum above ``factor`` times the floor
+    all the way to Nyquist: then there is no band edge, and ``edge_hz``, ``edge`` and ``wn``
+    are None, ``no_edge`` says why (``"above"``: above the floor up to Nyquist; ``"below"``:
+    below it from the lowest frequency), and ``lowest_ratio`` / ``lowest_ratio_hz`` give the
+    smallest ratio of the motion's PSD to the floor and where it is (:func:`say_band_edge`
+    prints it in words).
     """
     _lesson_data(data, "cutoff_from_spectrum")
     moving, still = data.gyr[data.motion], data.gyr[data.rest]
     n = min(nperseg, moving.shape[0], still.shape[0]) if isinstance(nperseg, int | np.integer) else nperseg
     f, pm = spectrum(moving, data.fs, n)
     _, pr = spectrum(still, data.fs, n)
-    edge = band_edge(f, pm, pr, factor)
-    return {"f": f, "p_motion": pm, "p_rest": pr, "floor": float(np.mean(pr[1:])), "edge_hz": edge,
-            "edge": 2 * np.pi * edge,
-            "wn": wn_for_bandwidth(2 * np.pi * edge, zeta), "factor": factor}
+    floor = float(np.mean(pr[1:]))
+    out = {"f": f, "p_motion": pm, "p_rest": pr, "floor": floor, "factor": factor, "fs": data.fs,
+           "nyquist_hz": data.fs / 2.0, "edge_hz": None, "edge": None, "wn": None, "no_edge": None}
+    if floor > 0:
+        ratio = pm[1:] / floor
+        k = int(np.argmin(ratio))
+        out.update(lowest_ratio=float(ratio[k]), lowest_ratio_hz=float(f[1:][k]))
+    try:
+        edge = band_edge(f, pm, pr, factor)
+    except IMULabError as err:
+        if "no band edge" not in str(err):
+            raise
+        out["no_edge"] = "above" if "stays above" in str(err) else "below"
+        return out
+    out.update(edge_hz=edge, edge=2 * np.pi * edge, wn=wn_for_bandwidth(2 * np.pi * edge, zeta))
+    return out
+
+
+def say_band_edge(spec: dict) -> None:
+    """Print what :func:`cutoff_from_spectrum` found: the band edge and the ``wn`` it asks for, or why there is none."""
+    factor = spec["factor"]
+    if spec["edge"] is not None:
+        wn = spec["wn"]
+        beyond = (f"; that is above the lab's range of {LAB_WN_RANGE[0]:g} to {LAB_WN_RANGE[1]:g} rad/s"
+                  if wn > LAB_WN_RANGE[1] else "")
+        print(f"band edge {spec['edge']:.1f} rad/s ({spec['edge_hz']:.2f} Hz) -> wn = {wn:.1f} rad/s "
+              f"(bandwidth 0.644 wn at the edge), delay {1e3 * 2 / wn:.0f} ms{beyond}")
+        return
+    nyq = spec["nyquist_hz"]
+    if spec["no_edge"] == "above":
+        print(f"no band edge below Nyquist on this recording: the motion's spectrum stays above {factor:g} times the "
+              f"noise floor up to {nyq:.1f} Hz ({2 * np.pi * nyq:.0f} rad/s), the highest frequency a gyro sampled at "
+              f"{spec['fs']:.1f} Hz can hold (it comes closest at {spec['lowest_ratio_hz']:.1f} Hz, still "
+              f"{spec['lowest_ratio']:.1f} times the floor).")
+        print("So at every frequency this gyro records, the moving rate holds more than the noise at rest (fast "
+              "turns, jolts, impacts, vibration): a low-pass removes that together with the noise, the spectrum asks "
+              "for no cut-off, and wn must come from the delay budget (section 7), or the rate is better left "
+              "unfiltered.")
+    else:
+        print(f"no band edge: the motion's spectrum is already below {factor:g} times the noise floor at the lowest "
+              f"frequency, so this gyro axis hardly moves in the motion segment; choose a segment in which it turns.")
 
 
 def show_spectra(data: LessonData, factor: float = 2.0, nperseg: int = 1024) -> Figure:
@@ -468,7 +526,10 @@ def show_spectra(data: LessonData, factor: float = 2.0, nperseg: int = 1024) -> 
     ax.loglog(w[1:], res["p_motion"][1:], color="tab:blue", lw=1, label="moving (motion segment)")
     ax.loglog(w[1:], res["p_rest"][1:], color="0.5", lw=1, label="at rest: the noise floor")
     ax.axhline(factor * res["floor"], color="k", lw=0.8, ls=":", label=f"{factor:g} x the noise floor")
-    ax.axvline(res["edge"], color="tab:red", lw=1, ls="--", label=f"band edge {res['edge']:.1f} rad/s")
+    if res["edge"] is not None:
+        ax.axvline(res["edge"], color="tab:red", lw=1, ls="--", label=f"band edge {res['edge']:.1f} rad/s")
+    else:
+        ax.axvline(w[-1], color="tab:red", lw=1, ls="--", label=f"Nyquist {w[-1]:.0f} rad/s: no band edge below it")
     ax.axvspan(*LAB_WN_RANGE, color="0.92", zorder=0, label="lab's range of wn")
     ax.set_xlabel("frequency (rad/s)")
     ax.set_ylabel(f"PSD of {AXES[data.axis].split()[0]} ((rad/s)^2/Hz)")
@@ -476,6 +537,72 @@ def show_spectra(data: LessonData, factor: float = 2.0, nperseg: int = 1024) -> 
     ax.legend(fontsize=8)
     fig.tight_layout()
     return fig
+
+
+def with_gyro(rec: Recording, part, lesson: str = "03", motion: str = "still 5 s, then quick wrist twists "
+              "about one axis, still again") -> tuple[Recording, object]:
+    """``(rec, part)`` unchanged if ``rec`` has a gyroscope; otherwise, printed in one sentence, the course's
+    simulated session and its parts, so that a lesson built on the gyro's rates still runs."""
+    if rec.gyr is not None:
+        return rec, part
+    from pathlib import Path
+
+    from ..recordings import load_recording
+    from .parts import choose
+
+    course = Path(__file__).resolve().parents[2] / "data" / "sim_course.npz"  # imu_lab.course_recording()'s file
+
+    print(f"This recording has no gyroscope (rec.gyr is None), and lesson {lesson} works on the gyroscope's rates, so "
+          f"the cells below run on the course's simulated session instead; for your own data, record again with "
+          f"the gyroscope on ({motion}).")
+    return choose(load_recording(course), verbose=False)
+
+
+def say_noise_left(data: LessonData, trade: dict, tol: float = 0.15) -> None:
+    """Print why, when the noise left measured at rest departs from the filter's figure by more than ``tol``.
+
+    The filter's figure (:func:`noise_gain`) holds for white noise; a real gyro's rest can hold
+    tones (a vibration, a fan) or slow wander. Prints nothing when they agree.
+    """
+    _lesson_data(data, "say_noise_left")
+    off = np.abs(trade["noise_ratio"] / trade["noise_gain"] - 1.0)
+    if not off.max() > tol:
+        return
+    f, p = spectrum(data.gyr[data.rest], data.fs, min(1024, data.rest.stop - data.rest.start))
+    floor = float(np.mean(p[1:]))
+    k = int(np.argmax(p[1:])) + 1
+    print(f"On this recording the noise left measured at rest departs from the filter's figure by up to "
+          f"{100 * off.max():.0f} % (at wn {trade['wn'][int(np.argmax(off))]:g} rad/s): its rest noise is not white "
+          f"(its spectrum peaks at {p[k] / floor:.1f} times its mean level, at {f[k]:.1f} Hz), and the filter's "
+          "figure assumes white noise.")
+
+
+def motion_words(part) -> str:
+    """How the lesson's cells name the motion segment: the figure-8 of the course session, else the segment used."""
+    return "the figure-8" if getattr(part, "scripted", False) else f"the motion (segment {part.sweep!r})"
+
+
+def about_truth(data: LessonData, derivative: bool = False) -> None:
+    """On a recording whose truth is derived from motion capture, print how exact that truth is (nothing if simulated).
+
+    The scatter of the derived rate (or, with ``derivative``, of its derivative) over the rest, where
+    the true rate is zero, against the gyro's own noise there (or the filtered derivative's at wn 80).
+    """
+    _lesson_data(data, "about_truth")
+    if data.simulated or data.true_gyr is None:
+        return
+    src = "the body rate derived from the optical reference (smoothed at 20 Hz)"
+    if not derivative:
+        ref, own = data.true_std_rest, data.noise_std
+        print(f"The 'truth' here is {src}: at rest it scatters by {1e3 * ref:.1f} mrad/s, {ref / own:.1f} times the "
+              f"gyro's own {1e3 * own:.1f} mrad/s, so an error against it of that size is the reference's, not the "
+              "gyro's or the filter's.")
+        return
+    ref = float(np.nanstd(data.true_alpha[data.rest]))
+    own = float(np.std(filters.filtered_derivative(data.gyr, data.fs, 80.0)[data.rest]))
+    print(f"The 'truth' here is the derivative of {src}: at rest it scatters by {ref:.2f} rad/s^2, "
+          f"{ref / own:.0f} times the gyro's s H(s) at wn 80 ({own:.3f} rad/s^2), so errors against it of that size "
+          "are the reference's, not the filter's.")
 
 
 def _lesson_data(data, caller: str) -> None:
@@ -512,6 +639,13 @@ def _key_data(ask, axis: int, window_s: float = 1.0) -> LessonData:
 def _q1_where(ask):
     data = _key_data(ask, axis=0)
     spec = cutoff_from_spectrum(data)
+    if spec["edge"] is None:
+        lines = [f"noise floor at rest {spec['floor']:.2e} (rad/s)^2/Hz",
+                 f"no band edge: the motion's spectrum stays above {spec['factor']:g} times the floor up to Nyquist "
+                 f"({spec['nyquist_hz']:.1f} Hz): every frequency carries motion, so the spectrum asks for no cut-off; "
+                 "choose wn from the delay budget"] if spec["no_edge"] == "above" else [
+                 "no band edge: the motion segment hardly moves this gyro axis"]
+        return lines, {"floor": spec["floor"], "edge_rad_s": None, "edge_hz": None, "wn_rad_s": None}
     lines = [f"noise floor at rest {spec['floor']:.2e} (rad/s)^2/Hz (2 sigma^2 / fs = "
              f"{2 * data.noise_std**2 / data.fs:.2e})",
              f"the motion's spectrum sinks into it at {spec['edge']:.1f} rad/s ({spec['edge_hz']:.2f} Hz): above "

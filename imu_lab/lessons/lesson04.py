@@ -25,6 +25,7 @@ from .lesson03 import (
     _lesson_data,
     _log_axis,
     _rms,
+    spectrum,
 )
 
 if TYPE_CHECKING:
@@ -227,7 +228,7 @@ def plot_derivative_errors(res: dict, rms_raw: float | None = None, label: str =
         ax.axhline(rms_raw, color="k", lw=0.8, ls="--", label="raw difference, RMS error")
     ax.set_xlabel("wn (rad/s)")
     ax.set_ylabel("rad/s^2")
-    ax.set_title("filtered angular acceleration" + (f"; {label}" if label else ""), fontsize=9, y=1.0)
+    ax.set_title("filtered angular acceleration" + (f"\n{label}" if label else ""), fontsize=9, y=1.0)
     ax.grid(True, which="both", lw=0.4)
     ax.legend(fontsize=8)
     fig.tight_layout()
@@ -247,11 +248,46 @@ def show_rest_derivative(data: LessonData, wn: float = 80.0, zeta: float = 1.0, 
             label=f"s H(z) run on the data, wn = {wn:g} rad/s, std {np.std(y[data.rest]):.3f} rad/s^2")
     ax.set_xlabel("time (s)")
     ax.set_ylabel(f"d{AXES[data.axis].split()[0]}/dt (rad/s^2)")
-    ax.set_title(f"at rest: the derivative of the gyro's noise; {data.label}", fontsize=9)
+    ax.set_title(f"at rest: the derivative of the gyro's noise\n{data.label}", fontsize=9)
     ax.legend(fontsize=8, loc="upper right")
     ax.grid(True, lw=0.4)
     fig.tight_layout()
     return fig
+
+
+def say_white(data: LessonData, study: dict, tol: float = 0.1) -> None:
+    """Print why, when the raw difference's noise at rest departs from ``sqrt 2 fs sigma`` by more than ``tol``.
+
+    ``sqrt 2 fs sigma`` holds for white noise; a real gyro's rest can hold tones or slow wander.
+    Prints nothing when they agree (the simulated session).
+    """
+    _lesson_data(data, "say_white")
+    white = np.sqrt(2) * data.fs * data.noise_std
+    off = study["noise_raw"] / white - 1.0
+    if not abs(off) > tol:
+        return
+    f, p = spectrum(data.gyr[data.rest], data.fs, min(1024, data.rest.stop - data.rest.start))
+    k = int(np.argmax(p[1:])) + 1
+    print(f"On this recording the raw difference's noise and sqrt 2 fs sigma differ by {100 * abs(off):.0f} %: the "
+          f"formula assumes white noise, and this "
+          f"gyro's rest noise is not white (its spectrum peaks at {p[k] / np.mean(p[1:]):.1f} times its mean level, "
+          f"at {f[k]:.1f} Hz).")
+
+
+def say_best(wn_values, errors, rms_raw: float) -> None:
+    """After the exercise's sweep: print what the best ``wn`` means when it lies at an end of the grid, or when
+    the raw difference beats every ``wn`` (a real recording with a quiet gyro and fast motion). Nothing otherwise."""
+    wn_values, errors = np.asarray(wn_values, dtype=float), np.asarray(errors, dtype=float)
+    k = int(np.argmin(errors))
+    if k == wn_values.size - 1:
+        print(f"The error is still falling at the top of the grid, {wn_values[-1]:g} rad/s: on this recording the "
+              "best cut-off lies above the lab's range (less delay matters more here than less noise).")
+    elif k == 0:
+        print(f"The error is smallest at the bottom of the grid, {wn_values[0]:g} rad/s: the best cut-off lies below "
+              "the lab's range.")
+    if rms_raw < errors[k]:
+        print(f"And the raw difference ({rms_raw:.3f} rad/s^2) beats every wn on the grid: this gyro's noise, "
+              "differentiated, costs less than any filter's delay and lost peaks on this motion.")
 
 
 # --------------------------------------------------------------------------------------

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import warnings
+from dataclasses import dataclass
+
 import numpy as np
 
 from .. import coverage, evaluate
@@ -11,6 +14,7 @@ from ..magnetometer import calibrate_ellipsoid, calibrate_minmax
 from ..recordings.recording import Recording
 from ..rotations import quat_to_euler
 from ..validate import IMULabError, numbers
+from . import parts as lessons
 from .answers import Answer, _deg, _fmt3, _Missing, _needs_mag, _needs_reference, answer_key
 from .figures import Live
 
@@ -256,6 +260,199 @@ def distortion_explorer():
         scale_y=slider(0.9, 0.6, 1.4, 0.02, "soft iron: scale y"),
         shear_xy=slider(0.0, -0.3, 0.3, 0.02, "soft iron: shear x-y"),
     )
+
+
+# --------------------------------------------------------------------------------------
+# Is there a calibration sweep in this recording? (said before any fit is trusted)
+# --------------------------------------------------------------------------------------
+_HOW = ("to record one, hold the sensor with z horizontal and sweep it in a sideways figure-8 for 30 to 60 s while "
+        "slowly turning yourself about the vertical, so that every axis points up and down, away from iron and magnets")
+
+
+def _spans_text(spans) -> str:
+    return ", ".join(f"{t0:.1f}-{t1:.1f} s (|m| {100 * off:+.0f} %)" for t0, t1, off in spans)
+
+
+@dataclass(frozen=True, eq=False)
+class SweepCheck:
+    """What :func:`check_sweep` found: can the readings be calibrated, and can the fit be trusted?
+
+    ``sweep``: the sensor was turned enough for an ellipsoid fit at all; ``problem``: why the
+    coverage is too poor for a fit to be trusted ("" when it is good enough); ``spans``: the time
+    spans ``(t0, t1, off)`` whose readings do not fit one ellipsoid with the rest; ``as_they_came``:
+    the calibration that changes nothing, for the readings as they came.
+    """
+
+    coverage: coverage.Coverage
+    sweep: bool
+    problem: str
+    spans: tuple
+    as_they_came: mag.Calibration
+    simulated: bool = False
+    calm: np.ndarray | None = None
+
+    @property
+    def clean(self) -> bool:
+        """A sweep that covers the sphere well enough and fits one ellipsoid."""
+        return self.sweep and not self.problem and not self.spans
+
+    def why(self) -> str:
+        """Why a fit of these readings is not to be trusted ("" when it is)."""
+        if not self.sweep:
+            return "this recording has no calibration sweep"
+        if self.problem:
+            return f"its readings cover only {100 * self.coverage.fraction:.0f} % of the sphere of directions"
+        return "its readings do not fit one ellipsoid (disturbed spans)" if self.spans else ""
+
+    def field_strength(self, rec: Recording, m) -> float:
+        """F (uT): :func:`imu_lab.lessons.field_strength` for a sweep; without one, the mean ``|m|`` as they came."""
+        if self.sweep or rec.simulated:
+            return lessons.field_strength(rec, m)
+        F = float(np.mean(np.linalg.norm(m, axis=1)))
+        print(f"field strength F: not known for this recording, and no sphere can be fitted without a sweep; the "
+              f"readings as they came give a mean |m| of {F:.1f} uT")
+        return F
+
+    def true_distortion(self, rec: Recording, m, F: float) -> tuple[np.ndarray, np.ndarray]:
+        """:func:`imu_lab.lessons.true_distortion` for a sweep; without one, none (h = 0, S = I), said."""
+        if self.sweep or rec.simulated:
+            return lessons.true_distortion(rec, m, F)
+        print("true distortion: not known for this recording, and without a sweep no fit can stand in for it")
+        return self.as_they_came.h, self.as_they_came.S
+
+    def against_none(self, m, fit, phi, theta) -> str:
+        """:func:`against_none` on the sweep, and, with disturbed spans, on the readings outside them too."""
+        said = against_none(m, fit, phi, theta)
+        if not self.spans or self.calm is None or self.calm.sum() < 10:
+            return said
+        c = self.calm
+        return (f"{said}\noutside the disturbed spans ({int(c.sum())} of {len(c)} readings): "
+                + against_none(m[c], fit, phi[c], theta[c]))
+
+    def needs_sweep(self, what: str) -> bool:
+        """True if the readings can be calibrated at all; otherwise print that ``what`` is skipped."""
+        if not self.sweep:
+            print(f"Skipped: {what}: this recording has no calibration sweep.")
+        return self.sweep
+
+    def needs_clean(self, what: str) -> bool:
+        """True for a sweep that covers the sphere and fits one ellipsoid; otherwise print that ``what`` is skipped.
+
+        For an ``what`` that ends in "experiment", on a real recording, it also says what the errors are against.
+        """
+        if not self.clean:
+            print(f"Skipped: {what}: it holds a sweep against its own fit, and {self.why()}.")
+        elif not self.simulated and what.endswith("experiment"):  # its errors are against a stand-in
+            print(f"{what[0].upper()}{what[1:]}: on a real recording the errors are against the fit of the whole "
+                  "sweep, which stands in for the true distortion")
+        return self.clean
+
+
+def check_sweep(t, m, rec: Recording | None = None, verbose: bool = True) -> SweepCheck:
+    """Judge the sweep's distinct readings ``m`` (N, 3) uT at times ``t`` (N,) s before any fit is trusted.
+
+    Prints (``verbose``) one plain sentence per finding: no calibration sweep (the sensor was hardly
+    turned, or about one axis only) and which motion is missing; a coverage too poor for an ellipsoid
+    fit; time spans whose readings do not fit one ellipsoid with the rest
+    (``calibrate_ellipsoid(..., t=t)``: a magnet or iron near the sensor); or that the sweep is good.
+    ``rec``, the recording, tells a simulated one (with a true distortion to compare with) from a real one.
+    """
+    cov = coverage.coverage(m)
+    lim = coverage.COVERAGE_LIMITS["ellipsoid"]
+    flat = cov.thickness < lim["thickness"]
+    sweep = cov.spread_uT >= coverage.MIN_SPREAD_UT and cov.fraction >= lim["raise"] and not flat
+    problem = coverage.coverage_problem(cov, "ellipsoid") if sweep else "no sweep"
+    spans, lines, calm = (), [], None
+    if not sweep:
+        if cov.spread_uT < coverage.MIN_SPREAD_UT:
+            what = (f"the magnetometer readings hardly change (they spread over {cov.spread_uT:.2g} uT, where a sweep "
+                    "of the Earth's field spreads over tens of uT): the sensor was hardly turned")
+        elif flat:
+            what = (f"the readings lie close to one plane (thickness {cov.thickness:.2f}): the sensor turned about one "
+                    "axis only")
+        else:
+            what = f"the readings cover only {100 * cov.fraction:.0f} % of the sphere of directions"
+        lines.append(f"No calibration sweep in this recording: {what}. A calibration needs the sensor turned every "
+                     f"way; {_HOW}. The lesson goes on with the readings as they came (no calibration), where that "
+                     "makes sense, and skips what needs a sweep")
+    else:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            spans = mag.calibrate_ellipsoid(m, t=t, check="off").disturbed
+        t = np.asarray(t, float)
+        calm = np.ones(len(t), dtype=bool)
+        for t0, t1, _ in spans:
+            calm &= (t < t0) | (t > t1)
+        if problem:
+            miss = ", ".join(cov.missing) or "none"
+            lines.append(f"Poor coverage: the readings cover {100 * cov.fraction:.0f} % of the sphere of directions, "
+                         f"under the {100 * lim['warn']:.0f} % an ellipsoid fit needs (regions missing: {miss}); this "
+                         f"is no full calibration sweep, and a fit of it is not to be trusted ({_HOW}). The lesson "
+                         "fits it anyway, to show the method, and holds it against the readings as they came")
+        if spans:
+            lines.append(f"Disturbed: the readings do not fit one ellipsoid. In {len(spans)} time span(s), "
+                         f"{_spans_text(spans)}, their calibrated |m| departs from the rest's by more than 10 % (a "
+                         "magnet or iron near the sensor). No fit of the whole recording is to be trusted; "
+                         "calibrate_ellipsoid(m, F, t=t) leaves those spans out, and the spread of |m| after it "
+                         "shows whether what is left is round")
+        if not problem and not spans:
+            lines.append(f"A calibration sweep: the readings cover {100 * cov.fraction:.0f} % of the sphere of "
+                         "directions, enough for an ellipsoid fit, and fit one ellipsoid (no disturbed span)")
+    if verbose:
+        for line in lines:
+            print(line)
+    none = mag.Calibration(h=np.zeros(3), S=np.eye(3), method="none (the readings as they came)")
+    return SweepCheck(coverage=cov, sweep=sweep, problem=problem, spans=tuple(spans), as_they_came=none,
+                      simulated=bool(rec is not None and rec.simulated), calm=calm)
+
+
+def against_truth(part, fit, minmax, h_true, S_true, F: float, t, m) -> None:
+    """Print how the fit holds against the true distortion (a simulation's), or the real counterpart.
+
+    A real recording has no true distortion: the ellipsoid fit stands in for it, so its own error
+    would read 0. Printed instead: how far fits of the two halves of the sweep (by time) agree.
+    """
+    if part.simulated:
+        print(f"hard-iron error   : {np.linalg.norm(fit.h - h_true):.2f} uT = "
+              f"{100 * offset_error(fit.h, h_true, F):.2f} % of F")
+        print("true S = D^-1    :", np.round(S_true, 3).tolist())
+        print(f"soft-iron error: fit {100 * soft_iron_error(fit.S, S_true):.2f} %, "
+              f"min/max {100 * soft_iron_error(minmax.S, S_true):.2f} %; readings dropped by the fit: {fit.n_rejected}")
+        return
+    print("no true distortion to hold the fit against on a real recording; the real counterpart:")
+    half = len(m) // 2
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            a, b = (mag.calibrate_ellipsoid(x, F, check="off") for x in (m[:half], m[half:]))
+    except IMULabError as e:
+        print(f"the two halves of the sweep cannot be fitted apart: {e}")
+    else:
+        print(f"the two halves of the sweep ({t[0]:.0f}-{t[half - 1]:.0f} s and {t[half]:.0f}-{t[-1]:.0f} s), "
+              f"fitted apart: hard irons {np.linalg.norm(a.h - b.h):.2f} uT apart "
+              f"({100 * offset_error(a.h, b.h, F):.1f} % of F), soft irons {100 * soft_iron_error(a.S, b.S):.1f} % "
+              "apart (a fit of a good sweep agrees with itself)")
+    left = f", and {len(fit.disturbed)} disturbed time span(s) left out" if fit.disturbed else ""
+    print(f"min/max against the fit: soft iron {100 * soft_iron_error(minmax.S, fit.S):.2f} % apart; readings "
+          f"dropped by the fit: {fit.n_rejected}{left}")
+
+
+def against_none(m, fit, phi, theta) -> str:
+    """One sentence: is ``fit`` better than no calibration on the sweep (spread of |m| and of the dip)?"""
+    if fit.method.startswith("none"):
+        return "no fit (no calibration sweep): the readings as they came are all there is"
+    s0, s1 = magnitude_spread(m), magnitude_spread(fit.apply(m))
+    d0, d1 = (np.degrees(coverage.dip_spread(x, phi, theta)) for x in (m, fit.apply(m)))
+    said = (f"the fit takes the spread of |m| from {100 * s0:.2f} % to {100 * s1:.2f} %, that of the dip from "
+            f"{d0:.2f} to {d1:.2f} deg")
+    rounder, steadier = s1 < s0, d1 <= d0 + 0.02
+    if rounder and steadier:
+        return f"{said}: better than no calibration"
+    if rounder or steadier:
+        return (f"{said}: no clear gain over no calibration (the readings as they came), one measure better, the "
+                "other worse; do not trust it for a heading without a check (lesson 06 shows the heading both ways)")
+    return (f"{said}: on this recording it is worse than no calibration (the readings as they came); do not use it "
+            "for a heading (lesson 06 shows the heading both ways)")
 
 
 # --------------------------------------------------------------------------------------

@@ -10,9 +10,11 @@ from .. import magnetometer as mag
 from ..conventions import wrap_angle
 from ..heading import _tilt_matrix, _turn, field_world, heading, heading_error, rms
 from ..recordings.recording import Recording
+from ..recordings.simulate import BERLIN
 from ..rotations import Rx, Ry
 from ..tilt import tilt_exact
 from ..validate import IMULabError, numbers, radians
+from . import parts as lessons
 from .answers import Answer, _deg, _fmt3, _longest_referenced, answer_key
 from .figures import Live
 from .lesson05 import _sweep
@@ -266,6 +268,67 @@ def tilt_error_plot(results: dict, dip: float, centres_deg=(0.0, 15.0, 30.0), ti
 
 
 # --------------------------------------------------------------------------------------
+# The calibration on a recording, against none
+# --------------------------------------------------------------------------------------
+def label(cal: mag.Calibration) -> str:
+    """How a cell names the calibration in use: "full calibration" for a fit, else its method."""
+    return "full calibration" if cal.method == "ellipsoid fit" else f"no calibration, {cal.method[6:-1]}"
+
+
+def against_none(turns: Recording, cal: mag.Calibration, check) -> dict:
+    """The heading with ``cal`` held against the heading from the readings as they came (printed).
+
+    ``check`` is lesson 05's :func:`~imu_lab.lessons.lesson05.check_sweep` of the sweep. With a
+    ground truth: the RMS heading error (true tilt) both ways, and a plain sentence when the
+    calibration is worse than none. Without one: how far the two headings (accelerometer tilt) lie
+    apart. Returns the heading from the readings as they came, ``{label: result}``, for the plot
+    when the sweep is not a clean one or the calibration is worse than none (else ``{}``).
+    """
+    none = check.as_they_came
+    if cal.method != "ellipsoid fit":
+        maker = " (BROAD's magnetometer is calibrated by its maker)" if turns.name.startswith("BROAD") else ""
+        print(f"no calibration sweep: the heading uses the readings as they came{maker}")
+        return {}
+    if turns.ref_quat is None:
+        res_cal, res_none = (evaluate.recording_heading_estimate(turns, c) for c in (cal, none))
+        d = np.abs(hd.heading_error(res_cal["psi"], res_none["psi"]))
+        print(f"no ground truth: the tilt-compensated headings with the calibration and from the readings as they came "
+              f"lie {_deg(rms(d)):.1f} deg RMS apart (worst {_deg(d.max()):.1f} deg); which is right needs a truth or "
+              "a compass")
+        return {} if check.clean else {"tilt-compensated (accelerometer tilt), readings as they came": res_none}
+    res_cal, res_none = (evaluate.recording_heading(turns, c, tilt="true") for c in (cal, none))
+    e_cal, e_none = _deg(rms(res_cal["error"])), _deg(rms(res_none["error"]))
+    print(f"RMS heading error, true tilt: {e_cal:.2f} deg with the calibration, {e_none:.2f} deg with the readings "
+          "as they came")
+    worse = e_cal > 1.1 * e_none + 0.2  # beyond what another sweep of the same sensor would change
+    if worse:
+        why = f" ({check.why()})" if check.why() else ""
+        print(f"the calibration is worse than none on this recording{why}: the cells below keep it, to show "
+              "what it does, but the readings as they came give the better heading here")
+    elif e_cal >= e_none:
+        print("the calibration gains nothing over the readings as they came here (a magnetometer its maker "
+              "calibrated has little left to correct)")
+    return {} if check.clean and not worse else {"tilt-compensated (true tilt), readings as they came": res_none}
+
+
+def horizontal_field(rec: Recording, turns: Recording, cal: mag.Calibration) -> float:
+    """F_h (uT): the simulation's ``F cos(dip)``, or measured on a real recording's turns (printed either way)."""
+    if rec.simulated:
+        F_h = BERLIN.total_uT * np.cos(np.radians(BERLIN.dip_deg))
+        print(f"horizontal field F_h = {F_h:.1f} uT")
+        return float(F_h)
+    idx, _, m = evaluate.distinct_samples(turns)
+    phi, theta = lessons.tilt_at(turns, idx)
+    m_h = np.einsum("nij,nj->ni", Ry(theta) @ Rx(phi), cal.apply(m))
+    F_h = float(np.median(np.hypot(m_h[:, 0], m_h[:, 1])))
+    dip = float(np.degrees(np.median(np.arctan2(-m_h[:, 2], np.hypot(m_h[:, 0], m_h[:, 1])))))
+    how = "the true tilt" if turns.ref_quat is not None else "the accelerometer's tilt"
+    print(f"horizontal field F_h: not known for this recording; its turns' readings ({label(cal)}), turned level "
+          f"with {how}, give F_h = {F_h:.1f} uT (median; dip {dip:.1f} deg)")
+    return F_h
+
+
+# --------------------------------------------------------------------------------------
 # 06 Heading
 # --------------------------------------------------------------------------------------
 def _calibration(ask) -> mag.Calibration:
@@ -313,7 +376,8 @@ def _q2_accelerometer_tilt(ask):
     res_true = evaluate.recording_heading(turns, cal, tilt="true")
     idx, _, _ = evaluate.distinct_samples(turns)
     phi_a, theta_a = tilt_exact(turns.acc[idx])
-    e_roll, e_pitch = _deg(hd.rms(phi_a - res_acc["phi"])), _deg(hd.rms(theta_a - res_acc["theta"]))
+    e_roll, e_pitch = (_deg(hd.rms(wrap_angle(a - b))) for a, b in ((phi_a, res_acc["phi"]),
+                                                                     (theta_a, res_acc["theta"])))
     e_acc, e_true = hd.rms(res_acc["error"]), hd.rms(res_true["error"])
     added = float(np.sqrt(max(e_acc**2 - e_true**2, 0.0)))
     lines = [f"accelerometer tilt error: roll RMS {e_roll:.2f} deg, pitch RMS {e_pitch:.2f} deg",

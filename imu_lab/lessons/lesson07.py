@@ -2,16 +2,20 @@
 
 from __future__ import annotations
 
+import contextlib
+import io
 import math
+import warnings
+from dataclasses import dataclass, fields
 from typing import TYPE_CHECKING, NamedTuple
 
 import control as ct
 import matplotlib.pyplot as plt
 import numpy as np
 
-from .. import evaluate, fusion
+from .. import coverage, evaluate, fusion
 from .. import magnetometer as mag
-from ..complementary import _TWO_PI, TAU, recursive, rest_bias, time_constant
+from ..complementary import _TWO_PI, TAU, GimbalLockError, recursive, rest_bias, time_constant
 from ..conventions import G, wrap_angle
 from ..evaluate import GROUPS, _recording, _resolve_bias, rms_errors, segment_mask, truth
 from ..fusion import pair
@@ -29,6 +33,178 @@ if TYPE_CHECKING:
 
 #: The lesson's exercise: the largest RMS roll error (deg) allowed in each group, with the raw gyro.
 CROSSOVER_LIMITS_DEG = {"accelerating": 1.0, "quiet": 1.2}
+
+
+# --------------------------------------------------------------------------------------
+# The recording this lesson's filter can run on
+# --------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Parts07(lessons.Parts):
+    """:class:`imu_lab.lessons.parts.Parts` for lesson 07, which also needs a gyroscope.
+
+    ``compare`` says first when the recording has no gyroscope, then when it has no ground truth;
+    ``needs_gyro(what)`` says the first alone; ``can_check``: both a truth and a gyroscope.
+    """
+
+    has_gyro: bool = True
+
+    def needs_gyro(self, what: str) -> bool:
+        """True if the recording has a gyroscope; otherwise print that ``what`` is skipped, and why."""
+        if not self.has_gyro:
+            print(f"No gyroscope in this recording (rec.gyr is None): {what} skipped.")
+        return self.has_gyro
+
+    def compare(self, what: str) -> bool:
+        return self.needs_gyro(what) and super().compare(what)
+
+    @property
+    def can_check(self) -> bool:
+        """A ground truth and a gyroscope: what the exercise's checks need."""
+        return self.truth and self.has_gyro
+
+
+#: Where the lesson's cut ends: the last moment before a gimbal lock at which the pitch was within this (deg).
+EULER_SAFE_DEG = 60.0
+
+
+def _probes(rec: Recording, part, every: bool = False) -> list[tuple[str, int]]:
+    """``(setting, sample of the lock)`` for each of the lesson's filter settings that reaches pitch +/-90 deg:
+    those that follow the gyro longest, or ``every`` one the lesson's cells run. Roll and pitch only: the
+    heading does not feed back into them."""
+    rest = _resolve_bias(rec, "rest", warn=False)
+    after = int(np.searchsorted(rec.t, rec.segments[part.rest][1]))
+    runs = {(TAU, True), (TAUS_07[-1], False), (TAUS_07[-1], True)}
+    if every:
+        runs |= {(t, b) for t in TAUS_07 for b in (False, True)} | {(t, False) for t in TAUS_07_FINE}
+        runs |= {(0.1, True), (2.0, True), (20.0, True), (1.0, False), (20.0, False)}  # the crossover study
+    out = []
+    for tau, unbiased in sorted(runs):
+        try:
+            recursive(rec.acc, rec.gyr, rec.fs, tau, bias=rest if unbiased else None)
+        except GimbalLockError as err:
+            out.append((f"tau {tau:.3g} s, {'bias from rest' if unbiased else 'raw gyro'}", err.sample))
+    try:  # the bias learned from the end of the rest on (section 6)
+        recursive(rec.acc[after:], rec.gyr[after:], rec.fs, TAU, tau_bias=4 * TAU)
+    except GimbalLockError as err:
+        out.append((f"tau {TAU:g} s, learning the bias", after + err.sample))
+    return out
+
+
+def for_filter(rec: Recording, part: lessons.Parts) -> tuple[Recording, Parts07]:
+    """The recording (and its parts) that this lesson's Euler-angle filter can run on, saying what it leaves out.
+
+    Without a gyroscope: the recording as it is, and the lesson's cells say what they skip. Where
+    the filter's pitch reaches +/-90 deg (gimbal lock: its prediction ``W(phi, theta)`` has
+    ``1/cos(theta)``), the recording is cut at the last moment before it at which the pitch was
+    within :data:`EULER_SAFE_DEG` (the reference's, else the accelerometer's) and the segments are
+    chosen again on the cut (prints one paragraph). Otherwise both as they are, silently.
+    """
+    _recording(rec)
+    keep = {f.name: getattr(part, f.name) for f in fields(lessons.Parts)}
+    if rec.gyr is None:
+        print("No gyroscope in this recording (rec.gyr is None): the complementary filter blends the gyro's rates "
+              "with gravity and the field, so this lesson can show only the pair's Bode plot (sections 1 and 2) and "
+              "the magnetometer's calibration; each cell that needs the gyro says so. Record with the gyroscope on "
+              "(phyphox: the 'Gyroscope' or 'Multi sensor' experiment; Sensor Logger: tick Gyroscope).")
+        return rec, Parts07(**keep, has_gyro=False)
+    locks, cut = _probes(rec, part), rec
+    first = min(locks, key=lambda x: x[1]) if locks else None
+    while locks:
+        first = min([first, *locks], key=lambda x: x[1])  # the earliest lock of any setting (same timeline)
+        k = min(k for _, k in locks)
+        pitch = np.degrees(np.abs(truth(cut)[1] if cut.ref_quat is not None else tilt_exact(cut.acc)[1]))
+        calm = np.flatnonzero(pitch[:k] < EULER_SAFE_DEG)
+        end = cut.t[calm[-1]] if calm.size else cut.t[0]
+        if end <= cut.segments[part.rest][1] + 1.0:
+            raise IMULabError(f"recording {rec.name!r}: this lesson's Euler-angle filter reaches pitch +/-90 deg "
+                              f"(gimbal lock) at t = {cut.t[k]:.1f} s, right after the opening rest: nothing is left "
+                              "for it. Use a quaternion filter (evaluate.vqf_estimate) on this recording")
+        cut = cut.between(cut.t[0], end)
+        locks = _probes(cut, part, every=True)
+    if first is None:
+        return rec, Parts07(**keep)
+    with contextlib.redirect_stdout(io.StringIO()):
+        cut, again = lessons.choose(cut)
+    k = first[1]
+    pitch = np.degrees(truth(rec)[1] if rec.ref_quat is not None else tilt_exact(rec.acc)[1])
+    near = np.abs(pitch[(rec.t >= rec.t[k] - 1.0) & (rec.t <= rec.t[k] + 1.0)]).max()
+    moving = cut.segments.get(part.accelerating)
+    print(f"Euler angles fail on this recording: at t = {rec.t[k]:.1f} s the filter's pitch ({first[0]}) reaches "
+          f"+/-90 deg; the {'reference' if rec.ref_quat is not None else 'accelerometer'} reads {pitch[k]:+.1f} deg "
+          f"there (at most {near:.1f} deg within a second of it). Near the vertical the filter's prediction "
+          "W(phi, theta) has 1/cos(theta) and tan(theta): roll and heading rates grow without bound and are "
+          "undefined at +/-90 deg (gimbal lock), so a steep pitch and the filter's own error there are enough. "
+          "This lesson's Euler-angle filter cannot follow that motion: the lesson runs on "
+          f"{cut.t[0]:.1f} to {cut.t[-1]:.1f} s, up to the last moment before it with the pitch within "
+          f"+/-{EULER_SAFE_DEG:g} deg" + (f" ({moving[1] - moving[0]:.1f} s of segment {part.accelerating!r})"
+                                          if moving else "")
+          + f"; the {rec.t[-1] - cut.t[-1]:.1f} s after it are left out. A quaternion filter has no such limit "
+          "(VQF, section 7, is one; there it runs on the same stretch, to compare like with like).")
+    keep = {f.name: getattr(again, f.name) for f in fields(lessons.Parts)}
+    return cut, Parts07(**keep)
+
+
+def calibration(rec: Recording, part) -> mag.Calibration | None:
+    """The lesson's magnetometer calibration: the ellipsoid fit on the sweep's readings (lesson 05), with the
+    coverage and any disturbed spans said in the notebook; or, where the recording has no sweep, the readings
+    as they came (an identity calibration, said so); None without a magnetometer (said so)."""
+    _recording(rec)
+    if rec.mag is None:
+        print("No magnetometer in this recording: roll and pitch only; the heading is the gyro's yaw from 0.")
+        return None
+    _, t, m8 = evaluate.distinct_samples(rec.segment(part.sweep))
+    cov = coverage.coverage(m8)
+    problem = coverage.coverage_problem(cov, "ellipsoid")
+    lim = coverage.COVERAGE_LIMITS["ellipsoid"]
+    as_came = mag.Calibration(h=np.zeros(3), S=np.eye(3), method="none: the readings as they came")
+    vendor = " (BROAD's magnetometer is calibrated by its vendor)" if rec.name.startswith("BROAD") else ""
+    if cov.spread_uT < coverage.MIN_SPREAD_UT or cov.fraction < lim["raise"] or cov.thickness < lim["thickness"]:
+        print(f"This recording has no calibration sweep: in segment {part.sweep!r} {cov.summary()}, too little for "
+              f"an ellipsoid fit. The lesson goes on with the magnetometer as it came{vendor}, no hard or soft iron "
+              "removed; for a calibration, record a figure-8 sweep, turning the sensor every way (lesson 05).")
+        return as_came
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # said below, in the notebook
+        cal = mag.calibrate_ellipsoid(m8, field_uT=lessons.field_strength(rec, m8), t=t)
+    if cal.disturbed:
+        print("The magnetometer's readings do not fit one calibration (the field was disturbed): in "
+              f"{coverage.describe_spans(cal.disturbed)} "
+              "their calibrated |m| departs from the rest's (a magnet or iron came near); the fit leaves those spans "
+              "out, but no one calibration holds for the whole recording, and the headings below carry that error.")
+    if not problem:
+        return cal
+    print("Coverage of the sweep: " + problem)
+    if rec.gyr is None:
+        return cal
+    if rec.ref_quat is None:
+        psi = [evaluate.on_recording(rec, c).psi for c in (cal, as_came)]
+        d = np.degrees(np.abs(wrap_angle(psi[0] - psi[1])))
+        print(f"The filter's heading with the fit and with the readings as they came differ by "
+              f"{np.sqrt(np.mean(d ** 2)):.1f} deg RMS (at most {d.max():.1f} deg); with no ground truth to tell "
+              "which is nearer, the lesson uses the fit. A heading is only as good as the sweep behind it.")
+        return cal
+    rms = {}
+    for name, c in (("the fit", cal), ("the readings as they came", as_came)):
+        e = evaluate.on_recording(rec, c)
+        rms[name] = float(evaluate.rms_table([e], rec, {})[e.name]["all"][2])
+    pick = min(rms, key=rms.get)
+    print("The filter's heading RMS error over the recording: " + ", ".join(f"{v:.2f} deg with {k}" for k, v in
+                                                                           rms.items())
+          + f"; the lesson goes on with {pick}" + ("" if pick == "the fit" else ": a fit on this sweep is worse "
+                                                   "than none") + ".")
+    return cal if pick == "the fit" else as_came
+
+
+def table_bias_dps(rec: Recording) -> float:
+    """The gyro bias (deg/s) of section 3's first-order table: the course's 0.3 deg/s for the simulated session,
+    else this recording's largest component from the opening rest (printed)."""
+    if rec.simulated:
+        return BIAS_07_DPS
+    b = np.degrees(rest_bias(rec.gyr, rec.acc, rec.t))
+    i = int(np.argmax(np.abs(b)))
+    print(f"gyro bias for the table: this recording's largest from the opening rest, {abs(b[i]):.2f} deg/s "
+          f"({'xyz'[i]} axis)")
+    return float(round(abs(b[i]), 2))
 
 
 # --------------------------------------------------------------------------------------
@@ -171,8 +347,14 @@ def crossover_study(data: SliderData, tau: float = TAU, remove_bias: bool = True
     without ground truth), ``rms_acc`` (the accelerometer alone, pitch RMS in the ``moving``
     group), and the pair's frequency response (``lp``, ``hp``, ``sum``, magnitudes).
     """
-    est = recursive(data.acc, data.gyr, data.fs, tau, bias=data.bias if remove_bias else None)
     resp = pair_response(tau, data.omega)
+    try:
+        est = recursive(data.acc, data.gyr, data.fs, tau, bias=data.bias if remove_bias else None)
+    except GimbalLockError as err:  # nothing to show past the lock: NaN, and the time it happened
+        nan = np.full(data.t.size, np.nan)
+        return {"tau": float(tau), "theta": nan, "rms": {g: np.full(2, np.nan) for g in data.masks},
+                "rms_acc": math.nan, "lp": resp["lp"], "hp": resp["hp"], "sum": resp["sum"],
+                "locked_s": float(data.t[err.sample])}
     if data.true_theta is None:
         rms = {g: np.full(2, np.nan) for g in data.masks}
         rms_acc = math.nan
@@ -182,7 +364,7 @@ def crossover_study(data: SliderData, tau: float = TAU, remove_bias: bool = True
         m = data.masks[data.moving]
         rms_acc = float(np.sqrt(np.mean((data.acc_theta - data.true_theta)[m] ** 2)))
     return {"tau": float(tau), "theta": est.theta, "rms": rms, "rms_acc": rms_acc,
-            "lp": resp["lp"], "hp": resp["hp"], "sum": resp["sum"]}
+            "lp": resp["lp"], "hp": resp["hp"], "sum": resp["sum"], "locked_s": None}
 
 
 def show_crossover(data: SliderData, tau: float = TAU, remove_bias: bool = True) -> Figure:
@@ -243,7 +425,10 @@ def crossover_figure(data: SliderData, tau: float = TAU, remove_bias: bool = Tru
         axt.set_ylim(-lim, lim)
         axt.set_yticks(np.arange(-(lim // 20) * 20, (lim // 20) * 20 + 1, 20))
         how = f"tau = {tau:g} s, gyro bias {'removed' if remove_bias else 'NOT removed'}"
-        if data.true_theta is None:
+        if res["locked_s"] is not None:
+            tail.set_text(f"{how}: the filter's pitch reached +/-90 deg at {res['locked_s']:.1f} s (gimbal lock: "
+                          "Euler angles fail there)\nno estimate to show; try another tau")
+        elif data.true_theta is None:
             tail.set_text(f"{how}; no ground truth in this recording\npitch: filter (orange), accelerometer (grey; "
                           f"{data.moving} shaded)")
         else:
@@ -255,8 +440,13 @@ def crossover_figure(data: SliderData, tau: float = TAU, remove_bias: bool = Tru
     return Live(fig, update, moving=(*pair, cross, head, filt, tail))
 
 
-def crossover_explorer(data: SliderData) -> widgets.interactive:
-    """A tau slider (0.1 .. 20 s) and a bias check box, redrawing :func:`show_crossover`."""
+def crossover_explorer(data: SliderData | None) -> widgets.interactive | None:
+    """A tau slider (0.1 .. 20 s) and a bias check box, redrawing :func:`show_crossover`.
+
+    ``data`` None (a recording without a gyroscope: the cell that prepares it said so): nothing.
+    """
+    if data is None:
+        return None
     import ipywidgets as ipw
 
     from .widgets import explorer, slider
@@ -337,13 +527,18 @@ def crossover_verdict(rec: Recording, tau, limits_deg: dict | None = None, group
     if not bad:
         return PASS, f"at tau = {value:g} s {angle} RMS is " + " and ".join(
             f"{_deg_text(got[g], limits[g])} deg {g} (< {limits[g]:g} deg)" for g in limits)
-    # which way to move: the filter once more at a slightly longer tau says whether the broken errors fall
+    # which way to move: the filter once more at a slightly longer tau and a slightly shorter one
+    it = "them" if len(bad) > 1 else "it"
     longer = crossover_errors(rec, 1.2 * value, groups, bias)
     falls = [np.degrees(longer[g][column]) < got[g] for g in bad]
-    it = "them" if len(bad) > 1 else "it"
+    shorter = crossover_errors(rec, value / 1.2, groups, bias) if not any(falls) else None
+    rises = [np.degrees(shorter[g][column]) < got[g] for g in bad] if shorter is not None else []
     why = (f"a longer tau lowers {it}: a short tau lets the accelerations in" if all(falls) else
-           f"a shorter tau lowers {it}: a long tau lets the gyro bias drift in (b tau)" if not any(falls) else
-           "a longer tau lowers one and raises the other: no tau near this one meets both")
+           "a longer tau lowers one and raises the other: no tau near this one meets both" if any(falls) else
+           f"a shorter tau lowers {it}: a long tau lets the gyro bias drift in (b tau)" if all(rises) else
+           "a shorter tau lowers one and raises the other: no tau near this one meets both" if any(rises) else
+           f"neither a longer nor a shorter tau lowers {it}: this tau is about the best there is, and the limits "
+           f"({', '.join(f'{limits[g]:g} deg {g}' for g in limits)}) cannot be met on this recording")
     return FAIL, f"at tau = {value:g} s " + " and ".join(
         f"{g} {angle} is {_deg_text(got[g], limits[g])} deg > {limits[g]:g} deg" for g in bad) + f"; {why}"
 
@@ -383,7 +578,15 @@ def tradeoff(rec: Recording, taus, bias="rest", groups: dict | None = None) -> d
     masks = {g: segment_mask(part, names) for g, names in groups.items()}
     out = {"tau": taus, **{g: np.empty((taus.size, 2)) for g in groups}}
     for i, tau in enumerate(taus):
-        est = recursive(part.acc, part.gyr, part.fs, tau, bias=b)
+        try:
+            est = recursive(part.acc, part.gyr, part.fs, tau, bias=b)
+        except GimbalLockError as err:  # say so, and leave this tau's errors out (NaN)
+            print(f"tau = {tau:.3g} s: the filter's pitch reached +/-90 deg at t = {part.t[err.sample]:.1f} s "
+                  "(gimbal lock: Euler angles fail there); its errors are left out (NaN). "
+                  "lesson07.for_filter(rec, part) cuts a recording before such a stretch")
+            for g in groups:
+                out[g][i] = np.nan
+            continue
         e = np.column_stack([wrap_angle(est.phi - phi_t), est.theta - theta_t])
         for g, m in masks.items():
             out[g][i] = rms_errors(e, m)
@@ -463,15 +666,24 @@ TAUS_07 = np.geomspace(0.1, 30.0, 14)
 TAUS_07_FINE = np.geomspace(1.0, 4.0, 13)
 
 
+def _chosen07(ask, reference: bool = False) -> tuple[Recording, Parts07]:
+    """The recording and parts as the lesson's top cell leaves them (:func:`for_filter`; what it cuts, noted)."""
+    r, part = ask.chosen(reference)
+    return ask.once("for_filter", lambda: ask.said(for_filter, r, part))
+
+
 def _calibration(ask, required: bool = True) -> mag.Calibration | None:
-    """The lesson's calibration; ``required=False``: None (noted) where the lesson's cell would stop."""
-    r, part = ask.chosen()
+    """The ellipsoid fit on the sweep (lesson 05); ``required=False``: None (noted) where the fit refuses."""
+    r, part = _chosen07(ask)
     if r.mag is None:
         ask.notes.append("no magnetometer: roll and pitch only, the heading from the gyro alone")
         return None
 
     def make():
-        _, _, m8 = evaluate.distinct_samples(ask.role("sweep"))
+        if part.sweep != lessons.COURSE_NAMES["sweep"]:
+            ask.notes.append(f"this recording has no 'figure8' segment; the key used {part.sweep!r} in its place, "
+                             "as the lesson does")
+        _, _, m8 = evaluate.distinct_samples(r.segment(part.sweep))
         return mag.calibrate_ellipsoid(m8, field_uT=ask.said(lessons.field_strength, r, m8))
 
     try:
@@ -485,7 +697,7 @@ def _calibration(ask, required: bool = True) -> mag.Calibration | None:
 
 def _curves(ask) -> dict[str, dict]:
     """The lesson's trade-off sweep (``TAUS_07``), with the raw gyro and with the bias from the rest removed."""
-    r, part = ask.chosen(reference=True)
+    r, part = _chosen07(ask, reference=True)
     return ask.once("curves", lambda: {
         "raw gyro": tradeoff(r, TAUS_07, bias=None, groups=part.groups),
         "bias from the opening rest removed": tradeoff(r, TAUS_07, bias="rest", groups=part.groups)})
@@ -516,21 +728,22 @@ def _q1_crossover(ask):
 
 
 def _q2_trade(ask):
-    r, part = ask.chosen()
+    r, part = _chosen07(ask)
     v = ask.said(lessons.peak_speed, ask.role("accelerating"))
     if v is not None:
         ask.standins("linear acceleration")
     sigma = ask.said(lessons.noise_density, r, part, "acc") * np.sqrt(r.fs) / G
     n_gyr = ask.said(lessons.noise_density, r, part)
     taus = np.array([0.5, 1.0, 2.0, 5.0, 10.0])
-    bias = np.array([fusion.bias_error(BIAS_07_DPS, t) for t in taus])  # deg/s times s: deg
+    b_dps = ask.said(table_bias_dps, r)  # the course's 0.3 deg/s, or this recording's (noted)
+    bias = np.array([fusion.bias_error(b_dps, t) for t in taus])  # deg/s times s: deg
     left = _deg([fusion.noise_left(sigma, r.fs, t) for t in taus])
     walk = _deg([fusion.random_walk_cap(n_gyr, t) for t in taus])
     leak = (_deg([fusion.acceleration_leak(v, t) if t >= MOVE_07_S else np.nan for t in taus])
             if v is not None else None)  # n/a where tau is shorter than the move
     lines = [(f"peak speed of the moves v = {v:.2f} m/s; " if v is not None else "")
              + f"accelerometer tilt noise {_deg(sigma):.2f} deg per sample",
-             f"tau (s) | bias {BIAS_07_DPS:g} deg/s: b tau | tilt noise left | random walk cap | "
+             f"tau (s) | bias {b_dps:g} deg/s: b tau | tilt noise left | random walk cap | "
              "acceleration leak v/(g tau)"]
     for i, t in enumerate(taus):
         lines.append(f"{t:7.1f} | {bias[i]:14.2f} deg | {left[i]:11.3f} deg | {walk[i]:11.3f} deg | "
@@ -538,7 +751,7 @@ def _q2_trade(ask):
     values = {"tau_s": taus, "speed_m_s": v, "tilt_noise_deg": float(_deg(sigma)), "bias_error_deg": bias,
               "noise_left_deg": left, "random_walk_deg": walk, "leak_deg": leak}
     if v is not None:
-        balance = float(np.sqrt(v / (G * np.radians(BIAS_07_DPS))))  # b tau = v / (g tau)
+        balance = float(np.sqrt(v / (G * np.radians(b_dps))))  # b tau = v / (g tau)
         lines.append(f"lowering tau lets the acceleration leak in (as 1/tau), raising it the bias (as tau); the "
                      f"two balance at tau = sqrt(v / (g b)) = {balance:.1f} s; noise and random walk stay below "
                      f"{max(left.max(), walk.max()):.2f} deg")
@@ -547,7 +760,7 @@ def _q2_trade(ask):
 
 
 def _q3_sensors(ask):
-    r, part = ask.chosen(reference=True)
+    r, part = _chosen07(ask, reference=True)
     cal = _calibration(ask)
     comp = evaluate.on_recording(r, cal, tau=fusion.TAU, tau_heading=fusion.TAU_HEADING, bias="rest")
     ests = [evaluate.accelerometer_only(r, cal), evaluate.gyro_only(r, cal, bias=None),
@@ -568,7 +781,7 @@ def _q3_sensors(ask):
 
 
 def _q4_best_tau(ask):
-    r, part = ask.chosen()
+    r, part = _chosen07(ask)
     lines, values = [], {}
     for name, cv in _curves(ask).items():
         worst = np.maximum(cv["quiet"], cv["accelerating"]).max(axis=1)
@@ -607,7 +820,7 @@ def _q4_best_tau(ask):
 
 
 def _q5_bias(ask):
-    r, part = ask.chosen()
+    r, part = _chosen07(ask)
     b = _deg(fusion.rest_bias(r.gyr, r.acc, r.t))
     lines = [f"gyro bias from the opening rest: {_fmt3(np.round(b, 3), '+.3f')} deg/s; left in, it costs about "
              f"b tau = {abs(b[0]) * fusion.TAU:.2f} deg in roll and {abs(b[1]) * fusion.TAU:.2f} deg in pitch at "
@@ -644,7 +857,7 @@ def _q5_bias(ask):
 
 
 def _q6_exercise(ask):
-    r, part = ask.chosen(reference=True)
+    r, part = _chosen07(ask, reference=True)
     limits = {g: np.radians(lim) for g, lim in LIMITS_07.items()}
     fine = tradeoff(r, TAUS_07_FINE, bias=None, groups=part.groups)
     ratio = np.maximum(fine["accelerating"][:, 0] / limits["accelerating"], fine["quiet"][:, 0] / limits["quiet"])

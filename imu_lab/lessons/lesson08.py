@@ -154,7 +154,7 @@ def _q1_loader(ask):
 
 
 def _q2_at_rest(ask):
-    rest = ask.segment("rest")
+    rest = ask.role("rest")  # as the notebook (and lesson 01) takes it: cut to where the sensor is still
     phi, theta = _deg(tilt_exact(rest.acc.mean(axis=0)))
     lines = [f"{rest.duration:.1f} s at rest: roll {phi:+.2f} deg, pitch {theta:+.2f} deg (exact form, mean "
              "reading)"]

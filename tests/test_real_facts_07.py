@@ -1,0 +1,66 @@
+"""The real figures quoted in lesson 07 (BROAD trial 02, slow rotation) hold: recomputed from the trial.
+
+Each figure is read from the notebook's markdown, so the test fails if the prose and the data disagree.
+The lesson's cells are followed as they run: ``lessons.choose``, ``lesson07.for_filter``,
+``lesson07.calibration``, then each estimator and ``evaluate.rms_table`` over the whole trial.
+"""
+
+import contextlib
+import io
+import json
+import re
+import warnings
+from functools import cache
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import imu_lab
+from imu_lab import evaluate, fusion, lessons
+from imu_lab.lessons import lesson07
+
+ROOT = Path(__file__).resolve().parents[1]
+BROAD = Path(__file__).resolve().parents[1].parent / "shared" / "reference-data" / "broad"
+TRIAL = "02_undisturbed_slow_rotation_B"
+NOTEBOOK = ROOT / "notebooks" / "07_complementary_filter.ipynb"
+
+
+def _markdown() -> str:
+    nb = json.loads(NOTEBOOK.read_text(encoding="utf-8"))
+    return re.sub(r"\s+", " ", "\n".join("".join(c["source"]) for c in nb["cells"] if c["cell_type"] == "markdown"))
+
+
+@cache
+def _table() -> dict:
+    """Lesson 07's RMS table (cell "How much each sensor alone, and the filter, are off") on BROAD trial 02."""
+    path = BROAD / f"{TRIAL}.mat"
+    if not path.exists():
+        pytest.skip(f"the BROAD trial {TRIAL} is not in ../shared/reference-data/broad (only CI and the developers "
+                    "have it), so the real figures of lesson 07 cannot be recomputed here")
+    with contextlib.redirect_stdout(io.StringIO()), warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        rec, part = lessons.choose(imu_lab.load_broad(path))
+        rec, part = lesson07.for_filter(rec, part)
+        cal = lesson07.calibration(rec, part)
+        ests = {"acc": evaluate.accelerometer_only(rec, cal), "gyro_rest": evaluate.gyro_only(rec, cal, bias="rest"),
+                "comp": evaluate.on_recording(rec, cal, tau=fusion.TAU, tau_heading=fusion.TAU_HEADING, bias="rest")}
+        table = evaluate.rms_table(ests, rec, part.groups)
+    return {k: row["all"] for k, row in table.items()}
+
+
+def test_the_filter_on_broad_trial_02_is_as_the_prose_says():
+    t = _table()
+    quoted = re.findall(r"BROAD trial 02 .{0,400}?roll ([\d.]+)°, pitch ([\d.]+)°, heading ([\d.]+)° RMS", _markdown())
+    assert len(quoted) == 2, "lesson 07 no longer quotes BROAD trial 02's filter errors twice (section 4, summary)"
+    for q in quoted:
+        np.testing.assert_allclose([float(x) for x in q], t["comp"], atol=0.006,
+                                   err_msg="the complementary filter's RMS roll, pitch, heading on BROAD trial 02")
+
+
+def test_each_sensor_alone_on_broad_trial_02_is_as_the_prose_says():
+    t = _table()
+    found = re.search(r"the accelerometer alone ([\d.]+)° of roll error, the gyro with the bias from rest ([\d.]+)°",
+                      _markdown())
+    assert found, "lesson 07 no longer quotes the sensors alone on BROAD trial 02: update this test with the prose"
+    np.testing.assert_allclose([float(x) for x in found.groups()], [t["acc"][0], t["gyro_rest"][0]], atol=0.006)
