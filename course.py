@@ -10,6 +10,12 @@
     python course.py key 03 [--recording PATH]
                               print lesson 03's assessment answer key, computed on the
                               course recording or on PATH (for instructors; "all" for every lesson)
+    python course.py leaderboard FOLDER
+                              collect the class's result files of lesson 09 (CSV or JSON) in
+                              FOLDER into one table: BROAD's groups x filters, each at its TAGP
+    python course.py fetch-broad
+                              download all 39 BROAD trials once into the data folder (each
+                              file checked against the manifest's hash, with a progress bar)
 
 (On Windows type ``py`` instead of ``python``; on some Linux and macOS machines it is
 ``python3``.) The first run creates a virtual environment in ``.venv`` beside this
@@ -169,16 +175,22 @@ def classroom(py: Path, what: str, extra: list[str]) -> int:
     return subprocess.call([str(py), str(ROOT / "tools" / "classroom.py"), what, *extra])
 
 
+def scoring(py: Path, what: str, extra: list[str]) -> int:
+    """``leaderboard`` and ``fetch-broad``: imu_lab.scoring in the course's environment, in the folder the command
+    was typed in."""
+    return subprocess.call([str(py), "-m", "imu_lab.scoring", what, *extra])
+
+
 def main(argv: list[str]) -> int:
     what = argv[0] if argv else "lab"
     extra = argv[1:]
     if what in ("-h", "--help", "help"):
         print(__doc__)
         return 0
-    if what not in ("lab", "test", "setup", "student", "key"):
+    if what not in ("lab", "test", "setup", "student", "key", "leaderboard", "fetch-broad"):
         print(f"unknown command {what!r}\n{__doc__}")
         return 2
-    if what in ("student", "key") and not extra:
+    if what in ("student", "key", "leaderboard") and not extra:
         print(f"python course.py {what} needs an argument:\n{__doc__}")
         return 2
     if what == "lab":
@@ -194,6 +206,8 @@ def main(argv: list[str]) -> int:
         return test(py, extra)
     if what in ("student", "key"):
         return classroom(py, what, extra)
+    if what in ("leaderboard", "fetch-broad"):
+        return scoring(py, what, extra)
     return 0
 
 

@@ -28,7 +28,7 @@ def _layer(mod: str) -> str:
         return "estimators"
     if mod.startswith("imu_lab.recordings"):
         return "recordings"
-    if mod in ("imu_lab.evaluate", "imu_lab.broad"):  # estimators run on recordings, and scored
+    if mod in ("imu_lab.evaluate", "imu_lab.broad", "imu_lab.scoring"):  # estimators run on recordings, and scored
         return "evaluate"
     if mod.startswith("imu_lab.lessons"):
         return "lessons"
@@ -40,7 +40,7 @@ ALLOWED = {
     "core": {"core"},
     "estimators": {"core", "estimators"},
     "recordings": {"core", "recordings"},
-    "evaluate": {"core", "estimators", "recordings"},
+    "evaluate": {"core", "estimators", "recordings", "evaluate"},  # scoring applies broad's metric
     "lessons": {"core", "estimators", "recordings", "evaluate", "lessons"},
     "package": {"core", "estimators", "recordings", "evaluate", "lessons"},
 }

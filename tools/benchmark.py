@@ -46,6 +46,8 @@ TARGETS = {
     "gyro: integrate": ("time", 0.1),
     "noise: allan_deviation": ("time", 0.1),
     "filters: slider": ("time", 0.04),
+    # BROAD: all 39 trials (about 2 million samples) scored in under 60 s on two cores
+    "scoring: BROAD, course's complementary": ("rate", 2e6 / 60),
 }
 NOTEBOOK_S, SLIDER_S, BROWSER_S = 10.0, 0.040, 0.150
 
@@ -65,12 +67,54 @@ def mark(seconds, bound):
     return f"{seconds * 1e3:.0f}" + ("" if seconds <= bound else " (MISSED)")
 
 
-def load_cases():
+def load_cases(only=None):
+    """``(group, cases)`` per benchmark file, and lesson 09's scoring; with ``only``, only the groups its name's
+    first word (before any ":") names."""
+    group = only.split(":")[0].strip() if only else None
     for path in sorted((ROOT / "benchmarks").glob("bench_*.py")):
+        if group and group not in path.stem:
+            continue
         spec = importlib.util.spec_from_file_location(path.stem, path)
         mod = importlib.util.module_from_spec(spec)
         spec.loader.exec_module(mod)
         yield path.stem, list(mod.cases())
+    if not group or group in "scoring":
+        yield "scoring", list(scoring_cases())
+
+
+def ahrs_madgwick(gyr, acc, mag, fs):
+    """The ``ahrs`` package's Madgwick filter (9D), for its run time beside the course's (its frame is its own)."""
+    from ahrs.filters import Madgwick
+
+    return Madgwick(gyr=gyr, acc=acc, mag=mag, frequency=fs, gain=0.12).Q
+
+
+def ahrs_mahony(gyr, acc, mag, fs):
+    """The ``ahrs`` package's Mahony filter (9D), timed as :func:`ahrs_madgwick`."""
+    from ahrs.filters import Mahony
+
+    return Mahony(gyr=gyr, acc=acc, mag=mag, frequency=fs, k_P=0.74, k_I=0.0012).Q
+
+
+def scoring_cases():
+    """Lesson 09: filters run and scored on the BROAD trials at hand (``../shared/reference-data/broad``, else the
+    user's cache), the trials in two worker processes (``imu_lab.scoring.run``), as a TAGP search runs them."""
+    from imu_lab import scoring
+    from imu_lab.recordings import datasets
+
+    shared = ROOT.parent / "shared" / "reference-data" / "broad"
+    paths = sorted(shared.glob("[0-9][0-9]_*.mat")) or [datasets.broad_path(k) for k in scoring.cached_trials()]
+    if not paths:
+        print("(scoring rows left out: no BROAD trial in ../shared or in the cache; python course.py fetch-broad)")
+        return
+    n = sum(len(scoring.from_broad(p).gyr) for p in paths)
+    for label, entry in (("course's complementary (tau 5 s)", scoring.Entry("complementary")),
+                         ("vqf VQF (C++)", scoring.Entry("vqf")),
+                         ("imu_lab madgwick (beta 0.12)", scoring.Entry("madgwick", params=[{"beta": 0.12}])),
+                         ("ahrs Madgwick (beta 0.12; time only)", scoring.Entry("ahrs", function=ahrs_madgwick)),
+                         ("ahrs Mahony (Kp 0.74; time only)", scoring.Entry("ahrs", function=ahrs_mahony))):
+        yield (f"scoring: BROAD, {label}, {len(paths)} trials on 2 processes",
+               lambda e=entry: scoring.run(paths, [e], workers=2), n)
 
 
 def time_case(run, repeat):
@@ -168,15 +212,18 @@ def main():
     ap.add_argument("--no-notebooks", action="store_true")
     ap.add_argument("--no-browser", action="store_true")
     ap.add_argument("--no-steps", action="store_true", help="skip the package steps")
+    ap.add_argument("--only", metavar="TEXT", help="run only the steps whose name contains TEXT, e.g. scoring")
     ap.add_argument("--before", metavar="REV", help="also time the sliders of git revision REV, e.g. 1cc6ff6")
     ap.add_argument("--json", type=Path, default=ROOT / "bench-results" / "benchmark.json")
     args = ap.parse_args()
     result = {"python": sys.version.split()[0], "machine": platform.machine(), "steps": [], "notebooks": []}
     print("| step | samples | median time (ms) | samples/s | vs. baseline | target |")
     print("|---|---:|---:|---:|---:|---|")
-    for _group, cases in ([] if args.no_steps else load_cases()):
+    for _group, cases in ([] if args.no_steps else load_cases(args.only)):
         base = None
         for name, run, n in cases:
+            if args.only and args.only not in name:
+                continue
             t = time_case(run, args.repeat)
             base = base or t
             rate = n / t
