@@ -211,9 +211,11 @@ def test_the_figures_notebook_09_quotes_for_the_six_shared_trials():
     best = lesson09.tagp_report(search, table)
     assert best["lost"] == [T21]
     assert (float(m[1]), float(m[2])) == (best["params"]["tau"], best["params"]["tau_heading"])
+    assert best["params"]["tau_bias"] is None and "learning it while moving" in text  # "does no better"
     assert float(m[3]) == round(best["mean_deg"], 2) and float(m[4]) == round(best["madgwick_deg"], 2)
     assert T21 not in best["trials"] and len(best["trials"]) == 5
-    at5 = next(r for r in search if r["trial"] == T16 and r["params"] == {"tau": 5.0, "tau_heading": 5.0})
+    at5 = next(r for r in search
+               if r["trial"] == T16 and r["params"] == {"tau": 5.0, "tau_heading": 5.0, "tau_bias": None})
     mad16 = next(r for r in table if r["trial"] == T16)
     m16 = re.search(r"pulled off, (\S+)° of inclination error at \$\\tau\$ = 5 s, .* \(([\d.]+)°\)", text)
     assert m16 and float(m16[1]) == round(at5["inclination_deg"], 2) and float(m16[2]) == round(

@@ -22,6 +22,9 @@ MAHONY_TAGP_DEG, MAHONY_KP, MAHONY_KI = 7.49, 0.74, 0.0012
 #: The lesson's search grid for the complementary filter's crossovers (s).
 TAUS = (2.0, 5.0, 10.0, 20.0)
 TAU_HEADINGS = (5.0, 20.0)
+#: The bias crossover: None keeps the bias from the opening rest; 120 s also learns it while moving
+#: (``complementary.recursive`` needs tau_bias >= 4 tau, so one value above 4 x 20 s serves every tau).
+TAU_BIASES = (None, 120.0)
 
 
 def recording_trial(rec: Recording) -> scoring.Trial | None:
@@ -197,12 +200,15 @@ def bar_chart(board, title: str = ""):
     return fig
 
 
-def tau_search(sources, trial, taus=TAUS, tau_headings=TAU_HEADINGS, workers: int = 2) -> list[dict]:
-    """The complementary filter over a grid of ``tau`` x ``tau_heading`` on the cached trials (or the recording)."""
+def tau_search(sources, trial, taus=TAUS, tau_headings=TAU_HEADINGS, tau_biases=TAU_BIASES,
+               workers: int = 2) -> list[dict]:
+    """The complementary filter over a grid of ``tau`` x ``tau_heading`` x ``tau_bias`` on the cached trials (or
+    the recording)."""
     if not sources and (trial is None or trial.q_ref is None):
         print("Nothing to search on: no cached BROAD trial and no reference in this recording.")
         return []
-    entry = scoring.Entry("complementary", params=scoring.grid(tau=list(taus), tau_heading=list(tau_headings)))
+    entry = scoring.Entry("complementary", params=scoring.grid(tau=list(taus), tau_heading=list(tau_headings),
+                                                               tau_bias=list(tau_biases)))
     return scoring.run(sources or [trial], [entry], workers=workers)
 
 
