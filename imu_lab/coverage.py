@@ -1,24 +1,21 @@
 """Judging a magnetometer calibration: coverage of the sphere, the spread of |m|, the dip (lesson 05).
 
-The calibrations of :mod:`imu_lab.magnetometer` need readings from every direction, and a
-calibration is judged by how round it makes them.
+The calibrations of :mod:`imu_lab.magnetometer` need readings from every direction, and a calibration is judged by how
+round it makes them.
 
 Coverage and quality
 --------------------
-:func:`coverage` counts how many near-equal-area direction bins on the sphere the
-readings reach (seen from the centre of a sphere fitted to them) and names the regions
-they miss; the calibrations of :mod:`imu_lab.magnetometer` warn (:class:`CoverageWarning`) or refuse
-(:class:`~imu_lab.validate.IMULabError`) when it is too poor for their method
-(:data:`COVERAGE_LIMITS`). Success is measured by :func:`magnitude_spread`, the
-relative spread ``std|m_cal| / mean|m_cal|`` (0 for a perfect calibration, apart from
-noise), and, when roll and pitch are known, by the spread of the dip angle
-(:func:`dip_angle`): the field's angle below the horizon is the same in every attitude.
+:func:`coverage` counts how many near-equal-area direction bins on the sphere the readings reach (seen from the centre
+of a sphere fitted to them) and names the regions they miss; the calibrations of :mod:`imu_lab.magnetometer` warn
+(:class:`CoverageWarning`) or refuse (:class:`~imu_lab.validate.IMULabError`) when it is too poor for their method
+(:data:`COVERAGE_LIMITS`). Success is measured by :func:`magnitude_spread`, the relative spread ``std|m_cal| /
+mean|m_cal|`` (0 for a perfect calibration, apart from noise), and, when roll and pitch are known, by the spread of
+the dip angle (:func:`dip_angle`): the field's angle below the horizon is the same in every attitude.
 
-Units: uT in, uT out; angles in rad. The calibrations warn
-(:class:`~imu_lab.validate.UnitWarning`) when the mean ``|m|`` is outside about 10 to
-200 uT (:data:`PLAUSIBLE_UT`), naming the unit or the sensor the readings look like
-(gauss, m/s^2 from the accelerometer, rad/s from the gyro); :func:`dip_angle` warns
-when an angle beyond 2 pi looks like degrees.
+Units: uT in, uT out; angles in rad. The calibrations warn (:class:`~imu_lab.validate.UnitWarning`) when the mean
+``|m|`` is outside about 10 to 200 uT (:data:`PLAUSIBLE_UT`), naming the unit or the sensor the readings look like
+(gauss, m/s^2 from the accelerometer, rad/s from the gyro); :func:`dip_angle` warns when an angle beyond 2 pi looks
+like degrees.
 """
 
 from __future__ import annotations
@@ -62,17 +59,14 @@ class DisturbanceWarning(UserWarning):
 class Coverage:
     """How much of the sphere of directions a set of readings reaches.
 
-    ``fraction`` of the ``n_bins`` direction bins hit (0..1); ``bin_deg`` their size;
-    ``regions``: for each face of the cube around the sphere (+x, -x, +y, -y, +z, -z:
-    the directions closest to that axis) the fraction of its bins hit; ``pole_gap_deg``:
-    for each of the six axis directions the angle to the nearest reading; ``missing``:
-    the faces with fewer than half their bins hit; ``center`` (uT): the point the
-    directions are seen from; ``thickness``: the smallest over the largest standard
-    deviation of the readings along their principal axes (about 1 for a full sphere,
-    0.5 for a hemisphere, near 0 for readings on one plane); ``spread_uT``: the largest of
-    those standard deviations (a sweep of the Earth's field, 25 to 65 uT, spreads over tens of
-    uT; a sensor that was not turned, over its noise). Below :data:`MIN_SPREAD_UT` the
-    directions mean nothing: they are the noise seen from its own centre.
+    ``fraction`` of the ``n_bins`` direction bins hit (0..1); ``bin_deg`` their size; ``regions``: for each face of
+    the cube around the sphere (+x, -x, +y, -y, +z, -z: the directions closest to that axis) the fraction of its bins
+    hit; ``pole_gap_deg``: for each of the six axis directions the angle to the nearest reading; ``missing``: the
+    faces with fewer than half their bins hit; ``center`` (uT): the point the directions are seen from; ``thickness``:
+    the smallest over the largest standard deviation of the readings along their principal axes (about 1 for a full
+    sphere, 0.5 for a hemisphere, near 0 for readings on one plane); ``spread_uT``: the largest of those standard
+    deviations (a sweep of the Earth's field, 25 to 65 uT, spreads over tens of uT; a sensor that was not turned, over
+    its noise). Below :data:`MIN_SPREAD_UT` the directions mean nothing: they are the noise seen from its own centre.
     """
 
     fraction: float
@@ -103,8 +97,7 @@ def sphere_fit(m) -> tuple[np.ndarray, float]:
     a = _mag(m, min_rows=4)
     design = np.column_stack([2 * a, np.ones(a.shape[0])])
     sol, *_ = np.linalg.lstsq(design, np.sum(a * a, axis=1), rcond=None)
-    c = sol[:3]
-    return c, float(np.sqrt(max(sol[3] + c @ c, 0.0)))
+    return sol[:3], float(np.sqrt(max(sol[3] + sol[:3] @ sol[:3], 0.0)))
 
 
 def _bins(bin_deg: float):
@@ -143,12 +136,11 @@ def _face(u: np.ndarray) -> np.ndarray:
 def coverage(m, center=None, bin_deg: float = 20.0) -> Coverage:
     """How much of the sphere of directions the readings ``m`` (N, 3) reach, seen from ``center``.
 
-    ``center`` (uT, 3,): the point to look from; None uses the centre of the
-    least-squares sphere through the readings (:func:`sphere_fit`), which stays near
-    the hard iron even when the readings cover one side only. The sphere is cut into
-    bands of ``bin_deg`` colatitude, each band into about ``360 sin(colatitude) /
-    bin_deg`` azimuth bins (near-equal area; ``bin_deg`` from 1 to 90); the fraction of bins
-    hit is returned with the regions missed (see :class:`Coverage`).
+    ``center`` (uT, 3,): the point to look from; None uses the centre of the least-squares sphere through the readings
+    (:func:`sphere_fit`), which stays near the hard iron even when the readings cover one side only. The sphere is cut
+    into bands of ``bin_deg`` colatitude, each band into about ``360 sin(colatitude) / bin_deg`` azimuth bins (near-
+    equal area; ``bin_deg`` from 1 to 90); the fraction of bins hit is returned with the regions missed (see
+    :class:`Coverage`).
     """
     a = _mag(m, min_rows=4, what="coverage")
     bin_deg = positive(bin_deg, "bin_deg", "deg")
@@ -183,8 +175,8 @@ def coverage(m, center=None, bin_deg: float = 20.0) -> Coverage:
 def coverage_problem(cov: Coverage, method: str) -> str:
     """Why ``cov`` is too poor for ``method`` ("minmax" or "ellipsoid"), or "" when it is good enough.
 
-    The text names the coverage, the limit (:data:`COVERAGE_LIMITS`), the regions missed
-    and what to do; :func:`check_coverage` warns or raises with it.
+    The text names the coverage, the limit (:data:`COVERAGE_LIMITS`), the regions missed and what to do;
+    :func:`check_coverage` warns or raises with it.
     """
     if method not in COVERAGE_LIMITS:
         raise IMULabError(f"method must be one of {sorted(COVERAGE_LIMITS)}; got {method!r}")
@@ -216,10 +208,9 @@ def coverage_problem(cov: Coverage, method: str) -> str:
 def check_coverage(m, method: str, center=None, action: str = "warn", bin_deg: float = 20.0) -> Coverage:
     """Measure :func:`coverage` and act on it when it is too poor for ``method`` ("minmax" or "ellipsoid").
 
-    ``action``: "warn" issues a :class:`CoverageWarning` below the method's ``warn``
-    limit (:data:`COVERAGE_LIMITS`; for min/max also when an axis direction is missed)
-    and raises IMULabError below its ``raise`` limit; "raise" raises in both cases;
-    "off" only measures. Returns the :class:`Coverage`.
+    ``action``: "warn" issues a :class:`CoverageWarning` below the method's ``warn`` limit (:data:`COVERAGE_LIMITS`;
+    for min/max also when an axis direction is missed) and raises IMULabError below its ``raise`` limit; "raise"
+    raises in both cases; "off" only measures. Returns the :class:`Coverage`.
     """
     if method not in COVERAGE_LIMITS:
         raise IMULabError(f"method must be one of {sorted(COVERAGE_LIMITS)}; got {method!r}")
@@ -252,11 +243,10 @@ def magnitude_spread(m) -> float:
 def dip_angle(m_cal, phi, theta) -> np.ndarray:
     """The field's dip below the horizon (rad), from calibrated readings and the known roll and pitch.
 
-    The readings are turned into the horizon frame, ``m_H = Ry(theta) Rx(phi) m_cal``
-    (z up), and ``dip = atan2(-m_Hz, sqrt(m_Hx^2 + m_Hy^2))``: positive when the field
-    points down (the northern hemisphere). A good calibration gives the same dip in
-    every attitude. ``phi``, ``theta`` (rad) of shape () or (N,); an angle beyond 2 pi
-    (more than a turn) looks like degrees and gives a :class:`~imu_lab.validate.UnitWarning`.
+    The readings are turned into the horizon frame, ``m_H = Ry(theta) Rx(phi) m_cal`` (z up), and ``dip = atan2(-m_Hz,
+    sqrt(m_Hx^2 + m_Hy^2))``: positive when the field points down (the northern hemisphere). A good calibration gives
+    the same dip in every attitude. ``phi``, ``theta`` (rad) of shape () or (N,); an angle beyond 2 pi (more than a
+    turn) looks like degrees and gives a :class:`~imu_lab.validate.UnitWarning`.
     """
     a, single = vectors(m_cal, "m_cal")
     phi, theta = per_reading(None if single else a.shape[0], phi=phi, theta=theta)
@@ -279,17 +269,11 @@ def soft_iron_error(S_est, S_true) -> float:
     return float(np.linalg.norm(S_est - S_true) / np.linalg.norm(S_true))
 
 
-# --------------------------------------------------------------------------------------
-# Quality, per stage
-# --------------------------------------------------------------------------------------
 def offset_error(h_est, h_true, field_uT: float) -> float:
     """Hard-iron error as a fraction of the field magnitude, ``|h_est - h_true| / F``."""
     return float(np.linalg.norm(np.asarray(h_est, float) - np.asarray(h_true, float)) / field_uT)
 
 
-# --------------------------------------------------------------------------------------
-# Input
-# --------------------------------------------------------------------------------------
 def _mag(m, name="mag", min_rows=1, what="this") -> np.ndarray:
     a, _ = vectors(m, name)
     finite(a, name)
@@ -346,16 +330,17 @@ DISTURBED_FRACTION = 0.10
 DISTURBED_MIN_S = 1.0
 
 
-def disturbed_spans(t, m_cal, fraction: float = DISTURBED_FRACTION,
-                    min_s: float = DISTURBED_MIN_S) -> list[tuple[float, float, float]]:
+def disturbed_spans(t, m_cal, fraction: float = DISTURBED_FRACTION, min_s: float = DISTURBED_MIN_S,
+                    ref: float | None = None, also=None) -> list[tuple[float, float, float]]:
     """The time spans in which calibrated readings stop fitting the calibration: ``[(t0, t1, off), ...]``.
 
-    After a calibration every reading's magnitude ``|m_cal|`` is the local field strength, in
-    any attitude. Where it stays more than ``fraction`` away from its median for ``min_s``
-    seconds or longer (a median over 0.25 s smooths the noise first), the field around the
-    sensor was not the one calibrated: a magnet or a piece of iron came near, or the sensor
-    lay on a desk with a steel frame. ``off`` is the span's median relative departure
-    (``|m_cal| / median - 1``). ``t`` (N,) s, increasing; ``m_cal`` (N, 3) uT.
+    After a calibration every reading's magnitude ``|m_cal|`` is the local field strength, in any attitude. Where it
+    stays more than ``fraction`` away from its median for ``min_s`` seconds or longer (a median over 0.25 s smooths
+    the noise first), the field around the sensor was not the one calibrated: a magnet or a piece of iron came near,
+    or the sensor lay on a desk with a steel frame. ``off`` is the span's median relative departure (``|m_cal| /
+    median - 1``). ``t`` (N,) s, increasing; ``m_cal`` (N, 3) uT. ``ref``, if given, is the usual ``|m_cal|`` (uT) in
+    place of the median (that of the readings a calibration was fitted to); ``also`` (N,) bool marks readings known to
+    be disturbed besides (:func:`field_states`' ``other``).
     """
     a = _mag(m_cal, "m_cal", min_rows=2, what="disturbed_spans")
     t = numbers(t, "t")
@@ -363,15 +348,47 @@ def disturbed_spans(t, m_cal, fraction: float = DISTURBED_FRACTION,
         raise IMULabError(f"t must hold one increasing time (s) per reading: got shape {t.shape} for {a.shape[0]} "
                           "readings")
     r = np.linalg.norm(a, axis=1)
-    e = r / np.median(r) - 1.0
+    e = r / (np.median(r) if ref is None else positive(ref, "ref", "uT")) - 1.0
     width = max(1, int(round(0.25 / float(np.median(np.diff(t))))))
     bad = np.abs(median_filter(e, size=width, mode="nearest")) > positive(fraction, "fraction", "of |m|")
+    bad |= False if also is None else np.asarray(also, dtype=bool)
     edges = np.flatnonzero(np.diff(np.concatenate([[0], bad.astype(int), [0]])))
-    spans = []
-    for i0, i1 in zip(edges[::2], edges[1::2], strict=True):
-        if t[i1 - 1] - t[i0] >= min_s:
-            spans.append((float(t[i0]), float(t[i1 - 1]), float(np.median(e[i0:i1]))))
-    return spans
+    return [(float(t[i0]), float(t[i1 - 1]), float(np.median(e[i0:i1])))
+            for i0, i1 in zip(edges[::2], edges[1::2], strict=True) if t[i1 - 1] - t[i0] >= min_s]
+
+
+def field_states(t, m, anchor=None, window_s: float = 10.0, fraction: float = DISTURBED_FRACTION):
+    """``(seed, how, other)``: the readings of one hard iron, where it changed while recording (a magnet rode along).
+
+    A sphere is fitted to ``m`` (N, 3) uT in each ``window_s`` window of ``t`` (N,) s (half overlapping) that turns
+    the sensor enough; windows whose centres lie within 2.5 ``fraction`` of the radius saw one state. One state for all:
+    ``seed`` is all readings, ``how`` "one". Else ``seed`` holds the state ``anchor`` (raw readings held still in the
+    field wanted; by default a steady first 2 s) lies on alone ("anchor"), or the one most windows saw ("most": a
+    magnet riding along moves the centre, not the radius, so the readings alone cannot tell which state is the
+    sensor's own); ``other``: the readings seen in other states only.
+    """
+    a, t = np.asarray(m, float), np.asarray(t, float)
+    first, fits = a[t < t[0] + 2.0], []
+    if anchor is None and len(first) >= 10 and np.linalg.norm(first.std(0)) < 0.05 * np.linalg.norm(first, 1).mean():
+        anchor = first
+    for t0 in np.arange(t[0], max(t[-1] - window_s / 2, t[0] + 1e-9), window_s / 2):
+        s = (t >= t0) & (t < t0 + window_s)
+        if s.sum() >= 20:
+            c, R = sphere_fit(a[s])
+            r = np.linalg.norm(a[s] - c, axis=1)
+            if np.std(r) < fraction * R and np.linalg.eigvalsh(np.cov(((a[s] - c) / r[:, None]).T))[0] > 0.02:
+                fits.append((s, c, R))
+    def same(f, g):
+        return bool(np.linalg.norm(f[1] - g[1]) <= 2.5 * fraction * min(f[2], g[2]))  # soft iron moves it a bit
+    votes = [sum(same(f, g) for g in fits) for f in fits]
+    if not fits or min(votes) == len(fits):
+        return np.ones(len(a), dtype=bool), "one", np.zeros(len(a), dtype=bool)
+    best, how, r0 = fits[int(np.argmax(votes))], "most", np.median(a if anchor is None else anchor, axis=0)
+    near = [f for f in fits if anchor is not None and abs(np.linalg.norm(r0 - f[1]) - f[2]) <= fraction * f[2]]
+    if near and all(same(f, near[0]) for f in near):
+        best, how = max(near, key=lambda f: sum(same(f, g) for g in fits)), "anchor"
+    seed = np.any([f[0] for f in fits if same(f, best)], axis=0)
+    return seed, how, np.any([f[0] for f in fits], axis=0) & ~seed
 
 
 def describe_spans(spans) -> str:

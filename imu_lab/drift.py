@@ -364,3 +364,37 @@ def quiet_span(gyr, t, k: float = 6.0, edge: float = 1.0, margin: float = 0.1) -
     if tail.size:
         i1 = int(np.searchsorted(t, t[tail[0]] - margin, side="left"))
     return (i0, i1) if i1 - i0 >= 2 else (0, w.shape[0])
+
+
+def _edge_run(off: np.ndarray, t: np.ndarray, gap: float) -> int:
+    """Samples at the start of ``off`` in runs of off samples (less than ``gap`` seconds apart) from the first."""
+    i = 0
+    while i < off.size and off[i]:
+        i += int(np.argmax(~off[i:])) if (~off[i:]).any() else off.size - i  # to the end of this run
+        nxt = np.flatnonzero(off[i:])
+        if nxt.size and t[i + nxt[0]] - t[i] < gap:
+            i += int(nxt[0])
+    return i
+
+
+def steady_field_span(mag, t, k: float = 6.0, window: float = 0.25, gap: float = 0.5,
+                      margin: float = 0.1) -> tuple[int, int]:
+    """Sample range ``[i0, i1)`` of a still stretch without a change of the field strength ``|m|`` at its edges.
+
+    A magnet brought near a sensor held still moves the magnetometer, not the gyro. ``|m|`` averaged over
+    ``window`` s is off beyond ``k`` robust standard deviations (and 1 % of the level) from its median; off
+    runs under ``gap`` s apart reaching an end are cut, ``margin`` s more. ``(0, N)`` when none is."""
+    t, m = np.asarray(t, dtype=float), np.linalg.norm(np.asarray(mag, dtype=float), axis=1)
+    if m.size < 10:
+        return 0, m.size
+    h, i, c = int(round(window / 2 / float(np.median(np.diff(t))))), np.arange(m.size), np.r_[0.0, np.cumsum(m)]
+    lo, hi = np.maximum(i - h, 0), np.minimum(i + h + 1, m.size)  # a window cut at the ends: a higher threshold
+    s = (c[hi] - c[lo]) / (hi - lo)
+    dev = np.abs(s - np.median(s))
+    off = dev > np.maximum(k * 1.4826 * np.median(dev) * np.sqrt((2 * h + 1) / (hi - lo)), 0.01 * np.median(s))
+    i0, i1 = _edge_run(off, t, gap), m.size - _edge_run(off[::-1], -t[::-1], gap)
+    if i0:
+        i0 = int(np.searchsorted(t, t[i0 - 1] + margin, side="right"))
+    if i1 < m.size:
+        i1 = int(np.searchsorted(t, t[i1] - margin, side="left"))
+    return (i0, i1) if i1 - i0 >= 2 else (0, m.size)

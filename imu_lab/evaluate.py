@@ -163,7 +163,11 @@ def truth(rec: Recording) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def errors(est: Estimate, rec: Recording, heading: str = "absolute", seconds: float = 2.0) -> np.ndarray:
-    """Estimate minus truth (rad), (N, 3): roll and heading wrapped to (-pi, pi], pitch as is.
+    """Estimate minus truth (rad), (N, 3), each wrapped to (-pi, pi].
+
+    A pitch lies within +/-pi/2, so an estimate's pitch outside that (the linear filter's integrated
+    rate can run past it) is not an attitude's pitch: :func:`rms_table` gives no pitch error (NaN) for
+    a group of samples in which it leaves that range.
 
     ``heading="relative"`` compares headings relative to the start: each heading minus
     its own circular mean over the first ``seconds`` (for a filter with another heading
@@ -177,7 +181,7 @@ def errors(est: Estimate, rec: Recording, heading: str = "absolute", seconds: fl
     phi_t, theta_t, psi_t = truth(rec)
     e = np.empty((len(rec), 3))
     e[:, 0] = wrap_angle(est.phi - phi_t)
-    e[:, 1] = est.theta - theta_t
+    e[:, 1] = wrap_angle(est.theta - theta_t)
     if est.psi is None:
         e[:, 2] = np.nan
         return e
@@ -224,7 +228,10 @@ def rms_table(estimates, rec: Recording, groups: dict | None = None, heading: st
 
     ``estimates``: Estimates (their ``name`` labels the rows) or a dict label -> Estimate;
     ``groups``: label -> segment names (default :data:`GROUPS`) plus the whole recording
-    ("all"). Returns ``{row: {group: array([roll, pitch, heading])}}`` in **degrees**.
+    ("all"). Returns ``{row: {group: array([roll, pitch, heading])}}`` in **degrees** (a
+    :class:`RMSTable`, which also keeps the groups' segments for :func:`format_table`). The pitch
+    is NaN in a group where the estimate's own pitch leaves +/-90 deg (no pitch error exists
+    there); the heading is NaN for an estimate without one.
     """
     groups = dict(GROUPS if groups is None else groups)
     _recording(rec)
@@ -244,27 +251,63 @@ def rms_table(estimates, rec: Recording, groups: dict | None = None, heading: st
     items = estimates.items() if isinstance(estimates, dict) else ((e.name, e) for e in estimates)
     masks = {g: segment_mask(rec, names) for g, names in groups.items()}
     masks["all"] = np.ones(len(rec), bool)
-    out = {}
+    out = RMSTable()
+    out.groups = {g: tuple(dict.fromkeys((names,) if isinstance(names, str) else names)) for g, names in groups.items()}
     for label, est in items:
         err = errors(est, rec, heading)
         out[label] = {g: np.degrees(rms_errors(err, m)) for g, m in masks.items()}
+        off = np.abs(est.theta) > math.pi / 2 + 1e-9  # not a pitch angle: no pitch error there
+        for g, m in masks.items():
+            if off[m].any():
+                out[label][g][1] = np.nan
+                out.pitch_out.setdefault(label, []).append(g)
     return out
 
 
+class RMSTable(dict):
+    """:func:`rms_table`'s result: ``{row: {group: array([roll, pitch, heading])}}`` (deg), a plain dict, with
+    ``groups`` (group -> its segment names) and ``pitch_out`` (row -> the groups in which its pitch left
+    +/-90 deg, so that its pitch error there is NaN)."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.groups: dict = {}
+        self.pitch_out: dict = {}
+
+
 def format_table(table: dict, groups=None) -> str:
-    """The :func:`rms_table` as fixed-width text: one column block per group, roll / pitch / heading in deg."""
+    """The :func:`rms_table` as fixed-width text: one column block per group, roll / pitch / heading in deg.
+
+    Groups made of the same segments (a recording whose one segment stands in for both quiet and
+    accelerating motion) share one column, headed ``quiet = accelerating``; a pitch left out because
+    the estimate's pitch left +/-90 deg reads n/a, said in a line below the table.
+    """
     groups = list(next(iter(table.values()))) if groups is None else list(groups)
+    segs = getattr(table, "groups", {})
+    same: dict = {}  # the first group with these segments -> the groups that share them
+    for g in groups:
+        first = next((f for f in same if g in segs and segs.get(f) == segs[g]), g)
+        same.setdefault(first, []).append(g)
+    heads = {f: " = ".join(gs) for f, gs in same.items()}
+    head_of = {g: heads[f] for f, gs in same.items() for g in gs}
+    groups = list(same)
     width = max(len(k) for k in table) + 1
-    cols = [max(21, len(g)) for g in groups]
+    cols = [max(21, len(heads[g])) for g in groups]
     num = lambda v, w: f"{'n/a':>{w}s}" if np.isnan(v) else f"{v:{w}.2f}"  # noqa: E731
     head = f"{'roll':>6s} {'pitch':>6s} {'heading':>7s}"
-    lines = [f"{'RMS error (deg)':{width}s}" + "".join(f"| {g:{c}s} " for g, c in zip(groups, cols, strict=True)),
+    lines = [f"{'RMS error (deg)':{width}s}" + "".join(f"| {heads[g]:{c}s} " for g, c in zip(groups, cols,
+                                                                                            strict=True)),
              f"{'':{width}s}" + "".join(f"| {head:{c}s} " for c in cols)]
     lines.append("-" * len(lines[0]))
     for label, row in table.items():
         lines.append(f"{label:{width}s}" + "".join(
             f"| {num(row[g][0], 6) + ' ' + num(row[g][1], 6) + ' ' + num(row[g][2], 7):{c}s} "
             for g, c in zip(groups, cols, strict=True)))
+    out = {label: gs for label, gs in getattr(table, "pitch_out", {}).items() if any(g in head_of for g in gs)}
+    if out:
+        lines.append("pitch n/a: " + "; ".join(f"{label}'s pitch leaves +/-90 deg in " + ", ".join(
+            dict.fromkeys(head_of[g] for g in gs if g in head_of)) for label, gs in out.items())
+            + " (a pitch angle lies within +/-90 deg, so there is no pitch error to give)")
     return "\n".join(line.rstrip() for line in lines)
 
 

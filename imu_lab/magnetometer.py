@@ -70,6 +70,7 @@ import numpy as np
 from scipy import optimize
 
 from .coverage import DisturbanceWarning, _mag, _unit_check, check_coverage, describe_spans, disturbed_spans
+from .coverage import field_states as _field_states
 from .validate import IMULabError, finite, numbers, positive, vectors
 
 
@@ -94,6 +95,7 @@ class Calibration:
     n_rejected: int = 0
     coverage: float | None = field(default=None, compare=False)
     disturbed: tuple = field(default=(), compare=False)
+    reference: str = field(default="", compare=False)  # which field state the fit is of (field_states' how)
 
     def apply(self, m) -> np.ndarray:
         """``S (m - h)`` for readings (3,) or (N, 3); see :func:`apply_calibration`."""
@@ -321,34 +323,37 @@ def soft_iron_from_ellipsoid(M, field_uT: float | None = None) -> np.ndarray:
 
 def calibrate_ellipsoid(
     m, field_uT: float | None = None, reject_outliers: bool = True, n_sigma: float = 5.0, check: str = "warn",
-    t=None,
+    t=None, anchor=None,
 ) -> Calibration:
     """Hard iron and full symmetric soft iron from a least-squares ellipsoid fit (:func:`fit_ellipsoid`).
 
-    ``m`` (N, 3) raw readings in the sensor frame, uT (distinct samples only).
-    ``field_uT``: the field magnitude F the calibrated readings should have (for
-    example the World Magnetic Model's total intensity where you are); None keeps the
-    ellipsoid's own mean radius. ``reject_outliers``: drop readings whose radius after
-    calibration is more than ``n_sigma`` robust standard deviations (1.4826 x median
-    absolute deviation) from the median, and fit again (up to 5 rounds).
-    ``check``: what to do when :func:`coverage` is too poor for a fit.
+    ``m`` (N, 3) raw readings in the sensor frame, uT (distinct samples only). ``field_uT``: the field magnitude F the
+    calibrated readings should have (for example the World Magnetic Model's total intensity where you are); None keeps
+    the ellipsoid's own mean radius. ``reject_outliers``: drop readings whose radius after calibration is more than
+    ``n_sigma`` robust standard deviations (1.4826 x median absolute deviation) from the median, and fit again (up to
+    5 rounds). ``check``: what to do when :func:`coverage` is too poor for a fit.
 
-    One calibration holds only while the field around the sensor stays the same. With the
-    readings' times ``t`` (s), spans whose calibrated ``|m|`` departs from the rest's
-    (:func:`imu_lab.coverage.disturbed_spans`: a magnet brought near, an office desk) are
-    left out of the fit, named in a :class:`~imu_lab.coverage.DisturbanceWarning` and kept in
-    ``Calibration.disturbed``. Without ``t``, dropping more than 5 % of the readings as
-    outliers warns the same way, since that is what a second distortion looks like.
+    One calibration holds only while the field around the sensor stays the same. With the readings' times ``t`` (s),
+    spans whose calibrated ``|m|`` departs from the rest's (:func:`imu_lab.coverage.disturbed_spans`: a magnet brought
+    near, an office desk) are left out of the fit, named in a :class:`~imu_lab.coverage.DisturbanceWarning` and kept
+    in ``Calibration.disturbed``. Without ``t``, dropping more than 5 % of the readings as outliers warns the same
+    way, since that is what a second distortion looks like. Where the hard iron changed
+    (:func:`imu_lab.coverage.field_states`), the fit starts from one state's readings: that of ``anchor`` (raw
+    readings held still, e.g. a rest before the sweep) if it tells, else the commoner one.
     """
     a = _mag(m, min_rows=10, what="calibrate_ellipsoid")
     _unit_check(a)
     field_uT = _field(field_uT)
     n_sigma = positive(n_sigma, "n_sigma", "robust standard deviations")
     cov = check_coverage(a, "ellipsoid", action=check)
-    spans, inside = [], np.ones(a.shape[0], dtype=bool)
+    spans, inside, how, other = [], np.ones(a.shape[0], dtype=bool), "one", None
+    if t is not None:
+        t = numbers(t, "t")
+        inside, how, other = _field_states(t, a, anchor) if t.shape == (a.shape[0],) else (inside, how, other)
     (h, S), keep = _fit_rejecting(a, inside, field_uT, reject_outliers, n_sigma)
     for _ in range(5 if t is not None else 0):  # fit on what stays calm, until the disturbed spans settle
-        spans = disturbed_spans(numbers(t, "t"), (a - h) @ S.T)
+        ref = None if how == "one" else float(np.median(np.linalg.norm((a[keep] - h) @ S.T, axis=1)))
+        spans = disturbed_spans(t, (a - h) @ S.T, ref=ref, also=other)
         calm = np.ones(a.shape[0], dtype=bool)
         for t0, t1, _ in spans:
             calm &= (t < t0) | (t > t1)
@@ -361,16 +366,19 @@ def calibrate_ellipsoid(
         (h, S), keep = _fit_rejecting(a, inside, field_uT, reject_outliers, n_sigma)
     n_off = int(inside.sum() - keep.sum())
     if spans:
+        most = {"one": "", "most": "most readings saw", "anchor": "the steady start had" if anchor is None else
+                "anchor= had"}[how]
+        most = f" (against the field {most}; which is the sensor's own the readings alone cannot tell)" * bool(most)
         warnings.warn(f"the readings do not fit one calibration: in {describe_spans(spans)} their calibrated |m| "
-                      "departs from the rest's (a magnet or iron came near the sensor). The fit leaves those spans "
-                      "out; cut them from the recording, or record again away from them",
+                      f"or their hard iron departs from the rest's{most} (a magnet or iron came near the sensor). The "
+                      "fit leaves those spans out; cut them from the recording, or record again away from them",
                       DisturbanceWarning, stacklevel=2)
     elif t is None and n_off > 0.05 * a.shape[0]:
         warnings.warn(f"{n_off} of {a.shape[0]} readings ({100 * n_off / a.shape[0]:.0f} %) lie off the fitted "
                       "ellipsoid and were dropped: more than one distortion (a magnet brought near for a while?). "
                       "Pass t=, the readings' times, to find the spans", DisturbanceWarning, stacklevel=2)
     return Calibration(h=h, S=S, method="ellipsoid fit", field_uT=field_uT, n_samples=int(keep.sum()),
-                       n_rejected=n_off, coverage=cov.fraction, disturbed=tuple(spans))
+                       n_rejected=n_off, coverage=cov.fraction, disturbed=tuple(spans), reference=how)
 
 
 def _fit_rejecting(a: np.ndarray, inside: np.ndarray, field_uT, reject_outliers: bool, n_sigma: float):

@@ -451,3 +451,43 @@ def test_the_tradeoff_leaves_a_gimbal_lock_out_and_says_so(capsys):
     res = lesson07.tradeoff(r, [0.5, 100.0], bias=None, groups={"quiet": ("move",)})
     assert np.isfinite(res["quiet"][0]).all() and np.isnan(res["quiet"][1]).all()
     assert "tau = 100 s: the filter's pitch reached +/-90 deg" in capsys.readouterr().out
+
+
+# --- angle errors stay angles; one segment for two groups is shown once ------------------------------
+def test_a_pitch_outside_90_deg_has_no_pitch_error_and_errors_stay_within_180(rec, lesson):
+    # the linear filter's pitch is an integrated rate: on the course's figure-8 it runs past 90 deg
+    lin = evaluate.linear_on_recording(rec)
+    assert np.abs(lin.theta).max() > np.pi / 2
+    e = evaluate.errors(lin, rec)
+    assert np.all(np.abs(e[np.isfinite(e)]) <= np.pi + 1e-12)  # every column wrapped, pitch too
+    groups = {"accelerating": ("accelerating",), "figure8": ("figure8",)}
+    table = evaluate.rms_table([lin, lesson], rec, groups)
+    row = table[lin.name]
+    assert np.isfinite(row["accelerating"][1]) and np.isnan(row["figure8"][1]) and np.isnan(row["all"][1])
+    assert np.isfinite(row["figure8"][0]) and np.isfinite(table[lesson.name]["all"]).all()
+    text = evaluate.format_table(table)
+    assert "n/a" in text and "pitch n/a: linear (small-angle)'s pitch leaves +/-90 deg in figure8, all" in text
+    assert all(abs(float(v)) <= 180 for v in __import__("re").findall(r"-?\d+\.\d+", text))
+
+
+def test_two_groups_on_the_same_segment_share_one_column(rec, lesson):
+    table = evaluate.rms_table([lesson], rec, {"quiet": ("tilts",), "accelerating": ("tilts",)})
+    np.testing.assert_array_equal(table[lesson.name]["quiet"], table[lesson.name]["accelerating"])
+    head = evaluate.format_table(table).splitlines()[0]
+    assert "| quiet = accelerating " in head and head.count("|") == 2  # that column and "all"
+    assert evaluate.format_table(evaluate.rms_table([lesson], rec)).splitlines()[0].count("|") == 3
+    assert lesson07.by_group({"quiet": 1.0, "accelerating": 2.0}, {"quiet": ("a",), "accelerating": ("b",)},
+                             "{g} {v:g}") == "quiet 1, accelerating 2"
+    assert lesson07.by_group({"quiet": 1.0, "accelerating": 1.0}, {"quiet": ("m",), "accelerating": ("m",)},
+                             "{g} {v:g}") == "m (quiet = accelerating here) 1"
+
+
+def test_the_crossover_check_says_when_no_tau_can_meet_the_limits(rec):
+    same = {"quiet": ("accelerating",), "accelerating": ("accelerating",)}
+    verdict, detail = lesson07.crossover_verdict(rec, 2.0, {"accelerating": 0.05, "quiet": 0.06}, same)
+    assert verdict == lesson07.SKIPPED == "the limits cannot be met on this recording; check skipped"
+    assert detail.startswith("no tau from 0.1 to 30 s keeps the roll RMS error under 0.05 deg in accelerating "
+                             "(quiet = accelerating here); the nearest is tau = ")
+    verdict, detail = lesson07.crossover_verdict(rec, 5.0, groups=same)  # one limit, the tighter: 1 deg
+    assert verdict == selfcheck.FAIL and "accelerating (quiet = accelerating here) roll is" in detail
+    assert "> 1 deg" in detail and "1.2" not in detail

@@ -154,6 +154,33 @@ def test_the_opening_still_stretch_stands_in_for_a_missing_rest(session, capsys)
     assert "the still stretch found from 0.0 s" in capsys.readouterr().out
 
 
+def test_the_rest_is_cut_where_the_gyro_or_the_field_leaves_its_level(session, capsys):
+    from imu_lab.lessons import lesson02
+
+    rec = session.between(session.t[0], 20.0)
+    rec.segments = {"rest": (0.0, 7.5)}
+    gyr, mag = rec.gyr.copy(), rec.mag.copy()
+    edge = rec.t > 7.45  # a jolt too short for the smoothed still-detection: 3 deg/s about x in the last 0.05 s
+    gyr[edge, 0] += np.radians(3.0)
+    rec.gyr = gyr
+    rec, part = lessons.choose(rec)
+    a, b = rec.segments[part.rest]
+    assert a == pytest.approx(0.0) and 7.2 < b < 7.45
+    assert "holds motion at its end" in capsys.readouterr().out
+    lesson02.quiet_rest(rec.segment(part.rest))  # every lesson gets the cut rest: nothing more to cut
+    assert "holds the edge of a motion" not in capsys.readouterr().out
+
+    rec = session.between(session.t[0], 20.0)
+    rec.segments = {"rest": (0.0, 7.5)}
+    magnet = rec.t > 6.0  # a magnet brought near the still sensor: |m| halves, the gyro sees nothing
+    mag[magnet] *= np.clip(1.0 - (rec.t[magnet] - 6.0) / 3.0, 0.5, 1.0)[:, None]  # over 1.5 s, then held
+    rec.mag = mag
+    rec, part = lessons.choose(rec)
+    a, b = rec.segments[part.rest]
+    assert 5.8 < b < 6.2
+    assert "change of the magnetic field" in capsys.readouterr().out
+
+
 # --------------------------------------------------------------------------------------
 # Reference-derived rates and accelerations
 # --------------------------------------------------------------------------------------

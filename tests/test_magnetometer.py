@@ -375,10 +375,9 @@ def _broad_sweep(name):
 def test_a_magnet_attached_for_a_while_is_named_with_its_time_spans():
     # BROAD trial 33: a magnet rides 2 cm from the IMU during part of the motion (a second hard iron)
     t, m = _broad_sweep("33_disturbed_attached_magnet_2cm")
-    with pytest.warns(coverage.DisturbanceWarning, match=r"do not fit one calibration: in \d+ spans between 4\d\.\d "
-                                                         r"and \d+\.\d s"):
+    with pytest.warns(coverage.DisturbanceWarning, match=r"do not fit one calibration: in 4\d\.\d-9\d\.\d s"):
         cal = mg.calibrate_ellipsoid(m, t=t)
-    assert cal.disturbed and 38.0 < cal.disturbed[0][0] < 45.0 and 90.0 < cal.disturbed[-1][1] < 135.0
+    assert cal.disturbed and 38.0 < cal.disturbed[0][0] < 45.0 and 95.0 < cal.disturbed[-1][1] < 101.0
     assert all(off < -0.1 or off > 0.1 for _, _, off in cal.disturbed)
     calm = (t < 38.0) | (t > 130.0)  # before the magnet comes and after it has gone (|m| by 10 s bins)
     # the undisturbed readings are round again, as round as on the undisturbed trial 02 (1.7 %)

@@ -107,6 +107,9 @@ def test_lesson04_errors_on_trial_02(trials):
                 r"falling at (\d+) rad/s \(([\d.]+) rad/s²\), and the raw difference, ([\d.]+) rad/s², beats every", md)
     assert got == (f"{grid['wn'][k]:.0f}", f"{grid['rms'][k]:.3f}", f"{s80['rms_raw']:.3f}")
     assert k == grid["wn"].size - 1 and s80["rms_raw"] < grid["rms"].min()
+    got = _find(r"is then a ratio\s+below 1 \(([\d.]+)\): no improvement\. Nor can this truth rank the cut-offs: it "
+                r"scatters at rest by ([\d.]+) times the raw\s+difference's own noise", md)
+    assert got == (f"{s80['rms_raw'] / grid['rms'][k]:.2f}", f"{scatter / s80['noise_raw']:.1f}")
 
 
 def test_lesson08_reference_check_on_trial_02(trials):

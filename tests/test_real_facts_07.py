@@ -51,7 +51,8 @@ def _table() -> dict:
 
 def test_the_filter_on_broad_trial_02_is_as_the_prose_says():
     t = _table()
-    quoted = re.findall(r"BROAD trial 02 .{0,400}?roll ([\d.]+)°, pitch ([\d.]+)°, heading ([\d.]+)° RMS", _markdown())
+    quoted = re.findall(r"BROAD trial 02 (?:(?!VQF).){0,400}?roll ([\d.]+)°, pitch ([\d.]+)°, heading ([\d.]+)° RMS",
+                        _markdown())  # not the sentence on VQF
     assert len(quoted) == 2, "lesson 07 no longer quotes BROAD trial 02's filter errors twice (section 4, summary)"
     for q in quoted:
         np.testing.assert_allclose([float(x) for x in q], t["comp"], atol=0.006,
@@ -64,3 +65,32 @@ def test_each_sensor_alone_on_broad_trial_02_is_as_the_prose_says():
                       _markdown())
     assert found, "lesson 07 no longer quotes the sensors alone on BROAD trial 02: update this test with the prose"
     np.testing.assert_allclose([float(x) for x in found.groups()], [t["acc"][0], t["gyro_rest"][0]], atol=0.006)
+
+
+@cache
+def _vqf_rows() -> tuple[np.ndarray, np.ndarray]:
+    """Section 7's comparison cell on BROAD trial 02: the filter and VQF with its defaults, headings relative."""
+    path = BROAD / f"{TRIAL}.mat"
+    if not path.exists():
+        pytest.skip(f"the BROAD trial {TRIAL} is not in ../shared/reference-data/broad, so VQF's figures cannot be "
+                    "recomputed here")
+    with contextlib.redirect_stdout(io.StringIO()), warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        rec, part = lessons.choose(imu_lab.load_broad(path))
+        rec, part = lesson07.for_filter(rec, part)
+        cal = lesson07.calibration(rec, part)
+        comp = evaluate.on_recording(rec, cal, tau=fusion.TAU, tau_heading=fusion.TAU_HEADING, bias="rest")
+        vqf = evaluate.vqf_estimate(rec, cal)
+        t = evaluate.rms_table([comp, vqf], rec, part.groups, heading="relative")
+    return t[comp.name]["all"], t[vqf.name]["all"]
+
+
+def test_vqf_with_its_defaults_on_broad_trial_02_is_as_the_summary_says():
+    comp, vqf = _vqf_rows()
+    assert (vqf < comp).all(), "VQF with its defaults no longer beats the filter on BROAD trial 02"
+    found = re.search(r"On BROAD trial 02 \(real.{0,200}?VQF with its defaults beats it: roll ([\d.]+)°, pitch "
+                      r"([\d.]+)°, heading ([\d.]+)° RMS against ([\d.]+)°, ([\d.]+)°, ([\d.]+)°", _markdown())
+    if not found:
+        pytest.skip("lesson 07's summary does not quote VQF on BROAD trial 02 yet (its VQF sentence is the "
+                    "simulated session's)")
+    np.testing.assert_allclose([float(x) for x in found.groups()], np.concatenate([vqf, comp]), atol=0.006)

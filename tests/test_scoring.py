@@ -233,3 +233,30 @@ def test_course_py_runs_fetch_broad_and_leaderboard_in_the_course_environment(mo
     assert [c[1:] for c in calls] == [["-m", "imu_lab.scoring", "fetch-broad"],
                                       ["-m", "imu_lab.scoring", "leaderboard", "class"]]
     assert course.main(["leaderboard"]) == 2 and "leaderboard FOLDER" in course.__doc__
+
+
+# ---------------------------------------------------------------------------------------- lesson 09's sentences
+def test_lesson_09_says_what_a_recording_without_a_reference_allows(tmp_path, capsys):
+    import dataclasses
+
+    trial = scoring.Trial("phone", np.zeros((50, 3)), np.tile([0, 0, 9.8], (50, 1)), None, 100.0, None,
+                          np.ones(50, bool))
+    assert lesson09.cached_sources(tmp_path, trial=trial) == []  # an empty cache
+    out = capsys.readouterr().out
+    assert "has no reference (ground truth), so no benchmark table can be made on it" in out
+    assert "the benchmark table below is the chosen recording's" not in out
+    lesson09.cached_sources(tmp_path, trial=None)
+    assert "has no gyroscope, so no benchmark table can be made on it" in capsys.readouterr().out
+    lesson09.cached_sources(tmp_path, trial=dataclasses.replace(trial, q_ref=np.tile([1.0, 0, 0, 0], (50, 1))))
+    assert "the benchmark table below is the chosen recording's" in capsys.readouterr().out
+
+
+def test_lesson_09_names_the_complementary_grid_when_it_has_no_tagp(capsys):
+    search = [_row("complementary", {"tau": t}, T21, None, None, None, "", "GimbalLockError: pitch")
+              for t in (2.0, 5.0)]
+    table = [*search[:1], _row("vqf", {}, T21, 4.1, 3.7, 1.7, ""), _row("madgwick", {"beta": 0.12}, T21, 7.2, 5.5,
+                                                                          4.5, "")]
+    assert lesson09.tagp_report(search, table) is None
+    out = capsys.readouterr().out
+    assert "The complementary filter's grid (2 settings of tau, tau_heading, tau_bias) ran on none of these" in out
+    assert "the other filters (madgwick, vqf) did run" in out and "No parameter set ran" not in out

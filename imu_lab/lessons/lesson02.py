@@ -376,6 +376,23 @@ def quiet_rest(rest: Recording, verbose: bool = True) -> Recording:
     return rest.between(rest.t[i0], rest.t[i1 - 1])
 
 
+def _say_cancelled(rec: Recording, part, bias, observed_deg: float, out: dict) -> None:
+    """When the raw integral ends nearer the reference than the bias-removed one, print that this is cancellation."""
+    raw = _deg(quat_angle(gyro.integrate_quat(rec.gyr, rec.t, rec.ref_quat[0]), rec.ref_quat))
+    cor = _deg(quat_angle(gyro.integrate_quat(drift.remove_bias(rec.gyr, bias), rec.t, rec.ref_quat[0]), rec.ref_quat))
+    out["raw_end_deg"] = float(raw[-1])
+    if not observed_deg > raw[-1]:
+        return
+    t_rest = rec.segments[part.rest][1]
+    i = max(int(np.searchsorted(rec.t, t_rest, side="right")) - 1, 0)
+    print(f"  the raw integral (no bias removed) ends nearer the reference, {raw[-1]:.1f} deg against "
+          f"{observed_deg:.2f} deg, though it was {raw[i]:.1f} deg off at the end of the rest "
+          f"({t_rest - rec.t[0]:.0f} s in; "
+          f"with the bias removed {cor[i]:.2f} deg) and up to {float(np.max(raw)):.1f} deg on the way: its bias's "
+          "error and the errors that grow with the turning happen to have opposite signs here and partly cancel; "
+          "that is chance, not accuracy")
+
+
 def _say_jolts(rest: Recording, i0: int, i1: int, k: float = 6.0) -> None:
     """Print where, inside ``[i0, i1)``, the gyro departs from its level by over ``k`` robust standard deviations."""
     w = rest.gyr[i0:i1]
@@ -406,6 +423,8 @@ def say_beyond_held_still(rec: Recording, part, bias, observed_deg: float, upper
     out = {"turned_deg": turned, "fraction_of_turned": observed_deg / turned}
     print(f"the observed {observed_deg:.2f} deg lies above that range: the prediction is for a sensor held still, "
           "and this recording moves")
+    if part.truth and np.all(np.isfinite(rec.ref_quat)):
+        _say_cancelled(rec, part, bias, observed_deg, out)
     if part.rest_end:
         end = quiet_rest(rec.segment(part.rest_end), verbose=False)
         db = _deg(end.gyr.mean(axis=0) - bias)

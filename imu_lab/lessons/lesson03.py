@@ -558,6 +558,31 @@ def with_gyro(rec: Recording, part, lesson: str = "03", motion: str = "still 5 s
     return choose(load_recording(course), verbose=False)
 
 
+def say_delay_gap(trade: dict, zeta: float = 1.0, tol: float = 0.2) -> None:
+    """Print why, when the lag measured on the motion falls short of the delay at low frequency by more than ``tol``.
+
+    ``2 zeta / wn`` is the group delay well below ``wn``; it falls with frequency (``frequency.group_delay_theory``),
+    so on a motion with content near ``wn`` the least-squares lag is the delay at the motion's frequencies.
+    For the wn of the largest gap, the frequency at which the filter's delay equals the measured lag. Nothing
+    when they agree (as on the simulated session's slow figure-8).
+    """
+    low, lag = np.asarray(trade["delay"], dtype=float), np.asarray(trade["delay_measured"], dtype=float)
+    short = np.where(np.isfinite(lag) & (lag > 0), 1.0 - lag / low, 0.0)
+    if not short.max() > tol:
+        return
+    i = int(np.argmax(short))
+    wn = float(trade["wn"][i])
+    grid = np.linspace(0.0, 3.0 * wn, 3001)
+    tau = frequency.group_delay_theory(wn, zeta, grid)
+    w = float(grid[np.argmax(tau <= lag[i])]) if np.any(tau <= lag[i]) else float("nan")
+    gaps = [f"wn {trade['wn'][j]:g}: {1e3 * lag[j]:.1f} against {1e3 * low[j]:.1f} ms"
+            for j in np.flatnonzero(short > tol)[:3]]
+    print(f"The measured lag falls short of the delay at low frequency ({'; '.join(gaps)}): 2 zeta/wn is the delay "
+          f"well below wn, and the group delay falls with frequency. This motion is not low-frequency: the filter "
+          f"with wn {wn:g} rad/s delays by {1e3 * lag[i]:.1f} ms at {w:.1f} rad/s ({w / (2 * np.pi):.1f} Hz), so the "
+          "measured lag is the delay at the motion's frequencies, and it is the one that counts on this motion.")
+
+
 def say_noise_left(data: LessonData, trade: dict, tol: float = 0.15) -> None:
     """Print why, when the noise left measured at rest departs from the filter's figure by more than ``tol``.
 
@@ -595,14 +620,17 @@ def about_truth(data: LessonData, derivative: bool = False) -> None:
     if not derivative:
         ref, own = data.true_std_rest, data.noise_std
         print(f"The 'truth' here is {src}: at rest it scatters by {1e3 * ref:.1f} mrad/s, {ref / own:.1f} times the "
-              f"gyro's own {1e3 * own:.1f} mrad/s, so an error against it of that size is the reference's, not the "
-              "gyro's or the filter's.")
+              f"gyro's own {1e3 * own:.1f} mrad/s, so an error against it of about that size is the reference's, not "
+              "the gyro's or the filter's; errors well above it are real, and the filtered rate's excess over the "
+              "measured one's is the filter's (its delay on this motion).")
         return
     ref = float(np.nanstd(data.true_alpha[data.rest]))
     own = float(np.std(filters.filtered_derivative(data.gyr, data.fs, 80.0)[data.rest]))
     print(f"The 'truth' here is the derivative of {src}: at rest it scatters by {ref:.2f} rad/s^2, "
-          f"{ref / own:.0f} times the gyro's s H(s) at wn 80 ({own:.3f} rad/s^2), so errors against it of that size "
-          "are the reference's, not the filter's.")
+          f"{ref / own:.0f} times the gyro's s H(s) at wn 80 ({own:.3f} rad/s^2), so errors against it of about that "
+          "size are the reference's, not the filter's; errors well above it are real: the filter's delay and lost "
+          "peaks, and the differences between the gyro and the reference in motion (timing, the reference's "
+          "smoothing).")
 
 
 def _lesson_data(data, caller: str) -> None:

@@ -27,6 +27,7 @@ from .lesson03 import (
     _rms,
     spectrum,
 )
+from .parts import SMOOTH_HZ
 
 if TYPE_CHECKING:
     import ipywidgets as widgets
@@ -274,9 +275,13 @@ def say_white(data: LessonData, study: dict, tol: float = 0.1) -> None:
           f"at {f[k]:.1f} Hz).")
 
 
-def say_best(wn_values, errors, rms_raw: float) -> None:
+def say_best(wn_values, errors, rms_raw: float, data=None) -> None:
     """After the exercise's sweep: print what the best ``wn`` means when it lies at an end of the grid, or when
-    the raw difference beats every ``wn`` (a real recording with a quiet gyro and fast motion). Nothing otherwise."""
+    the raw difference beats every ``wn`` (a real recording with a quiet gyro and fast motion). Nothing otherwise.
+
+    With ``data`` (the lesson's :class:`~imu_lab.lessons.lesson03.LessonData`) on a recording whose truth is
+    derived from motion capture, also say when that truth scatters at rest by more than the raw difference's
+    own noise: a zero-phase-smoothed reference that noisy cannot rank the cut-offs."""
     wn_values, errors = np.asarray(wn_values, dtype=float), np.asarray(errors, dtype=float)
     k = int(np.argmin(errors))
     if k == wn_values.size - 1:
@@ -288,6 +293,17 @@ def say_best(wn_values, errors, rms_raw: float) -> None:
     if rms_raw < errors[k]:
         print(f"And the raw difference ({rms_raw:.3f} rad/s^2) beats every wn on the grid: this gyro's noise, "
               "differentiated, costs less than any filter's delay and lost peaks on this motion.")
+        print(f"So the exercise's 'improvement' (the raw difference's error over the best one) is a ratio below 1 "
+              f"here, {rms_raw / errors[k]:.2f}: filtering is no improvement on this recording, against this truth.")
+    if data is not None and not data.simulated and data.true_gyr is not None:
+        ref = float(np.nanstd(data.true_alpha[data.rest]))
+        own = float(np.std(finite_difference(data.gyr, data.fs)[data.rest]))
+        if ref > own:
+            times = "as much as" if ref / own < 1.1 else f"{ref / own:.1f} times"
+            print(f"But this truth is no judge of that: at rest it scatters by {ref:.2f} rad/s^2, {times} "
+                  f"the raw difference's own noise ({own:.3f} rad/s^2), and it is smoothed zero-phase (at "
+                  f"{SMOOTH_HZ:g} Hz), so any causal filter's delay counts against it as error: this "
+                  "reference cannot rank the cut-offs, nor the raw difference against them.")
 
 
 # --------------------------------------------------------------------------------------

@@ -290,6 +290,8 @@ class SweepCheck:
     as_they_came: mag.Calibration
     simulated: bool = False
     calm: np.ndarray | None = None
+    reference: str = ""  # the field the spans are judged against (coverage.field_states' how)
+    anchor: np.ndarray | None = None  # the readings of the rest before the sweep, if any
 
     @property
     def clean(self) -> bool:
@@ -314,7 +316,11 @@ class SweepCheck:
         return F
 
     def true_distortion(self, rec: Recording, m, F: float) -> tuple[np.ndarray, np.ndarray]:
-        """:func:`imu_lab.lessons.true_distortion` for a sweep; without one, none (h = 0, S = I), said."""
+        """:func:`imu_lab.lessons.true_distortion` for a sweep; without one, or with disturbed spans, none, said."""
+        if self.spans and not rec.simulated:
+            print("true distortion: not known for this recording, and with disturbed spans in the sweep no fit of the "
+                  "whole sweep can stand in for it: the comparison of min/max with it is skipped")
+            return self.as_they_came.h, self.as_they_came.S
         if self.sweep or rec.simulated:
             return lessons.true_distortion(rec, m, F)
         print("true distortion: not known for this recording, and without a sweep no fit can stand in for it")
@@ -322,17 +328,25 @@ class SweepCheck:
 
     def against_none(self, m, fit, phi, theta) -> str:
         """:func:`against_none` on the sweep, and, with disturbed spans, on the readings outside them too."""
-        said = against_none(m, fit, phi, theta)
+        said = against_none(m, fit, phi, theta, None if self.spans else _halves(m, fit.field_uT))
         if not self.spans or self.calm is None or self.calm.sum() < 10:
             return said
         c = self.calm
+        if fit.method == "ellipsoid fit" and not same_spans(fit.disturbed, self.spans):
+            said += (f"\n(the fit left out {_spans_text(fit.disturbed) or 'no span'}, not the spans named above: it "
+                     "calibrates another field than the one taken as undisturbed; calibrate_ellipsoid(m, F, t=t, "
+                     "anchor=check.anchor) fits that one)")
         return (f"{said}\noutside the disturbed spans ({int(c.sum())} of {len(c)} readings): "
-                + against_none(m[c], fit, phi[c], theta[c]))
+                + against_none(m[c], fit, phi[c], theta[c], _halves(m[c], fit.field_uT)))
 
     def needs_sweep(self, what: str) -> bool:
         """True if the readings can be calibrated at all; otherwise print that ``what`` is skipped."""
         if not self.sweep:
             print(f"Skipped: {what}: this recording has no calibration sweep.")
+        elif "true distortion" in what and self.spans and not self.simulated:
+            print(f"Skipped: {what}: its readings do not fit one ellipsoid (disturbed spans), so there is no stand-in "
+                  "for the true distortion to hold min/max against.")
+            return False
         return self.sweep
 
     def needs_clean(self, what: str) -> bool:
@@ -344,7 +358,9 @@ class SweepCheck:
             print(f"Skipped: {what}: it holds a sweep against its own fit, and {self.why()}.")
         elif not self.simulated and what.endswith("experiment"):  # its errors are against a stand-in
             print(f"{what[0].upper()}{what[1:]}: on a real recording the errors are against the fit of the whole "
-                  "sweep, which stands in for the true distortion")
+                  "sweep, which stands in for the true distortion; they show how far each method moves from that fit, "
+                  "and the fit's own row (0.00 % where it lands on it) has nothing to be held against: its "
+                  "uncertainty is how far the two halves of the sweep disagree (above)")
         return self.clean
 
 
@@ -362,7 +378,7 @@ def check_sweep(t, m, rec: Recording | None = None, verbose: bool = True) -> Swe
     flat = cov.thickness < lim["thickness"]
     sweep = cov.spread_uT >= coverage.MIN_SPREAD_UT and cov.fraction >= lim["raise"] and not flat
     problem = coverage.coverage_problem(cov, "ellipsoid") if sweep else "no sweep"
-    spans, lines, calm = (), [], None
+    spans, lines, calm, how, anchor = (), [], None, "one", None
     if not sweep:
         if cov.spread_uT < coverage.MIN_SPREAD_UT:
             what = (f"the magnetometer readings hardly change (they spread over {cov.spread_uT:.2g} uT, where a sweep "
@@ -378,7 +394,9 @@ def check_sweep(t, m, rec: Recording | None = None, verbose: bool = True) -> Swe
     else:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            spans = mag.calibrate_ellipsoid(m, t=t, check="off").disturbed
+            anchor = _rest_readings(rec)
+            cal = mag.calibrate_ellipsoid(m, t=t, check="off", anchor=anchor)
+            spans, how = cal.disturbed, cal.reference
         t = np.asarray(t, float)
         calm = np.ones(len(t), dtype=bool)
         for t0, t1, _ in spans:
@@ -389,12 +407,23 @@ def check_sweep(t, m, rec: Recording | None = None, verbose: bool = True) -> Swe
                          f"under the {100 * lim['warn']:.0f} % an ellipsoid fit needs (regions missing: {miss}); this "
                          f"is no full calibration sweep, and a fit of it is not to be trusted ({_HOW}). The lesson "
                          "fits it anyway, to show the method, and holds it against the readings as they came")
-        if spans:
+        if spans and how == "one":
             lines.append(f"Disturbed: the readings do not fit one ellipsoid. In {len(spans)} time span(s), "
                          f"{_spans_text(spans)}, their calibrated |m| departs from the rest's by more than 10 % (a "
                          "magnet or iron near the sensor). No fit of the whole recording is to be trusted; "
                          "calibrate_ellipsoid(m, F, t=t) leaves those spans out, and the spread of |m| after it "
                          "shows whether what is left is round")
+        elif spans:
+            ref = ("the field the sensor saw at the rest before the sweep" if how == "anchor" else
+                   "the field most of the sweep saw")
+            tip = "" if how == "anchor" else "; a rest recorded before the sweep, away from magnets, would"
+            lines.append(f"Disturbed: the readings do not fit one ellipsoid: the hard iron changed during the sweep "
+                         f"(a magnet or iron near the sensor). In {len(spans)} time span(s), {_spans_text(spans)}, "
+                         f"they do not fit {ref}, taken here as the undisturbed one. The readings alone cannot tell "
+                         "which field is undisturbed (a magnet that rides along moves the centre of the sphere, not "
+                         f"its radius){tip}. "
+                         "No fit of the whole recording is to be trusted; calibrate_ellipsoid(m, F, t=t, "
+                         "anchor=rest readings) leaves those spans out")
         if not problem and not spans:
             lines.append(f"A calibration sweep: the readings cover {100 * cov.fraction:.0f} % of the sphere of "
                          "directions, enough for an ellipsoid fit, and fit one ellipsoid (no disturbed span)")
@@ -403,7 +432,33 @@ def check_sweep(t, m, rec: Recording | None = None, verbose: bool = True) -> Swe
             print(line)
     none = mag.Calibration(h=np.zeros(3), S=np.eye(3), method="none (the readings as they came)")
     return SweepCheck(coverage=cov, sweep=sweep, problem=problem, spans=tuple(spans), as_they_came=none,
-                      simulated=bool(rec is not None and rec.simulated), calm=calm)
+                      simulated=bool(rec is not None and rec.simulated), calm=calm, reference=how, anchor=anchor)
+
+
+def same_spans(a, b) -> bool:
+    """Do two lists of spans ``(t0, t1, off)`` name the same times (to 0.1 s)?"""
+    return [(round(t0, 1), round(t1, 1)) for t0, t1, _ in a] == [(round(t0, 1), round(t1, 1)) for t0, t1, _ in b]
+
+
+def _rest_readings(rec: Recording | None) -> np.ndarray | None:
+    """The magnetometer readings of the recording's rest (its segment "rest"), or None."""
+    if rec is None or rec.mag is None or "rest" not in (rec.segments or {}):
+        return None
+    return rec.segment("rest").mag
+
+
+def _halves(m, F) -> tuple | None:
+    """The ellipsoid fits of the two halves of ``m`` (by time), or None when they cannot be fitted."""
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            return tuple(mag.calibrate_ellipsoid(x, F, check="off") for x in (m[: len(m) // 2], m[len(m) // 2:]))
+    except IMULabError:
+        return None
+
+
+#: The two halves of a good sweep, fitted apart, agree on the hard iron within this fraction of F, and on S.
+HALVES_AGREE = 0.10
 
 
 def against_truth(part, fit, minmax, h_true, S_true, F: float, t, m) -> None:
@@ -420,32 +475,47 @@ def against_truth(part, fit, minmax, h_true, S_true, F: float, t, m) -> None:
               f"min/max {100 * soft_iron_error(minmax.S, S_true):.2f} %; readings dropped by the fit: {fit.n_rejected}")
         return
     print("no true distortion to hold the fit against on a real recording; the real counterpart:")
-    half = len(m) // 2
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            a, b = (mag.calibrate_ellipsoid(x, F, check="off") for x in (m[:half], m[half:]))
-    except IMULabError as e:
-        print(f"the two halves of the sweep cannot be fitted apart: {e}")
+    half, halves = len(m) // 2, _halves(m, F)
+    if halves is None:
+        print("the two halves of the sweep cannot be fitted apart (each needs readings from every direction)")
     else:
+        a, b = halves
+        dh, dS = offset_error(a.h, b.h, F), soft_iron_error(a.S, b.S)
+        verdict = (f"within {100 * HALVES_AGREE:.0f} %: the halves agree, as the fits of a good sweep do"
+                   if max(dh, dS) <= HALVES_AGREE else
+                   f"more than {100 * HALVES_AGREE:.0f} %: the halves disagree, so this is not one good sweep and no "
+                   "fit of it is to be trusted")
         print(f"the two halves of the sweep ({t[0]:.0f}-{t[half - 1]:.0f} s and {t[half]:.0f}-{t[-1]:.0f} s), "
-              f"fitted apart: hard irons {np.linalg.norm(a.h - b.h):.2f} uT apart "
-              f"({100 * offset_error(a.h, b.h, F):.1f} % of F), soft irons {100 * soft_iron_error(a.S, b.S):.1f} % "
-              "apart (a fit of a good sweep agrees with itself)")
+              f"fitted apart: hard irons {np.linalg.norm(a.h - b.h):.2f} uT apart ({100 * dh:.1f} % of F), soft "
+              f"irons {100 * dS:.1f} % apart; {verdict}")
     left = f", and {len(fit.disturbed)} disturbed time span(s) left out" if fit.disturbed else ""
     print(f"min/max against the fit: soft iron {100 * soft_iron_error(minmax.S, fit.S):.2f} % apart; readings "
           f"dropped by the fit: {fit.n_rejected}{left}")
 
 
-def against_none(m, fit, phi, theta) -> str:
-    """One sentence: is ``fit`` better than no calibration on the sweep (spread of |m| and of the dip)?"""
+def against_none(m, fit, phi, theta, halves=None) -> str:
+    """One sentence: is ``fit`` better than no calibration on the sweep (spread of |m| and of the dip)?
+
+    ``halves``: the fits of the two halves of the sweep (:func:`_halves`); a correction smaller than
+    their disagreement (hard iron as a fraction of F, soft iron as :func:`soft_iron_error` from I)
+    is within the fit's own uncertainty, and no clear gain.
+    """
     if fit.method.startswith("none"):
-        return "no fit (no calibration sweep): the readings as they came are all there is"
+        return ("no fit (no calibration sweep): the readings as they came are all there is; min/max (and its hard "
+                "iron alone) needs a sweep too, and on readings that were hardly turned it means nothing")
     s0, s1 = magnitude_spread(m), magnitude_spread(fit.apply(m))
     d0, d1 = (np.degrees(coverage.dip_spread(x, phi, theta)) for x in (m, fit.apply(m)))
     said = (f"the fit takes the spread of |m| from {100 * s0:.2f} % to {100 * s1:.2f} %, that of the dip from "
             f"{d0:.2f} to {d1:.2f} deg")
     rounder, steadier = s1 < s0, d1 <= d0 + 0.02
+    if rounder and steadier and halves is not None and fit.field_uT:
+        a, b = halves
+        dh, dS = offset_error(a.h, b.h, fit.field_uT), soft_iron_error(a.S, b.S)
+        ch, cS = offset_error(fit.h, np.zeros(3), fit.field_uT), soft_iron_error(fit.S, np.eye(3))
+        if ch <= dh and cS <= dS:
+            return (f"{said}: no clear gain over no calibration: the fit moves the readings less (hard iron "
+                    f"{100 * ch:.1f} % of F, soft iron {100 * cS:.1f} % from none) than its two halves disagree "
+                    f"({100 * dh:.1f} % and {100 * dS:.1f} %), so the gain is within the fit's own uncertainty")
     if rounder and steadier:
         return f"{said}: better than no calibration"
     if rounder or steadier:

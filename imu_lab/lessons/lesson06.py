@@ -270,6 +270,11 @@ def tilt_error_plot(results: dict, dip: float, centres_deg=(0.0, 15.0, 30.0), ti
 # --------------------------------------------------------------------------------------
 # The calibration on a recording, against none
 # --------------------------------------------------------------------------------------
+def check_spans_same(a, b) -> bool:
+    """Do two lists of spans ``(t0, t1, off)`` name the same times (to 0.1 s)?"""
+    return [(round(t0, 1), round(t1, 1)) for t0, t1, _ in a] == [(round(t0, 1), round(t1, 1)) for t0, t1, _ in b]
+
+
 def label(cal: mag.Calibration) -> str:
     """How a cell names the calibration in use: "full calibration" for a fit, else its method."""
     return "full calibration" if cal.method == "ellipsoid fit" else f"no calibration, {cal.method[6:-1]}"
@@ -308,6 +313,16 @@ def against_none(turns: Recording, cal: mag.Calibration, check) -> dict:
     elif e_cal >= e_none:
         print("the calibration gains nothing over the readings as they came here (a magnetometer its maker "
               "calibrated has little left to correct)")
+    elif not check.simulated:
+        gain = ("the calibration gives the better heading here" if e_cal < (e_none - 0.2) / 1.1 else
+                "the two headings are about as good here (within what another sweep would change)")
+        spans = ", ".join(f"{a:.1f}-{b:.1f} s" for a, b, _ in check.spans)
+        spans = (f"; both headings include the disturbed spans ({spans}), where no heading from this magnetometer "
+                 "is to be trusted" if spans else "")
+        left = ", ".join(f"{a:.1f}-{b:.1f} s" for a, b, _ in cal.disturbed) or "no span"
+        other = (f"; the calibration was fitted to another field (it left out {left}, not these)"
+                 if spans and not check_spans_same(cal.disturbed, check.spans) else "")
+        print(f"{gain}{spans}{other}")
     return {} if check.clean and not worse else {"tilt-compensated (true tilt), readings as they came": res_none}
 
 

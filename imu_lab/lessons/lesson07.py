@@ -22,6 +22,7 @@ from ..fusion import pair
 from ..recordings.recording import Recording
 from ..tilt import tilt_exact
 from ..validate import IMULabError, finite, numbers
+from . import lesson05
 from . import parts as lessons
 from .answers import Answer, _deg, _fmt3, answer_key
 from .figures import Live
@@ -165,12 +166,17 @@ def calibration(rec: Recording, part) -> mag.Calibration | None:
         return as_came
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # said below, in the notebook
-        cal = mag.calibrate_ellipsoid(m8, field_uT=lessons.field_strength(rec, m8), t=t)
+        cal = mag.calibrate_ellipsoid(m8, field_uT=lessons.field_strength(rec, m8), t=t,
+                                      anchor=lesson05._rest_readings(rec))
     if cal.disturbed:
+        which = {"anchor": "they do not fit the field the sensor saw at its opening rest, taken as the undisturbed "
+                           "one (the readings alone cannot tell which field is undisturbed)",
+                 "most": "they do not fit the field most of the readings show, taken as the undisturbed one (the "
+                         "readings alone cannot tell which field is undisturbed)"}.get(
+            cal.reference, "their calibrated |m| departs from the rest's (a magnet or iron came near)")
         print("The magnetometer's readings do not fit one calibration (the field was disturbed): in "
-              f"{coverage.describe_spans(cal.disturbed)} "
-              "their calibrated |m| departs from the rest's (a magnet or iron came near); the fit leaves those spans "
-              "out, but no one calibration holds for the whole recording, and the headings below carry that error.")
+              f"{coverage.describe_spans(cal.disturbed)} {which}; the fit leaves those spans out, but no one "
+              "calibration holds for the whole recording, and the headings below carry that error.")
     if not problem:
         return cal
     print("Coverage of the sweep: " + problem)
@@ -432,12 +438,25 @@ def crossover_figure(data: SliderData, tau: float = TAU, remove_bias: bool = Tru
             tail.set_text(f"{how}; no ground truth in this recording\npitch: filter (orange), accelerometer (grey; "
                           f"{data.moving} shaded)")
         else:
-            rms = "; ".join(f"{g} {np.degrees(r[0]):.2f} / {np.degrees(r[1]):.2f}" for g, r in res["rms"].items())
+            rms = "; ".join(f"{' = '.join(gs)} {np.degrees(res['rms'][gs[0]][0]):.2f} / "
+                            f"{np.degrees(res['rms'][gs[0]][1]):.2f}" for gs in _same_masks(data.masks))
             tail.set_text(f"{how}. RMS roll / pitch (deg): {rms}\npitch: truth (black), filter (orange), accelerometer "
                           f"(grey, {np.degrees(res['rms_acc']):.1f} deg RMS in the shaded {data.moving} moves)")
 
     update(tau, remove_bias)
     return Live(fig, update, moving=(*pair, cross, head, filt, tail))
+
+
+def _same_masks(masks: dict) -> list[list[str]]:
+    """The groups, those with the same samples (one segment standing in for two groups) together."""
+    out: list[list[str]] = []
+    for g, m in masks.items():
+        same = next((gs for gs in out if np.array_equal(masks[gs[0]], m)), None)
+        if same is None:
+            out.append([g])
+        else:
+            same.append(g)
+    return out
 
 
 def crossover_explorer(data: SliderData | None) -> widgets.interactive | None:
@@ -522,17 +541,21 @@ def crossover_verdict(rec: Recording, tau, limits_deg: dict | None = None, group
     missing = [g for g in limits if g not in rms]
     if missing:
         raise IMULabError(f"no group {missing[0]!r} in groups; they are: {', '.join(rms)}")
-    got = {g: float(np.degrees(rms[g][column])) for g in limits}
+    limits, key = _one_limit_per_segment(limits, dict(GROUPS if groups is None else groups))
+    got = {g: float(np.degrees(rms[key[g]][column])) for g in limits}
     bad = [g for g in limits if not got[g] < limits[g]]
     if not bad:
         return PASS, f"at tau = {value:g} s {angle} RMS is " + " and ".join(
             f"{_deg_text(got[g], limits[g])} deg {g} (< {limits[g]:g} deg)" for g in limits)
+    unmet = _unmet_on_grid(rec, limits, key, groups, bias, column)
+    if unmet:
+        return SKIPPED, unmet
     # which way to move: the filter once more at a slightly longer tau and a slightly shorter one
     it = "them" if len(bad) > 1 else "it"
     longer = crossover_errors(rec, 1.2 * value, groups, bias)
-    falls = [np.degrees(longer[g][column]) < got[g] for g in bad]
+    falls = [np.degrees(longer[key[g]][column]) < got[g] for g in bad]
     shorter = crossover_errors(rec, value / 1.2, groups, bias) if not any(falls) else None
-    rises = [np.degrees(shorter[g][column]) < got[g] for g in bad] if shorter is not None else []
+    rises = [np.degrees(shorter[key[g]][column]) < got[g] for g in bad] if shorter is not None else []
     why = (f"a longer tau lowers {it}: a short tau lets the accelerations in" if all(falls) else
            "a longer tau lowers one and raises the other: no tau near this one meets both" if any(falls) else
            f"a shorter tau lowers {it}: a long tau lets the gyro bias drift in (b tau)" if all(rises) else
@@ -541,6 +564,65 @@ def crossover_verdict(rec: Recording, tau, limits_deg: dict | None = None, group
            f"({', '.join(f'{limits[g]:g} deg {g}' for g in limits)}) cannot be met on this recording")
     return FAIL, f"at tau = {value:g} s " + " and ".join(
         f"{g} {angle} is {_deg_text(got[g], limits[g])} deg > {limits[g]:g} deg" for g in bad) + f"; {why}"
+
+
+def by_group(values: dict, groups: dict | None, fmt: str, names: dict | None = None) -> str:
+    """``values`` (group -> a number or array) as text, one ``fmt`` (with ``{g}``, the group, and ``{v}``) per group,
+    joined by ", "; groups made of the same segments (one segment standing in for quiet and accelerating motion)
+    appear once, as ``movement (quiet = accelerating here)``. ``names``: group -> the words printed for it."""
+    names = names or {}
+    segs = {g: tuple(dict.fromkeys((GROUPS if groups is None else groups).get(g, (g,)))) for g in values}
+    seen: dict = {}
+    for g in values:
+        seen.setdefault(segs[g], []).append(g)
+    out = []
+    for ss, gs in seen.items():
+        label = (names.get(gs[0], gs[0]) if len(gs) == 1 else
+                 f"{', '.join(ss)} ({' = '.join(sorted(gs, reverse=True))} here)")
+        out.append(fmt.format(g=label, v=values[gs[0]]))
+    return ", ".join(out)
+
+
+#: :func:`crossover_verdict`'s verdict where no tau on the lesson's grids meets the limits on the recording.
+SKIPPED = "the limits cannot be met on this recording; check skipped"
+
+
+def _one_limit_per_segment(limits: dict, groups: dict) -> tuple[dict, dict]:
+    """Groups made of the same segments (one segment standing in for quiet and accelerating motion) as one
+    group, e.g. ``"movement (quiet = accelerating here)"``, with the tighter limit:
+    ``(label -> limit, label -> the group whose RMS errors it reads)``."""
+    seen: dict = {}
+    for g in limits:
+        segs = tuple(dict.fromkeys(groups.get(g, (g,))))
+        seen.setdefault(segs, []).append(g)
+    out, key = {}, {}
+    for segs, gs in seen.items():
+        label = gs[0] if len(gs) == 1 else f"{', '.join(segs)} ({' = '.join(sorted(gs, reverse=True))} here)"
+        out[label], key[label] = min(limits[g] for g in gs), gs[0]
+    return out, key
+
+
+def _unmet_on_grid(rec: Recording, limits: dict, key: dict, groups, bias, column: int) -> str:
+    """'' if some tau of the lesson's grids (:data:`TAUS_07`, :data:`TAUS_07_FINE`) meets every limit on ``rec``;
+    otherwise the sentence that says none does, with the best there is."""
+    grid = np.unique(np.concatenate([TAUS_07, TAUS_07_FINE]))
+    with contextlib.redirect_stdout(io.StringIO()):  # a tau that reaches gimbal lock is NaN: it meets nothing
+        cv = tradeoff(rec, grid, bias=bias, groups=groups)
+    share = np.max([np.degrees(cv[key[g]][:, column]) / limits[g] for g in limits], axis=0)
+    share = np.where(np.isfinite(share), share, np.inf)
+    if (share < 1).any():
+        return ""
+    i = int(np.argmin(share))
+    angle = ("roll", "pitch")[column]
+    where = " and ".join(f"{limits[g]:g} deg {'in ' if ' = ' in g else ''}{g}" for g in limits)
+    best = ("" if not np.isfinite(share[i]) else
+            f"; the nearest is tau = {grid[i]:.3g} s, with " + " and ".join(
+                f"{np.degrees(cv[key[g]][i, column]):.2f} deg" + ("" if len(limits) == 1 else
+                                                                 f" {'in ' if ' = ' in g else ''}{g}")
+                for g in limits))
+    return (f"no tau from {grid[0]:g} to {grid[-1]:g} s keeps the {angle} RMS error under {where}" + best
+            + ". The exercise's limits suit the simulated session (imu_lab.course_recording()), where a window of "
+            "tau meets them")
 
 
 def check_crossover(name: str, rec: Recording, tau, limits_deg: dict | None = None, groups: dict | None = None,
@@ -635,10 +717,17 @@ def plot_tradeoff(curves: dict, label: str = "", mark: float | None = TAU) -> Fi
     fig, axs = plt.subplots(1, len(curves), figsize=(5.2 * len(curves), 3.8), sharey=True, squeeze=False)
     styles = {"quiet": "tab:blue", "accelerating": "tab:red"}
     for ax, (title, res) in zip(axs[0], curves.items(), strict=True):
+        drawn: list[list[str]] = []  # groups whose curves are the same (one segment standing in for both) once
         for g in (k for k in res if k != "tau"):
-            c = styles.get(g, None)
-            ax.plot(res["tau"], np.degrees(res[g][:, 0]), "-", color=c, label=f"{g}: roll")
-            ax.plot(res["tau"], np.degrees(res[g][:, 1]), "--", color=c, label=f"{g}: pitch")
+            same = next((gs for gs in drawn if np.array_equal(res[gs[0]], res[g], equal_nan=True)), None)
+            if same is None:
+                drawn.append([g])
+            else:
+                same.append(g)
+        for gs in drawn:
+            c, name = styles.get(gs[0], None), " = ".join(gs)
+            ax.plot(res["tau"], np.degrees(res[gs[0]][:, 0]), "-", color=c, label=f"{name}: roll")
+            ax.plot(res["tau"], np.degrees(res[gs[0]][:, 1]), "--", color=c, label=f"{name}: pitch")
         if mark:
             ax.axvline(mark, color="0.4", lw=0.8, ls=":")
         ax.set_xscale("log")
@@ -788,8 +877,9 @@ def _q4_best_tau(ask):
         i, k = int(np.argmin(worst)), int(np.argmin(np.abs(cv["tau"] - fusion.TAU)))
         lines += [f"{name:35s}: best tau on the grid {cv['tau'][i]:5.2f} s, worst RMS (roll or pitch, quiet or "
                   f"accelerating) {_deg(worst[i]):.2f} deg",
-                  f"{'':35s}  at tau {cv['tau'][k]:.2f} s: quiet {_fmt3(_deg(cv['quiet'][k]), '.2f')}, "
-                  f"accelerating {_fmt3(_deg(cv['accelerating'][k]), '.2f')} deg (roll, pitch)"]
+                  f"{'':35s}  at tau {cv['tau'][k]:.2f} s: " + by_group(
+                      {g: _fmt3(_deg(cv[g][k]), '.2f') for g in ("quiet", "accelerating")}, part.groups, "{g} {v}")
+                  + " deg (roll, pitch)"]
         key = "raw" if name == "raw gyro" else "rest"
         values.update({f"best_tau_{key}_s": float(cv["tau"][i]), f"worst_{key}_deg": float(_deg(worst[i])),
                        f"tau_near_{key}_s": float(cv["tau"][k]), f"quiet_{key}_deg": _deg(cv["quiet"][k]),
@@ -841,8 +931,8 @@ def _q5_bias(ask):
         res = crossover_study(data, t_, unbiased)
         rq, rm = _deg(res["rms"]["quiet"]), _deg(res["rms"]["accelerating"])
         how = "removed" if unbiased else "not removed"
-        lines.append(f"tau {t_:4.1f} s, bias {how}: RMS roll / pitch quiet {rq[0]:.2f} / {rq[1]:.2f} deg, "
-                     f"accelerating {rm[0]:.2f} / {rm[1]:.2f} deg")
+        lines.append(f"tau {t_:4.1f} s, bias {how}: RMS roll / pitch " + by_group(
+            {"quiet": rq, "accelerating": rm}, part.groups, "{g} {v[0]:.2f} / {v[1]:.2f} deg"))
         values[f"study_{t_:g}_{'removed' if unbiased else 'kept'}_deg"] = np.concatenate([rq, rm])
     end = {"rest_end": (part.rest_end,)} if part.rest_end else {}
     row = evaluate.rms_table([learned], after, end)[learned.name]
@@ -867,8 +957,9 @@ def _q6_exercise(ask):
     # the notebook's self-check on that tau: the filter run at it, against the limits
     verdict, detail = crossover_verdict(r, tau, LIMITS_07, part.groups)
     lines = [f"the worked solution's tau (the finer sweep, smallest error as a share of its limit): "
-             f"tau = {tau:.2f} s: roll RMS {acc:.2f} deg accelerating, {quiet:.2f} deg in quiet motion"
-             + ("" if ratio[i] < 1 else " (above a limit: no tau meets both here)"),
+             f"tau = {tau:.2f} s: roll RMS " + by_group({"accelerating": acc, "quiet": quiet}, part.groups,
+                                                         "{v:.2f} deg {g}", {"quiet": "in quiet motion"})
+             + ("" if ratio[i] < 1 else " (above a limit: no tau on the finer grid meets the limits here)"),
              f"the self-check on it: [tau without a bias] {verdict}: {detail}",
              f"any tau that keeps roll under {LIMITS_07['accelerating']:g} deg accelerating and "
              f"{LIMITS_07['quiet']:g} deg quiet passes (the check runs the filter at the student's tau); too short "

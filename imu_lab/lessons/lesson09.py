@@ -47,8 +47,8 @@ def recording_trial(rec: Recording) -> scoring.Trial | None:
     what = "simulated" if rec.simulated else "real"
     ref = ("its reference (ground truth) is exact" if rec.simulated else "its reference comes from optical motion "
            "capture") if trial.q_ref is not None else "it has no reference, so nothing on it can be scored"
-    print(f"{rec.label}: {what}, {len(rec)} samples at {rec.fs:.1f} Hz, {int(trial.movement.sum())} in the scored "
-          f"phase; {ref}.")
+    scored = (f", {int(trial.movement.sum())} in the scored phase" if trial.q_ref is not None else "")
+    print(f"{rec.label}: {what}, {len(rec)} samples at {rec.fs:.1f} Hz{scored}; {ref}.")
     return trial
 
 
@@ -148,13 +148,24 @@ def score_recording(trial: scoring.Trial | None, filters) -> list[dict]:
     return rows
 
 
-def cached_sources(cache_dir=None) -> list:
-    """The BROAD trials in your cache (hash-checked, no download), said in one line."""
+def cached_sources(cache_dir=None, trial: scoring.Trial | None = ...) -> list:
+    """The BROAD trials in your cache (hash-checked, no download), said in one line.
+
+    ``trial``: the chosen recording (:func:`recording_trial`), on which the benchmark table is made
+    when the cache is empty; that sentence then says whether it can be (it needs a reference).
+    """
     found = scoring.cached_trials(cache_dir)
     folder = datasets.broad_folder(cache_dir)
     if not found:
-        print(f"No BROAD trial is in your cache ({folder}); the benchmark table below is the chosen recording's. "
-              "Fetch the trials once (next cell) to score the filters on them.")
+        if trial is ...:
+            instead = "the benchmark table below is made on the chosen recording, if it has a reference"
+        elif trial is None or trial.q_ref is None:
+            instead = ("the chosen recording has " + ("no gyroscope" if trial is None else "no reference (ground "
+                       "truth)") + ", so no benchmark table can be made on it")
+        else:
+            instead = "the benchmark table below is the chosen recording's"
+        print(f"No BROAD trial is in your cache ({folder}); {instead}. Fetch the trials once (next cell) to score "
+              "the filters on them.")
         return []
     print(f"{len(found)} of {len(datasets.BROAD_TRIALS)} BROAD trials in your cache ({folder}): "
           + ", ".join(f"{n:02d}" for n in found))
@@ -222,7 +233,15 @@ def tagp_report(search: list[dict], table: list[dict]) -> dict | None:
         print(f"The complementary filter fails at every setting on {', '.join(lost)} (gimbal lock: pitch +/-90 deg, "
               f"where Euler angles fail); left out of the comparison below.")
     if params is None:
-        print("No parameter set ran on every trial; no TAGP.")
+        others = sorted({r["filter"] for r in table if not r["error"] and r["filter"] not in
+                         ("complementary", "complementary 6D", "your filter")})
+        ran = f"; the other filters ({', '.join(others)}) did run: the table above" if others else ""
+        if not used:
+            print(f"The complementary filter's grid ({len({scoring.params_text(r['params']) for r in search})} "
+                  f"settings of tau, tau_heading, tau_bias) ran on none of these trials, so it has no TAGP here{ran}.")
+        else:
+            print("No setting of the complementary filter's grid ran on every trial, so it has no TAGP here" + ran
+                  + ".")
         return None
     bad = sorted({scoring.params_text(r["params"]) for r in failed if r["trial"] not in lost})
     if bad:

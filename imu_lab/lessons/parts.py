@@ -58,7 +58,7 @@ from scipy.spatial.transform import Rotation, Slerp
 
 from .. import filters, frequency
 from ..coverage import sphere_fit
-from ..drift import detect_stationary
+from ..drift import detect_stationary, quiet_span, steady_field_span
 from ..magnetometer import Calibration, calibrate_ellipsoid
 from ..noise import density_from_psd, psd
 from ..recordings.frames import still_spans
@@ -223,7 +223,7 @@ def linear_acceleration(t, pos, window_s: float = POS_WINDOW_S) -> np.ndarray:
     return a
 
 
-def _still(rec: Recording, which: int) -> tuple[float, float] | None:
+def _still(rec: Recording, which: int, why: list | None = None) -> tuple[float, float] | None:
     try:
         if rec.gyr is None:  # no gyroscope: still stretches from the accelerometer alone
             segs = [(float(rec.t[a]), float(rec.t[b - 1])) for a, b in still_spans(rec.t, rec.acc, min_duration=1.0)]
@@ -232,8 +232,28 @@ def _still(rec: Recording, which: int) -> tuple[float, float] | None:
     except IMULabError:
         return None
     if which == 0:
-        return segs[0] if segs and segs[0][0] <= rec.t[0] + 1.0 else None
-    return segs[-1] if len(segs) > 1 else None
+        span = segs[0] if segs and segs[0][0] <= rec.t[0] + 1.0 else None
+    else:
+        span = segs[-1] if len(segs) > 1 else None
+    return None if span is None else _quiet(rec, span, why)
+
+
+def _quiet(rec: Recording, span: tuple[float, float], why: list | None = None) -> tuple[float, float]:
+    """``span`` without the edge of a motion (``drift.quiet_span``, from the gyro) and without a change of the
+    field strength (``drift.steady_field_span``, a magnet brought near a still sensor) at its ends; the
+    latter, if it cuts, is described in ``why``."""
+    inside = rec.between(*span)
+    if len(inside) < 10:
+        return span
+    i0, i1 = quiet_span(inside.gyr, inside.t) if inside.gyr is not None else (0, len(inside))
+    if inside.mag is not None:
+        j0, j1 = steady_field_span(inside.mag[i0:i1], inside.t[i0:i1])
+        if why is not None and (j0, j1) != (0, i1 - i0):
+            m = np.linalg.norm(inside.mag[i0:i1], axis=1)
+            level, cut = float(np.median(m[j0:j1])), np.r_[m[:j0], m[j1:]]
+            why.append(f"|m| {level:.1f} uT while still, then as far as {cut[np.argmax(np.abs(cut - level))]:.1f} uT")
+        i0, i1 = i0 + j0, i0 + j1
+    return float(inside.t[i0]), float(inside.t[i1 - 1])
 
 
 def _trim_to_still(rec: Recording, name: str, which: int) -> str | None:
@@ -241,21 +261,24 @@ def _trim_to_still(rec: Recording, name: str, which: int) -> str | None:
 
     A segment named "rest" in a file is what its maker marked, not what the sensor saw: BROAD's
     movement flag, for one, starts a little after the motion does. The still stretch is found
-    from the gyroscope and accelerometer (``drift.detect_stationary``) inside the segment.
+    from the gyroscope and accelerometer (``drift.detect_stationary``) inside the segment, without the
+    edge of a motion or a change of the field strength at its ends (:func:`_quiet`).
     """
     a, b = rec.segments[name]
     inside = rec.between(a, b)
     if len(inside) < 10:
         return None
-    span = _still(inside, which)
+    why: list[str] = []
+    span = _still(inside, which, why)
     if span is None:
         if which != 0 and not _still(inside, 0):
             return None
-        span = _still(inside, 0)
+        span = _still(inside, 0, why)
     if span is None or (span[0] - a < 0.05 and b - span[1] < 0.05):
         return None
     rec.segments[name] = span
-    return (f"{WHAT['rest' if which == 0 else 'rest_end']}: segment {name!r} ({a:.1f} s to {b:.1f} s) holds motion "
+    what = f"motion or a change of the magnetic field ({why[-1]})" if why else "motion"
+    return (f"{WHAT['rest' if which == 0 else 'rest_end']}: segment {name!r} ({a:.1f} s to {b:.1f} s) holds {what} "
             f"at its {'end' if which == 0 else 'start'}; its still part, {span[0]:.1f} s to {span[1]:.1f} s, is used")
 
 
