@@ -19,19 +19,9 @@ NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))
 SHOTS = ROOT / "build" / "screenshots"
 
 
-def _unavailable() -> str | None:
-    try:
-        import playwright  # noqa: F401
-    except ImportError:
-        return "Playwright is not installed (python course.py setup installs it); " + browser.INSTALL_HINT
-    if browser.find_chromium() is None:
-        return "Chromium was not found; " + browser.INSTALL_HINT
-    return None
-
-
 @pytest.fixture(scope="module")
 def lab():
-    why = _unavailable()
+    why = browser.unavailable()
     if why:
         if os.environ.get("CI"):
             pytest.fail(f"browser tests cannot run in CI: {why}")

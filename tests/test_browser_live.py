@@ -23,16 +23,6 @@ LESSON = ROOT / "notebooks" / "01_tilt_from_gravity.ipynb"
 LIVE_CELL = 'view = live_view("tilt", url=None)'
 
 
-def _unavailable() -> str | None:
-    try:
-        import playwright  # noqa: F401
-    except ImportError:
-        return "Playwright is not installed (python course.py setup installs it); " + browser.INSTALL_HINT
-    if browser.find_chromium() is None:
-        return "Chromium was not found; " + browser.INSTALL_HINT
-    return None
-
-
 def _copy_pointing_at(url: str, saved: Path, folder: Path) -> Path:
     """Lesson 01 with its live cell given the fake phone's address and the file Save writes."""
     nb = json.loads(LESSON.read_text(encoding="utf-8"))
@@ -55,7 +45,7 @@ def _wait(what: str, check, seconds: float):
 
 
 def test_live_lesson_in_browser(rec, tmp_path):
-    why = _unavailable()
+    why = browser.unavailable()
     if why:
         if os.environ.get("CI"):
             pytest.fail(f"browser tests cannot run in CI: {why}")

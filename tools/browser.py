@@ -44,6 +44,17 @@ INSTALL_HINT = (
 )
 
 
+def unavailable() -> str | None:
+    """Why the browser tests cannot run here (no Playwright, no Chromium), or None."""
+    try:
+        import playwright  # noqa: F401
+    except ImportError:
+        return "Playwright is not installed (python course.py setup installs it); " + INSTALL_HINT
+    if find_chromium() is None:
+        return "Chromium was not found; " + INSTALL_HINT
+    return None
+
+
 def find_chromium() -> str | None:
     for cand in (os.environ.get("IMU_LAB_CHROMIUM"), "chromium", "chromium-browser", "/usr/bin/chromium"):
         if cand and (path := shutil.which(cand)):

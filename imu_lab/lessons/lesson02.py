@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from functools import lru_cache
-from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -340,17 +339,8 @@ def show_psd(f, p, density=None, title: str = "", axes=("x", "y", "z")):
 # What a real recording lacks or holds beyond the simulated session
 # --------------------------------------------------------------------------------------
 def with_gyro(rec: Recording, part) -> tuple[Recording, object]:
-    """``(rec, part)`` unchanged if ``rec`` has a gyroscope; otherwise, said in one sentence, the course's
-    simulated session and its parts, so that the lesson (which integrates the gyro's rates) still runs."""
-    if rec.gyr is not None:
-        return rec, part
-    from ..recordings.recording import load_recording
-
-    course = Path(__file__).resolve().parents[2] / "data" / "sim_course.npz"  # imu_lab.course_recording()'s file
-    print(f"This recording has no gyroscope (rec.gyr is None), and lesson 02 integrates the gyroscope's rates, so the "
-          f"cells below run on the course's simulated session instead; for your own data, record again with the "
-          f"gyroscope on ({GYRO_MOTION}).")
-    return lessons.choose(load_recording(course), verbose=False)
+    """:func:`lessons.with_gyro <imu_lab.lessons.parts.with_gyro>` for lesson 02, which integrates the gyro's rates."""
+    return lessons.with_gyro(rec, part, "02", GYRO_MOTION)
 
 
 def quiet_rest(rest: Recording, verbose: bool = True) -> Recording:

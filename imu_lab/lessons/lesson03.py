@@ -541,21 +541,10 @@ def show_spectra(data: LessonData, factor: float = 2.0, nperseg: int = 1024) -> 
 
 def with_gyro(rec: Recording, part, lesson: str = "03", motion: str = "still 5 s, then quick wrist twists "
               "about one axis, still again") -> tuple[Recording, object]:
-    """``(rec, part)`` unchanged if ``rec`` has a gyroscope; otherwise, printed in one sentence, the course's
-    simulated session and its parts, so that a lesson built on the gyro's rates still runs."""
-    if rec.gyr is not None:
-        return rec, part
-    from pathlib import Path
+    """:func:`imu_lab.lessons.parts.with_gyro` for lessons 03 and 04 (``lesson``), which filter the gyro's rates."""
+    from .parts import with_gyro as fall_back
 
-    from ..recordings import load_recording
-    from .parts import choose
-
-    course = Path(__file__).resolve().parents[2] / "data" / "sim_course.npz"  # imu_lab.course_recording()'s file
-
-    print(f"This recording has no gyroscope (rec.gyr is None), and lesson {lesson} works on the gyroscope's rates, so "
-          f"the cells below run on the course's simulated session instead; for your own data, record again with "
-          f"the gyroscope on ({motion}).")
-    return choose(load_recording(course), verbose=False)
+    return fall_back(rec, part, lesson, motion)
 
 
 def say_delay_gap(trade: dict, zeta: float = 1.0, tol: float = 0.2) -> None:

@@ -347,6 +347,23 @@ def choose(rec: Recording, verbose: bool = True) -> tuple[Recording, Parts]:
                       simulated=rec.simulated, standins=tuple(lines))
 
 
+def with_gyro(rec: Recording, part, lesson: str, motion: str) -> tuple[Recording, Parts]:
+    """``(rec, part)`` unchanged if ``rec`` has a gyroscope; otherwise, said in one sentence, the course's
+    simulated session and its parts, so that a lesson built on the gyro's rates still runs. ``motion``
+    says what to record instead."""
+    if rec.gyr is not None:
+        return rec, part
+    from pathlib import Path
+
+    from ..recordings.recording import load_recording
+
+    course = Path(__file__).resolve().parents[2] / "data" / "sim_course.npz"  # imu_lab.course_recording()'s file
+    print(f"This recording has no gyroscope (rec.gyr is None), and lesson {lesson} works on the gyroscope's rates, so "
+          f"the cells below run on the course's simulated session instead; for your own data, record again with "
+          f"the gyroscope on ({motion}).")
+    return choose(load_recording(course), verbose=False)
+
+
 # --------------------------------------------------------------------------------------
 # Figures of the sensor that a real recording does not come with
 # --------------------------------------------------------------------------------------
@@ -465,4 +482,4 @@ def peak_speed(seg: Recording) -> float | None:
 
 __all__ = ["COURSE_NAMES", "Parts", "bias_lab", "choose", "field_strength", "fill_reference_gaps",
            "linear_acceleration", "noise_density", "peak_speed", "reference_rates", "simulator_calibration",
-           "tilt_at", "true_distortion", "z_up"]
+           "tilt_at", "true_distortion", "with_gyro", "z_up"]
