@@ -34,10 +34,14 @@ ROOT = Path(__file__).resolve().parents[1]
 NOTEBOOKS = ROOT / "notebooks"
 SHARED = ROOT.parent / "shared" / "reference-data" / "broad"
 LESSONS = sorted(p.stem for p in NOTEBOOKS.glob("[0-9][0-9]_*.ipynb"))
+#: The going-further notebooks (``NNb_name``) run on fewer recordings: a slow and a fast trial and a phone.
+FURTHER = sorted(p.stem for p in NOTEBOOKS.glob("[0-9][0-9][a-z]_*.ipynb"))
 TRIALS = {2: "slow rotation", 6: "fast rotation", 16: "fast translation", 21: "fast combined",
           25: "tapping", 33: "attached magnet"}
 PHONES = ("phyphox", "sensorlogger")
 RECORDINGS = [f"broad{n:02d}" for n in TRIALS] + list(PHONES)
+RUNS = [(lesson, rec) for lesson in LESSONS for rec in RECORDINGS] + [
+    (lesson, rec) for lesson in FURTHER for rec in ("broad02", "broad06", "phyphox")]
 
 #: What a recording must show in a lesson's output (a regular expression, searched case-blind).
 MUST_SHOW = {
@@ -100,8 +104,7 @@ def _printed(nb) -> list[str]:
     return lines
 
 
-@pytest.mark.parametrize("recording", RECORDINGS)
-@pytest.mark.parametrize("lesson", LESSONS)
+@pytest.mark.parametrize(("lesson", "recording"), RUNS, ids=[f"{a}-{b}" for a, b in RUNS])
 def test_lesson_on_a_real_recording(lesson, recording, data_folders, phone_exports, tmp_path, monkeypatch):
     folder = data_folders["phone" if recording in PHONES else int(recording[5:])]
     monkeypatch.setenv(datasets.ENV_DATA, str(folder))  # the kernel inherits it: load_broad(n) finds the trial
@@ -122,7 +125,7 @@ def test_lesson_on_a_real_recording(lesson, recording, data_folders, phone_expor
     assert not wild, f"lesson {lesson} on {recording} prints angle errors beyond +/-180 deg:\n" + "\n".join(wild[:5])
     nans = [ln for ln in lines if re.search(r"\bnan\b", ln)]
     assert not nans, f"lesson {lesson} on {recording} prints NaN without saying why:\n" + "\n".join(nans[:5])
-    need = MUST_SHOW.get((recording, lesson[:2]))
+    need = MUST_SHOW.get((recording, lesson.split("_")[0]))
     if need:
         assert re.search(need, "\n".join(lines), re.IGNORECASE), (
             f"lesson {lesson} on {recording} must say in its output what matches {need!r} (the recording's "

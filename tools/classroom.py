@@ -4,6 +4,7 @@
     python -m tools.classroom key 03 [--recording PATH] [--segment NAME=T0:T1 ...]
     python -m tools.classroom mark notebooks/07_complementary_filter.ipynb [...]
     python -m tools.classroom check
+    python -m tools.classroom lengths [--check]
 
 (``python course.py student OUTDIR`` and ``python course.py key 03`` run the first two in the
 course's environment.)
@@ -361,6 +362,44 @@ def student_version(nb, lesson: str = "") -> tuple[nbformat.NotebookNode, list[s
     nb.metadata.pop("widgets", None)
     nb.metadata["imu_lab"] = {"version": "student"}
     return nb, notes
+
+
+#: A core lesson fits a 60-minute lab: at most this much prose (markdown characters) and this many code
+#: cells in its student version, not counting the cell that installs the course in Colab.
+PROSE_LIMIT, CODE_CELLS_LIMIT = 8000, 12
+
+
+def is_core(path: Path) -> bool:
+    """A core lesson is ``NN_name.ipynb``; a going-further notebook is ``NNb_name.ipynb`` (no length limit)."""
+    return bool(re.match(r"^\d\d_", Path(path).name))
+
+
+def _is_colab_cell(cell) -> bool:
+    return cell.cell_type == "code" and "google.colab" in cell.source
+
+
+def lengths(paths=None) -> list[dict]:
+    """Each student notebook's length: markdown characters, code cells (the Colab cell aside), exercises."""
+    rows = []
+    for path in sorted(paths or NOTEBOOKS.glob("*.ipynb")):
+        nb, _ = student_version(nbformat.read(path, as_version=4), _lesson(path))
+        code = [c for c in nb.cells if c.cell_type == "code" and not _is_colab_cell(c)]
+        rows.append({"notebook": Path(path).stem, "core": is_core(path),
+                     "prose": sum(len(c.source) for c in nb.cells if c.cell_type == "markdown"),
+                     "code_cells": len(code), "exercises": sum(TAG_EXERCISE in _tags(c) for c in nb.cells)})
+    return rows
+
+
+def lengths_table(rows: list[dict]) -> str:
+    """The lengths as a Markdown table, each core lesson's row marked where it exceeds a limit."""
+    out = ["| notebook | kind | prose (characters) | code cells | exercises | fits a lab |",
+           "|---|---|---:|---:|---:|---|"]
+    for r in rows:
+        over = r["core"] and (r["prose"] > PROSE_LIMIT or r["code_cells"] > CODE_CELLS_LIMIT)
+        kind = "core lesson" if r["core"] else "going further"
+        fits = "n/a" if not r["core"] else ("**no**" if over else "yes")
+        out.append(f"| {r['notebook']} | {kind} | {r['prose']:,} | {r['code_cells']} | {r['exercises']} | {fits} |")
+    return "\n".join(out)
 
 
 def _check_outdir(outdir: Path) -> Path:
@@ -868,6 +907,10 @@ def main(argv=None) -> int:
     mk.add_argument("notebooks", nargs="+", type=Path)
     sub.add_parser("check", help="exit 1 unless every instructor notebook's exercise cells are tagged, marked and "
                    "nbgrader-valid")
+    ln = sub.add_parser("lengths", help="print each student notebook's length (prose characters, code cells) as a "
+                        "Markdown table")
+    ln.add_argument("--check", action="store_true", help=f"exit 1 if a core lesson has more than {PROSE_LIMIT} "
+                    f"characters of prose or {CODE_CELLS_LIMIT} code cells")
     args = ap.parse_args(argv)
     try:
         if args.cmd == "student":
@@ -878,6 +921,15 @@ def main(argv=None) -> int:
             if failed:
                 print("these notebooks failed to run (their handouts show where): " + ", ".join(failed))
                 return 1
+        elif args.cmd == "lengths":
+            rows = lengths()
+            print(lengths_table(rows))
+            over = [r["notebook"] for r in rows if r["core"] and (r["prose"] > PROSE_LIMIT
+                                                                   or r["code_cells"] > CODE_CELLS_LIMIT)]
+            if over:
+                print(f"\nover the limit of {PROSE_LIMIT:,} characters or {CODE_CELLS_LIMIT} code cells: "
+                      + ", ".join(over))
+            return int(args.check and bool(over))
         elif args.cmd == "key":
             print_keys(args.lessons, args.recording, args.segment)
         elif args.cmd == "mark":
