@@ -13,6 +13,9 @@
     python course.py leaderboard FOLDER
                               collect the class's result files of lesson 09 (CSV or JSON) in
                               FOLDER into one table: BROAD's groups x filters, each at its TAGP
+    python course.py address https://github.com/OWNER/NAME
+                              write the course's GitHub address into the README's Colab and Binder
+                              links and each notebook's Colab cell (once, by whoever publishes it)
     python course.py fetch-broad
                               download all 39 BROAD trials once into the data folder (each
                               file checked against the manifest's hash, with a progress bar)
@@ -187,10 +190,10 @@ def main(argv: list[str]) -> int:
     if what in ("-h", "--help", "help"):
         print(__doc__)
         return 0
-    if what not in ("lab", "test", "setup", "student", "key", "leaderboard", "fetch-broad"):
+    if what not in ("lab", "test", "setup", "student", "key", "leaderboard", "fetch-broad", "address"):
         print(f"unknown command {what!r}\n{__doc__}")
         return 2
-    if what in ("student", "key", "leaderboard") and not extra:
+    if what in ("student", "key", "leaderboard", "address") and not extra:
         print(f"python course.py {what} needs an argument:\n{__doc__}")
         return 2
     if what == "lab":
@@ -199,6 +202,11 @@ def main(argv: list[str]) -> int:
         except ValueError as err:
             print(err)
             return 2
+    if what == "address":  # plain text edits: no environment needed
+        sys.path.insert(0, str(Path(__file__).resolve().parent))
+        from tools import address
+
+        return address.main(extra)
     py = setup()
     if what == "lab":
         return lab(py, extra)
