@@ -12,8 +12,9 @@ The model's figures, in the north-east-down frame of geomagnetism:
 * ``H = sqrt(X^2 + Y^2)`` horizontal strength, ``F = sqrt(H^2 + Z^2)`` total strength;
 * ``I = atan2(Z, H)`` dip, positive when the field points down (the northern hemisphere);
 * ``D = atan2(Y, X)`` **declination**, the angle from true (geographic) north to magnetic north,
-  positive east. A compass heading psi_m (from magnetic north) is a true heading
-  ``psi_true = psi_m + D``.
+  positive east. A compass *bearing* b_m (clockwise from magnetic north, as a map reads it) is the
+  true bearing ``b_true = b_m + D`` (:func:`true_heading`); the course's *yaw* psi (world frame NWU,
+  positive to the left, so psi = -b) is ``psi_true = psi_m - D`` (:func:`true_yaw`).
 
 Indoors, steel in the building changes the field by several microtesla and the dip by degrees:
 a reading that differs from the model by that much is not necessarily a bad calibration; the
@@ -86,7 +87,15 @@ def expected_field(latitude_deg: float, longitude_deg: float, height_m: float = 
                       model=str(w.model))
 
 
-def true_heading(magnetic_heading, declination_deg: float):
-    """Heading from true north (rad, wrapped to (-pi, pi]) from a magnetic heading (rad): psi + D."""
-    psi = np.asarray(magnetic_heading, dtype=float) + np.radians(declination_deg)
+def true_heading(magnetic_bearing, declination_deg: float):
+    """Bearing from true north (rad, clockwise, wrapped to (-pi, pi]) from a clockwise bearing from
+    magnetic north (rad): b + D. For the course's yaw use :func:`true_yaw`."""
+    b = np.asarray(magnetic_bearing, dtype=float) + np.radians(declination_deg)
+    return np.angle(np.exp(1j * b))
+
+
+def true_yaw(magnetic_yaw, declination_deg: float):
+    """The course's yaw from true north (rad, NWU: positive to the left, wrapped to (-pi, pi]) from its
+    yaw from magnetic north (rad): psi - D (an east declination turns true north to the left of magnetic)."""
+    psi = np.asarray(magnetic_yaw, dtype=float) - np.radians(declination_deg)
     return np.angle(np.exp(1j * psi))

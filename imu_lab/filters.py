@@ -38,7 +38,9 @@ as a period passed for a rate); the filter that runs on it is the discretised ``
   exact.
 * zero-order hold (ZOH): exact for a piecewise-constant input; adds about ``T/2`` of delay.
 
-A discrete filter needs ``wn < pi fs`` (below Nyquist). It is run with
+The course's discrete filters need ``wn < pi fs`` (below Nyquist): a design rule, not a
+limit of the methods (Tustin maps any ``wn`` into 0 .. Nyquist, warped; ZOH folds it), kept
+because only well below Nyquist does ``H(z)`` behave like ``H(s)``. It is run with
 ``scipy.signal.lfilter`` on its coefficients (:func:`apply`), all axes at once: that is
 causal, as a filter running on the sensor would be. :func:`apply_zero_phase_acausal`
 (``filtfilt``) runs it forwards and backwards: no delay, but it needs the future samples,
@@ -170,6 +172,22 @@ def natural_frequency(sys) -> float:
     return float(abs(den[-1] / den[0]) ** (1.0 / order))
 
 
+def poles(sys, rel_tol: float = 1e-6) -> np.ndarray:
+    """The poles of ``sys`` (rad/s for a continuous system), a repeated pole shown as repeated.
+
+    A root finder splits a double pole such as the critically damped filter's ``-wn``
+    (``zeta = 1``) into a complex pair whose imaginary parts are rounding (about
+    ``1e-8 wn``): poles whose imaginary part is below ``rel_tol`` times their magnitude are
+    returned as real. Sorted by real part, then imaginary part.
+    """
+    _siso(sys)
+    p = np.asarray(sys.poles(), dtype=complex)
+    tiny = np.abs(p.imag) <= rel_tol * np.maximum(np.abs(p), 1e-300)
+    p = np.where(tiny, p.real + 0j, p)
+    p = p[np.lexsort((p.imag, p.real))]
+    return p.real if np.all(p.imag == 0) else p
+
+
 def discretize(sys, fs: float, method: str = "tustin", prewarp: float | None = None) -> ct.TransferFunction:
     """The continuous filter ``sys`` in discrete time at ``fs`` Hz (python-control ``sample_system``).
 
@@ -193,10 +211,12 @@ def discretize(sys, fs: float, method: str = "tustin", prewarp: float | None = N
     if wn >= nyq:
         raise IMULabError(
             f"the filter's natural frequency {wn:.1f} rad/s is at or above the Nyquist frequency "
-            f"pi*fs = {nyq:.1f} rad/s (fs/2 = {fs / 2:g} Hz) at fs = {fs:g} Hz: a filter whose natural "
-            f"frequency lies there cannot be represented faithfully in discrete time. Lower wn below "
-            f"{_num(nyq)} rad/s (well below, for a faithful response) or sample "
-            f"faster than wn/pi = {_num(wn / np.pi)} Hz"
+            f"pi*fs = {nyq:.1f} rad/s (fs/2 = {fs / 2:g} Hz) at fs = {fs:g} Hz. The course refuses that as a "
+            f"design rule, not because it cannot be done: Tustin would still give a stable filter, but it squeezes "
+            f"every frequency into 0 .. Nyquist and would put wn at (2/T) atan(wn T/2) = "
+            f"{_num(2.0 * fs * np.arctan(wn / (2.0 * fs)))} rad/s, so the discrete response would be far from "
+            f"H(s) wherever the filter does its work (ZOH would fold it instead). Lower wn below {_num(nyq)} rad/s "
+            f"(well below, for a faithful response) or sample faster than wn/pi = {_num(wn / np.pi)} Hz"
         )
     kwargs = {}
     if prewarp is not None:

@@ -298,6 +298,21 @@ def measured_delay(x, y, fs: float, max_lag_s: float = 1.0) -> float:
     return float((k - m + shift) / fs)
 
 
+def tustin_warp(omega, fs: float) -> np.ndarray:
+    """Where Tustin's ``H(z)`` shows the continuous response at ``omega`` (rad/s): ``(2/T) atan(omega T / 2)``.
+
+    Tustin substitutes ``s = (2/T) (z - 1) / (z + 1)``; on the unit circle ``z = exp(j w T)``
+    that is ``s = j (2/T) tan(w T / 2)``, so the discrete response at ``w`` equals the
+    continuous one at ``(2/T) tan(w T / 2)``. This function is the inverse map: the whole
+    continuous axis 0 .. infinity lands on 0 .. Nyquist (``pi fs``), little changed where
+    ``omega T`` is small, ever more squeezed towards Nyquist. Scalar in, scalar out.
+    """
+    fs = _fs(fs)
+    w = np.asarray(numbers(omega, "omega"), dtype=float)
+    out = 2.0 * fs * np.arctan(w / (2.0 * fs))
+    return float(out) if out.ndim == 0 else out
+
+
 def wn_for_bandwidth(bandwidth_rad_s: float, zeta: float = 1.0) -> float:
     """The ``wn`` (rad/s) whose continuous ``H`` has the given -3 dB bandwidth (rad/s)."""
     bw = _positive(bandwidth_rad_s, "bandwidth", "rad/s", "Pass the -3 dB frequency you want.")

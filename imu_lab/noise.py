@@ -150,6 +150,25 @@ def allan_deviation(x, fs: float, taus=None, per_decade: int = 10) -> tuple[np.n
     return m / fs, (out[:, 0] if flat else out)
 
 
+def allan_nonoverlapping(x, m) -> float | np.ndarray:
+    """Non-overlapping Allan deviation of rate samples ``x`` ((n,) or (n, k)) for clusters of ``m`` samples.
+
+    Cut ``x`` into ``K = n // m`` back-to-back clusters (a partial one at the end is dropped),
+    average each (``ybar_k``), then ``sigma^2 = sum_{k<K-1} (ybar_{k+1} - ybar_k)^2 / (2 (K - 1))``
+    (IEEE Std 952; ``tau = m / fs``). Fewer clusters than :func:`allan_deviation` uses, so a
+    noisier estimate of the same quantity. One number, or one per column.
+    """
+    a, flat = _samples(x)
+    if not isinstance(m, int | np.integer) or isinstance(m, bool) or m < 1:
+        raise IMULabError(f"m must be a whole number of samples per cluster, at least 1; got {m!r}")
+    k = a.shape[0] // int(m)
+    if k < 2:
+        raise IMULabError(f"clusters of {m} samples: only {k} fit into {a.shape[0]} samples; at least 2 are needed")
+    means = a[: k * m].reshape(k, m, -1).mean(axis=1)
+    out = np.sqrt(np.sum(np.diff(means, axis=0) ** 2, axis=0) / (2.0 * (k - 1)))
+    return float(out[0]) if flat else out
+
+
 def _oadev_column(y: np.ndarray, m: np.ndarray) -> np.ndarray:
     """Allan deviation of one column, in the unit of ``y``, at cluster sizes ``m``.
 

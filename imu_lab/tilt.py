@@ -35,12 +35,29 @@ Two inverses are given, and they assume different rotation orders:
 Both take ``acc`` of shape (3,) or (N, 3) in any unit (only the direction
 matters) and return ``(phi, theta)`` in rad. Both hold only while the body is not
 accelerating: a linear acceleration adds to gravity and tilts the estimate.
+
+The lever arm (notebook 01b)
+----------------------------
+An accelerometer mounted at ``r`` (m, body axes) from a point O of the same rigid body
+(the rotation centre, or where a reference IMU sits) reads, in body axes::
+
+    f_P = f_O + alpha x r + w x (w x r)            (m/s^2)
+
+with ``w`` the body rate (rad/s, body axes, what the gyro reads) and ``alpha = dw/dt``
+(rad/s^2; the same in body and world axes, since ``w x w = 0``). ``alpha x r`` is the
+tangential acceleration; ``w x (w x r) = (w . r) w - |w|^2 r`` the centripetal one, of size
+``|w|^2 d`` towards the rotation axis through O (``d`` the distance of P from that axis).
+Gravity is the same at both points, so it cancels. :func:`lever_arm_acceleration` computes
+the two terms, :func:`remove_lever_arm` subtracts them with ``w`` from the gyro and
+``alpha`` from its filtered derivative (lesson 04's filter), and :func:`angle_between`
+measures the tilt error one reading has against another (rad).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from . import filters
 from .conventions import G, wrap_angle
 from .rotations import Rx, Ry, euler_to_matrix, quat_conj, quat_rotate
 from .validate import IMULabError, broadcast, finite, no_zero_rows, numbers, positive, radians, vectors
@@ -192,3 +209,58 @@ def course_form_valid_up_to(tol: float, max_angle: float = np.radians(90), n: in
         return float(max_angle)
     levels = np.abs(g)
     return float(levels[levels < bad.min()].max())
+
+
+def lever_arm_acceleration(w, alpha, r) -> np.ndarray:
+    """The extra specific force (m/s^2, body axes) at ``r`` from O: ``alpha x r + w x (w x r)``.
+
+    ``w`` (rad/s) and ``alpha`` (rad/s^2) are (3,) or (N, 3), body axes; ``r`` (m) is (3,), fixed
+    in the body. Returns the shape of the broadcast ``w``/``alpha`` rows. A spin at constant rate
+    ``w`` about z with ``r = [d, 0, 0]`` gives ``[-w^2 d, 0, 0]``: ``w^2 d`` towards the centre.
+    """
+    w_, one = vectors(w, "w")
+    a_, one_a = vectors(alpha, "alpha")
+    r_, _ = vectors(r, "r")
+    if r_.shape[0] != 1:
+        raise IMULabError(f"r must be one position (3,) in m, fixed in the body; got shape {np.shape(r)}")
+    if w_.shape[0] != a_.shape[0] and 1 not in (w_.shape[0], a_.shape[0]):
+        raise IMULabError(f"w and alpha must have the same number of rows; got {w_.shape[0]} and {a_.shape[0]}")
+    for x, name in ((w_, "w"), (a_, "alpha"), (r_, "r")):
+        finite(x, name)
+    out = np.cross(a_, r_) + np.cross(w_, np.cross(w_, r_))
+    return out[0] if one and one_a else out
+
+
+def remove_lever_arm(acc, gyr, fs: float, r, wn: float = 80.0, causal: bool = False) -> np.ndarray:
+    """An off-centre accelerometer's readings ``acc`` (N, 3) as if taken at O (m/s^2, body axes).
+
+    Subtracts :func:`lever_arm_acceleration` with ``w`` the gyro ``gyr`` (N, 3, rad/s, sampled at
+    ``fs`` Hz) and ``alpha`` its derivative through the course's filter ``H`` of natural frequency
+    ``wn`` (rad/s). ``causal=False`` (a recording, processed afterwards): ``H`` applied forwards and
+    backwards (zero phase, no delay), then central differences. ``causal=True`` (in real time): the
+    band-limited differentiator ``s H(s)`` of lesson 04, which lags by about ``2 / wn`` s.
+    ``r`` (m) must be known: measured on the mount. What is left comes from the gyro's errors
+    against the true rate and from the filter's smoothing (and delay, if causal).
+    """
+    a, _ = vectors(acc, "acc")
+    w, _ = vectors(gyr, "gyr")
+    if a.shape != w.shape:
+        raise IMULabError(f"acc and gyr must have the same shape (N, 3); got {a.shape} and {w.shape}")
+    if causal:
+        alpha = filters.filtered_derivative(w, fs, wn)
+    else:
+        smooth = filters.apply_zero_phase_acausal(filters.discretize(filters.lowpass(wn), fs), w)
+        alpha = filters.finite_difference(smooth, fs, kind="central")
+    return a - lever_arm_acceleration(w, alpha, r)
+
+
+def angle_between(a, b) -> np.ndarray:
+    """Angle (rad, 0 to pi) between the verticals two readings give, row by row: ``a``, ``b`` (N, 3) or (3,).
+
+    This is the tilt error of one estimate against the other, whatever the unit of the readings.
+    """
+    a_, one = vectors(a, "a")
+    b_, _ = vectors(b, "b")
+    cos = np.sum(a_ * b_, axis=1) / (np.linalg.norm(a_, axis=1) * np.linalg.norm(b_, axis=1))
+    out = np.arccos(np.clip(cos, -1.0, 1.0))
+    return float(out[0]) if one else out

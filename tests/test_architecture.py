@@ -13,7 +13,7 @@ PACKAGE = Path(__file__).resolve().parent.parent / "imu_lab"
 CORE = {"imu_lab.validate", "imu_lab.units", "imu_lab.conventions", "imu_lab.rotations"}
 ESTIMATORS = {f"imu_lab.{m}" for m in (
     "tilt", "gyro", "drift", "noise", "filters", "frequency", "magnetometer", "coverage", "heading", "fusion",
-    "complementary", "attitude_filters")}
+    "complementary", "attitude_filters", "kalman", "earth_field")}
 
 
 def _module(path: Path) -> str:
@@ -28,7 +28,8 @@ def _layer(mod: str) -> str:
         return "estimators"
     if mod.startswith("imu_lab.recordings"):
         return "recordings"
-    if mod in ("imu_lab.evaluate", "imu_lab.broad", "imu_lab.scoring"):  # estimators run on recordings, and scored
+    # estimators run on recordings, and scored
+    if mod in ("imu_lab.evaluate", "imu_lab.broad", "imu_lab.scoring", "imu_lab.temperature"):
         return "evaluate"
     if mod.startswith("imu_lab.lessons"):
         return "lessons"

@@ -156,10 +156,14 @@ def test_mark_is_idempotent_and_refuses_a_broken_pattern():
 
 
 def _bare(nb):
-    """``nb`` as a new lesson is before ``mark``: no tags, no nbgrader metadata, no solution markers."""
+    """``nb`` as a new lesson is before ``mark``: no exercise tags, no nbgrader metadata, no solution markers
+    (an instructor-only ``answer-key`` cell keeps its tag: ``mark`` does not add it)."""
     nb = copy.deepcopy(nb)
     for c in nb.cells:
+        keep = [t for t in c.metadata.get("tags", []) if t == classroom.TAG_KEY]
         c.metadata = {k: v for k, v in c.metadata.items() if k not in ("tags", "nbgrader")}
+        if keep:
+            c.metadata["tags"] = keep
         c.source = "\n".join(ln for ln in c.source.split("\n") if ln.strip() not in (classroom.BEGIN, classroom.END))
     return nb
 
@@ -491,7 +495,7 @@ AGREE = [
         lambda v: (_f(v["corrected_err_10s_deg"], ".2f"), _f(v["corrected_err_end_deg"], ".2f")),
     ),
     (
-        "02_gyro_integration_and_drift",
+        "02b_allan_deviation",
         r"noise density from the spectrum \(deg/s/sqrt\(Hz\)\): \[([^\]]+)\]\n"
         r"standard deviation at rest \(deg/s\):\s+\[([^\]]+)\]\npeak-to-peak at rest \(deg/s\):\s+\[([^\]]+)\]",
         "02",
@@ -499,22 +503,37 @@ AGREE = [
         lambda v: (np.round(v["density_dps_rthz"], 4), np.round(v["std_dps"], 3), np.round(v["p2p_dps"], 3)),
     ),
     (
-        "02_gyro_integration_and_drift",
+        "02b_allan_deviation",
         r"no bias removed: (\S+) deg over \d+ s -> bias (\S+) deg/s",
         "02",
         "Q4",
         lambda v: (_f(v["final_error_deg"], ".2f"), _f(v["bias_end_dps"], ".3f")),
     ),
     (
-        "02_gyro_integration_and_drift",
+        "02b_allan_deviation",
         r"rms error over the stretch is (\S+) deg \(with no bias removed: (\S+) deg\)",
         "02",
         "Q4",
         lambda v: (_f(v["rms_tuned_deg"], ".2f"), _f(v["rms_untuned_deg"], ".1f")),
     ),
-    ("03_filter_bandwidth_bode", r"noise floor (\S+) \(rad/s\)\^2/Hz", "03", "Q1", lambda v: (_f(v["floor"], ".2e"),)),
     (
-        "03_filter_bandwidth_bode",
+        "02_gyro_integration_and_drift",
+        r"doubling the bias moves t\* = \(N/b\)\^2 from (\S+) s to (\S+) s",
+        "02",
+        "Q5",
+        lambda v: (_f(v["crossover_s"], ".2f"), _f(v["crossover_double_s"], ".2f")),
+    ),
+    (
+        "02_gyro_integration_and_drift",
+        r"the bias: the mean of the still samples, gyr\[still\]\.mean\(axis=0\); on the opening rest \[([^\]]+)\]",
+        "02",
+        "Q6",
+        lambda v: (np.round(v["bias_dps"], 4),),
+    ),
+    ("03b_spectrum_and_discretisation", r"noise floor (\S+) \(rad/s\)\^2/Hz", "03", "Q1",
+     lambda v: (_f(v["floor"], ".2e"),)),
+    (
+        "03b_spectrum_and_discretisation",
         r"band edge (\S+) rad/s \((\S+) Hz\) -> wn = (\S+) rad/s",
         "03",
         "Q1",
@@ -570,6 +589,13 @@ AGREE = [
         lambda v: (_f(v["wn_rad_s"], ".1f"), _f(v["noise_left"], ".3f"), _f(v["noise_left_measured"], ".3f")),
     ),
     (
+        "03_filter_bandwidth_bode",
+        r"b = \[([^\]]+)\], a = \[([^\]]+)\]",
+        "03",
+        "Q5",
+        lambda v: (", ".join(f"{x:.6f}" for x in v["b"]), ", ".join(f"{x:.6f}" for x in v["a"])),
+    ),
+    (
         "04_angular_acceleration",
         r"sigma = (\S+) mrad/s per sample",
         "04",
@@ -622,26 +648,43 @@ AGREE = [
         lambda v: (_f(v["best_wn"], ".0f"), _f(v["best_rms"], ".3f"), _f(v["improvement"], ".1f")),
     ),
     (
+        "04_angular_acceleration",
+        r"noise at rest: central difference (\S+) rad/s\^2 \(.*\), backward difference (\S+) rad/s\^2",
+        "04",
+        "Q4",
+        lambda v: (_f(v["noise_central"], ".3f"), _f(v["noise_backward"], ".3f")),
+    ),
+    (
         "05_magnetometer_calibration",
-        r"(\d+)% of 104 direction bins",
+        r"the readings cover (\d+) % of the sphere of directions",
         "05",
         "Q1",
         lambda v: (_f(100 * v["fraction"], ".0f"),),
     ),
-    ("05_magnetometer_calibration", r"'\+y': (\d+)", "05", "Q1", lambda v: (_f(v["pole_gap_deg"]["+y"], ".0f"),)),
+    ("05b_calibration_in_depth", r"(\d+)% of 104 direction bins", "05", "Q1",
+     lambda v: (_f(100 * v["fraction"], ".0f"),)),
+    ("05b_calibration_in_depth", r"'\+y': (\d+)", "05", "Q1", lambda v: (_f(v["pole_gap_deg"]["+y"], ".0f"),)),
     (
         "05_magnetometer_calibration",
-        r"min/max hard iron  : \[([^\]]+)\]",
+        r"min/max: h = \[([^\]]+)\] uT",
         "05",
         "Q2",
         lambda v: (np.round(v["h_minmax_uT"], 2),),
     ),
     (
         "05_magnetometer_calibration",
-        r"fitted hard iron : \[([^\]]+)\]",
+        r"fit    : h = \[([^\]]+)\] uT",
         "05",
         "Q2",
         lambda v: (np.round(v["h_fit_uT"], 2),),
+    ),
+    (
+        "05_magnetometer_calibration",
+        r"h_x 40, scales 1.3 and 1: centre and half-widths \(uT\): x-y \(\+40, -10\) 65 x 50.*"
+        r"after min/max spread (\S+) %",
+        "05",
+        "Q5",
+        lambda v: (_f(100 * v["h_x 40, scales 1.3 and 1"], ".2f"),),
     ),
     *[
         (
@@ -694,20 +737,21 @@ AGREE = [
     ),
     (
         "06_heading",
-        r"accelerometer tilt: (\S+) deg \(true tilt: (\S+) deg\); added in quadrature: (\S+) deg",
+        r"accelerometer's tilt: (\S+) deg \(true tilt: (\S+) deg\); added in quadrature: (\S+) deg",
         "06",
         "Q2",
         lambda v: (_f(v["rms_acc_deg"], ".2f"), _f(v["rms_true_deg"], ".2f"), _f(v["added_deg"], ".2f")),
     ),
     (
         "06_heading",
-        r"roll 15 deg : .*moved by\s+(\S+) uT\npitch 30 deg: .*moved by\s+(\S+) uT",
+        r"pitching by -15 deg facing west \(the error curves differ by up to (\S+) deg\).*facing west differs by "
+        r"up to (\S+) deg",
         "06",
         "Q3",
-        lambda v: (_f(v["moved_roll_uT"], ".1f"), _f(v["moved_pitch_uT"], ".1f")),
+        lambda v: (_f(v["west_minus_deg"], ".2f"), _f(v["west_plus_deg"], ".1f")),
     ),
     (
-        "07_complementary_filter",
+        "07b_kalman_vqf_and_bias",
         r"tau = 5 s: crossover 1/tau = (\S+) rad/s = (\S+) Hz",
         "07",
         "Q1",
@@ -715,7 +759,7 @@ AGREE = [
     ),
     *[
         (
-            "07_complementary_filter",
+            "07b_kalman_vqf_and_bias",
             rf"omega = {re.escape(f'{w:5.2f}')} rad/s: \|LP\| =\s+(\S+) dB \(\s*(\S+) deg\), \|HP\| =\s+(\S+) dB "
             r"\(\s*(\S+) deg\), \|LP \+ HP\| = (\S+)",
             "07",
@@ -738,7 +782,7 @@ AGREE = [
         lambda v: (_f(v["lp_move_0.5"], ".2f"), _f(v["lp_move_5"], ".3f")),
     ),
     (
-        "07_complementary_filter",
+        "07b_kalman_vqf_and_bias",
         r"peak speed of the moves v = (\S+) m/s; accelerometer tilt noise (\S+) deg per sample",
         "07",
         "Q2",
@@ -746,7 +790,7 @@ AGREE = [
     ),
     *[
         (
-            "07_complementary_filter",
+            "07b_kalman_vqf_and_bias",
             rf"\n\s*{tau:.1f} \|\s+(\S+) deg \|\s+(\S+) deg \|\s+(\S+) deg \|\s+(\S+)",
             "07",
             "Q2",
@@ -778,7 +822,7 @@ AGREE = [
     ],
     *[
         (
-            "07_complementary_filter",
+            "07b_kalman_vqf_and_bias",
             rf"{re.escape(f'{name:35s}')}: best tau on the grid\s+(\S+) s, worst RMS \(roll or pitch, quiet or "
             r"accelerating\) (\S+) deg\n\s+at tau (\S+) s: quiet \[([^\]]+)\], accelerating \[([^\]]+)\]",
             "07",
@@ -795,7 +839,7 @@ AGREE = [
     ],
     *[
         (
-            "07_complementary_filter",
+            "07b_kalman_vqf_and_bias",
             rf"tau_heading {t_h:4.1f} s: heading RMS (\S+) deg",
             "07",
             "Q4",
@@ -804,7 +848,7 @@ AGREE = [
         for t_h in (1.0, 5.0, 20.0)
     ],
     (
-        "07_complementary_filter",
+        "07b_kalman_vqf_and_bias",
         r"gyro bias from the opening rest \(deg/s\): \[([^\]]+)\]",
         "07",
         "Q5",
@@ -829,7 +873,7 @@ AGREE = [
         )
     ],
     (
-        "07_complementary_filter",
+        "07b_kalman_vqf_and_bias",
         r"bias learned \(tau_bias = 4 tau = 20 s\): RMS roll / pitch / heading (\S+) / (\S+) / (\S+) deg from there "
         r"on, (\S+) / (\S+) / (\S+) deg at the closing rest",
         "07",
@@ -837,33 +881,40 @@ AGREE = [
         lambda v: tuple(_f(x, ".2f") for g in ("all", "rest_end") for x in v["learned_deg"][g]),
     ),
     (
-        "07_complementary_filter",
+        "07b_kalman_vqf_and_bias",
         r"learned bias at the end \(deg/s\): \[([^\]]+)\]  from the rest: \[([^\]]+)\]",
         "07",
         "Q5",
         lambda v: (np.round(v["learned_bias_dps"], 2), np.round(v["rest_bias_dps"], 2)),
     ),
     (
-        "07_complementary_filter",
+        "07b_kalman_vqf_and_bias",
         r"tau = (\S+) s: roll RMS (\S+) deg accelerating, (\S+) deg in quiet motion",
         "07",
         "Q6",
         lambda v: (_f(v["tau_s"], ".2f"), _f(v["roll_accelerating_deg"], ".2f"), _f(v["roll_quiet_deg"], ".2f")),
     ),
     (
-        "07_complementary_filter",
+        "07b_kalman_vqf_and_bias",
         r"\[tau without a bias\] (correct): (.*)",
         "07",
         "Q6",
         lambda v: (v["check_verdict"], v["check_detail"]),  # the key runs the notebook's check on the solution's tau
     ),
     (
-        "07_complementary_filter",
+        "07b_kalman_vqf_and_bias",
         r"bias removed, accelerating pitch: tau times the RMS error \(deg s\) (.*)",
         "07",
         "Q4",
         lambda v: (", ".join(f"{v['tau_times_pitch_error_deg_s'][k]:.2f} at {lesson07.TAUS_07[k]:.2f} s"
                              for k in (0, 5, 7, 9)),),
+    ),
+    (
+        "07_complementary_filter",
+        r"K = (\S+) \(closed form (\S+)\), crossover tau = dt \(1 - K\) / K = (\S+) s",
+        "07",
+        "Q8",
+        lambda v: (_f(v["K"], ".5f"), _f(v["K_closed"], ".5f"), _f(v["tau_kalman_s"], ".2f")),
     ),
 ]
 
@@ -898,7 +949,7 @@ def test_every_key_answers_on_the_shipped_recording_and_the_lab_sheets_ask_its_q
 
 
 def test_the_key_of_lesson_08_agrees_with_its_phone_export(tmp_path):
-    course = imu_lab.course_recording().between(0, 70)  # exactly as notebook 08 writes it
+    course = imu_lab.course_recording().between(0, 70)  # exactly as notebook 08b writes it
     export = phyphox.write_phyphox_export(
         course,
         tmp_path / "phone-export.zip",
@@ -908,7 +959,7 @@ def test_the_key_of_lesson_08_agrees_with_its_phone_export(tmp_path):
         decimal=",",
     )
     key = lesson08.key(phyphox.load_phyphox(export))
-    printed = _printed("08_your_own_recordings")
+    printed = _printed("08b_file_formats_and_sensor_rates")  # the export's sections moved to the going-further notebook
     v1, v2 = key["Q1"].values, key["Q2"].values
     assert f"{v1['n']} samples, {v1['duration_s']:.4g} s at {v1['fs_hz']:.1f} Hz" in printed
     assert f"segments: {{'rest': {v1['segments']['rest']}}} mag_rate {v1['mag_rate_hz']:.1f} Hz" in printed
@@ -969,7 +1020,7 @@ def test_the_keys_run_on_broads_structure_and_say_what_is_missing(tmp_path):
     np.testing.assert_allclose(q4.values["bias_end_dps"], np.degrees(0.01), atol=0.01)
     assert "3.0 s" in keys["04"]["Q1"].missing  # lesson 04 needs a longer rest than this file's 3 s
     k7 = keys["07"]
-    assert [a.available for a in k7.values()] == [True, True, False, True, True, True]
+    assert [a.available for a in k7.values()] == [True, True, False, True, True, True, True, True]
     assert "ellipsoid fit" in k7["Q3"].missing  # a slow roll and yaw do not cover the sphere: the lesson stops
     assert any("calibration failed" in n for n in k7["Q4"].notes) and "heading_5_deg" not in k7["Q4"].values
     assert k7["Q2"].values["leak_deg"] is None and "n/a" in k7["Q2"].lines[2]
@@ -987,7 +1038,7 @@ def test_the_key_of_lesson_07_on_a_recording_without_a_truth():
     course = imu_lab.course_recording()
     phone = dataclasses.replace(course, ref_quat=None, extras={}, name="no truth", check_units=False)
     key = lesson07.key(phone)
-    assert [q for q, a in key.items() if a.available] == ["Q1", "Q2", "Q5"]
+    assert [q for q, a in key.items() if a.available] == ["Q1", "Q2", "Q5", "Q7", "Q8"]
     for q in ("Q3", "Q4", "Q6"):
         assert "ground-truth" in key[q].missing
     full = lesson07.key(course)
@@ -1013,8 +1064,8 @@ def test_the_key_command(capsys, tmp_path):
     path = imu_lab.course_recording().between(0.0, 40.0).save(tmp_path / "short.npz")
     assert classroom.main(["key", "01", "--recording", str(path), "--segment", "accelerating=20:30"]) == 0
     assert "NOT AVAILABLE" not in capsys.readouterr().out
-    assert classroom.main(["key", "09"]) == 2
-    assert "no answer key for lesson '09'" in capsys.readouterr().err
+    assert classroom.main(["key", "10"]) == 2
+    assert "no answer key for lesson '10'" in capsys.readouterr().err
     assert classroom.main(["key", "01", "--segment", "tilts=5"]) == 2
     with pytest.raises(IMULabError, match="no answer key"):
         assess.lesson_id("99")

@@ -37,6 +37,8 @@ def test_the_field_dips_down_in_the_north_and_up_in_the_south():
 def test_a_true_heading_adds_the_declination_and_wraps():
     psi = earth_field.true_heading(np.radians([179.0, 0.0, -90.0]), 3.0)
     assert np.degrees(psi) == pytest.approx([-178.0, 3.0, -87.0])
+    # the course's yaw grows to the left (NWU): facing magnetic north with D = +3 deg is 3 deg right of true north
+    assert np.degrees(earth_field.true_yaw(np.radians([0.0, -178.0]), 3.0)) == pytest.approx([-3.0, 179.0])
 
 
 @pytest.mark.parametrize(("args", "match"), [((95.0, 0.0), "latitude_deg must lie within"),

@@ -440,10 +440,15 @@ def test_cutoff_study_searches_long_enough_and_gives_advice_it_can_take(course_p
     assert "max_lag_s" not in str(err.value)  # cutoff_study takes no max_lag_s
 
 
-def test_discretize_refuses_wn_above_nyquist_without_calling_it_a_cutoff():
-    with pytest.raises(IMULabError, match=r"natural frequency 700\.0 rad/s .* cannot be represented faithfully") as err:
+def test_discretize_refuses_wn_above_nyquist_as_a_design_rule_without_calling_it_a_cutoff():
+    with pytest.raises(IMULabError, match=r"natural frequency 700\.0 rad/s .* design rule, not because it cannot be "
+                       r"done: Tustin would still give a stable filter.* put wn at \(2/T\) atan\(wn T/2\) = 421 "
+                       r"rad/s") as err:
         filters.discretize(filters.lowpass(700.0), FS)
     assert "cutoff" not in str(err.value) and "cut-off" not in str(err.value)
+    assert frequency.tustin_warp(700.0, FS) == pytest.approx(2 * FS * np.arctan(700.0 / (2 * FS)))
+    stable = ct.sample_system(filters.lowpass(700.0), 1 / FS, method="tustin")  # what the rule refuses exists
+    assert np.all(np.abs(stable.poles()) < 1)
     assert frequency.bandwidth(filters.lowpass(700.0)) < np.pi * FS  # its -3 dB point is below Nyquist
 
 
@@ -482,3 +487,61 @@ def test_show_cutoff_draws_the_measured_rate_wider_than_the_truth(course_p):
     raw, truth = lines[0], lines[1]
     assert truth.get_linestyle() == "--" and raw.get_linewidth() > 2 * truth.get_linewidth()
     plt.close(fig)
+
+
+# --- lesson 03's helpers: poles, warping, the Tustin exercise ---------------------------
+def test_poles_shows_the_critically_damped_double_pole_as_double():
+    for wn in (1.0, 50.0, 2 * np.pi * 100):
+        p = filters.poles(filters.lowpass(wn))
+        assert p.dtype.kind == "f" and np.allclose(p, [-wn, -wn], rtol=1e-6)
+    p = filters.poles(filters.lowpass(50.0, 0.5))  # a true complex pair stays complex
+    assert np.allclose(sorted(p.imag), [-50 * np.sqrt(0.75), 50 * np.sqrt(0.75)])
+
+
+def test_tustin_warp_maps_the_whole_axis_below_nyquist():
+    w = np.geomspace(1e-2, 1e8, 50)
+    d = frequency.tustin_warp(w, FS)
+    assert np.all(np.diff(d) > 0) and np.all(d < np.pi * FS)
+    assert d[0] == pytest.approx(w[0], rel=1e-8)
+    Hd = filters.discretize(filters.lowpass(200.0), FS)
+    for x in (50.0, 300.0, 600.0):  # H(z) at warp(x) equals H(s) at x
+        assert frequency.response(Hd, frequency.tustin_warp(x, FS)) == pytest.approx(
+            frequency.response(filters.lowpass(200.0), x), rel=1e-8)
+
+
+def _tustin_by_hand(wn, zeta, dt, K_factor=2.0, normalise=True, sign=1.0):
+    K = K_factor / dt
+    a = np.array([K**2 + 2 * zeta * wn * K + wn**2, sign * 2 * (wn**2 - K**2), K**2 - 2 * zeta * wn * K + wn**2])
+    b = wn**2 * np.array([1.0, 2.0, 1.0])
+    return (b / a[0], a / a[0]) if normalise else (b, a)
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_the_tustin_exercise_passes_the_right_answer_and_fails_typical_slips_on_fresh_draws(seed, capsys):
+    from imu_lab.lessons.selfcheck import function_verdict
+
+    draws = lesson03.fresh_filters(rng=seed)
+    assert len(draws) == 8 and all(0 < wn < 0.5 * np.pi / dt and 0.3 <= z <= 2 for wn, z, dt in draws)
+    ok = function_verdict("t", _tustin_by_hand, lesson03.tustin_reference, draws, tol=1e-8)
+    assert ok == "correct"
+    for wrong in (lambda wn, z, dt: _tustin_by_hand(wn, z, dt, K_factor=1.0),  # K = 1/T
+                  lambda wn, z, dt: _tustin_by_hand(wn, z, dt, normalise=False),  # a[0] left as it is
+                  lambda wn, z, dt: _tustin_by_hand(wn, z, dt, sign=-1.0)):  # a1 with the wrong sign
+        assert function_verdict("t", wrong, lesson03.tustin_reference, draws, tol=1e-8) == "not yet"
+    assert lesson03.fresh_filters(rng=seed) == draws  # reproducible with a seed
+    capsys.readouterr()
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_the_central_difference_exercise_passes_the_right_answer_and_fails_typical_slips(seed, capsys):
+    from imu_lab.lessons.selfcheck import function_verdict
+
+    draws = lesson04.fresh_rates(rng=seed)
+    assert {x.ndim for x, _ in draws} == {1, 2}
+    assert function_verdict("c", lambda x, fs: (x[2:] - x[:-2]) * fs / 2, lesson04.central_reference, draws,
+                            tol=1e-6) == "correct"
+    for wrong in (lambda x, fs: (x[2:] - x[:-2]) * fs,  # the chord over T, not 2T
+                  lambda x, fs: (x[1:-1] - x[:-2]) * fs,  # the backward difference
+                  lambda x, fs: np.diff(x, axis=0) * fs):  # N-1 rows
+        assert function_verdict("c", wrong, lesson04.central_reference, draws, tol=1e-6) == "not yet"
+    capsys.readouterr()

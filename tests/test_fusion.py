@@ -165,14 +165,27 @@ def test_learning_the_bias_removes_its_error():
 
 
 # --- the recursive filter on the course recording -----------------------------------------------
+def _simulator_calibration():
+    """The simulated board's exact calibration, S = D^-1 (D general: no ellipsoid fit finds its rotation)."""
+    from imu_lab.magnetometer import Calibration
+    from imu_lab.recordings.simulate import ICM20948
+
+    return Calibration(h=ICM20948.mag.h, S=np.linalg.inv(ICM20948.mag.D), method="the simulator's distortion")
+
+
 def test_course_recording_meets_the_lesson_numbers(rec, lesson):
     table = evaluate.rms_table([lesson], rec)[lesson.name]
     roll, pitch, heading = table["all"]
     assert roll < 1.0 and pitch < 1.0, table
-    assert heading < 2.0, table
+    # The heading carries the rotation part R of the board's soft iron D = R P (about 2 deg), which no ellipsoid
+    # fit can see; at a dip of 68 deg a tilt of the field by R turns its horizontal part by up to tan(68) = 2.5
+    # times as much. So the fit's heading is off by about 3 deg, the exact calibration's by under 1 deg.
+    assert 2.0 < heading < 4.0, table
+    exact = evaluate.on_recording(rec, _simulator_calibration(), tau=fu.TAU, tau_heading=fu.TAU_HEADING, bias="rest")
+    assert evaluate.rms_table([exact], rec)[exact.name]["all"][2] < 1.0
     # and in each group of segments, accelerating included
     for g in ("quiet", "accelerating"):
-        assert max(table[g][:2]) < 1.0 and table[g][2] < 2.0, (g, table[g])
+        assert max(table[g][:2]) < 1.0 and table[g][2] < 4.0, (g, table[g])
 
 
 def test_course_recording_complementary_beats_each_sensor_alone(rec, cal, lesson):
@@ -181,8 +194,8 @@ def test_course_recording_complementary_beats_each_sensor_alone(rec, cal, lesson
     acc, gyr, comp = (t[k] for k in t)
     # while accelerating, the accelerometer's tilt is off by degrees; the filter stays under one
     assert acc["accelerating"][1] > 5.0 and comp["accelerating"][1] < 1.0
-    # the raw gyro drifts by tens of degrees in heading
-    assert gyr["all"][2] > 50.0 and comp["all"][2] < 2.0
+    # the raw gyro drifts by tens of degrees in heading; the filter keeps the magnetometer's few degrees
+    assert gyr["all"][2] > 50.0 and comp["all"][2] < 4.0
     assert np.all(comp["all"] < acc["all"]) and np.all(comp["all"] < gyr["all"])
 
 
@@ -190,7 +203,8 @@ def test_rest_bias_is_the_opening_rest_mean(rec):
     b = fu.rest_bias(rec.gyr, rec.acc, rec.t)
     rest = rec.segment("rest")
     np.testing.assert_allclose(b, rest.gyr.mean(axis=0), atol=D(0.002))
-    np.testing.assert_allclose(np.degrees(b), [-0.09, 0.30, 2.11], atol=0.02)  # data/README.md, seed 1
+    # data/README.md, seed 1: b0 plus the board's g-sensitivity to gravity and its bias at the opening temperature
+    np.testing.assert_allclose(np.degrees(b), [-0.05, 0.35, 2.05], atol=0.02)
 
 
 # --- heading wrap-around -------------------------------------------------------------------------
@@ -286,28 +300,29 @@ def test_vqf_gives_sane_numbers_on_the_course(rec, cal, lesson):
     t = evaluate.rms_table([v, lesson], rec, heading="relative")
     roll, pitch, heading = t[v.name]["all"]
     assert roll < 1.0 and pitch < 1.0 and heading < 2.0, t[v.name]
-    # its bias estimate finds the gyro's (data/README.md: [-0.090, 0.299, 2.109] dps)
-    np.testing.assert_allclose(np.degrees(v.bias[-1]), [-0.09, 0.30, 2.11], atol=0.1)
+    # its bias estimate finds the gyro's (data/README.md: [-0.05, 0.35, 2.05] dps at the opening rest, drifting
+    # with the board's warm-up by k dT, 0.1 dps at most on any axis over the session)
+    np.testing.assert_allclose(np.degrees(v.bias[-1]), [-0.05, 0.35, 2.05], atol=0.15)
     # the lesson's filter is in the same league
     assert np.all(t[lesson.name]["all"] < 2 * t[v.name]["all"] + 0.3)
 
 
 # --- the exercise's check and the slider: one filter, one set of groups --------------------------
 def test_the_crossover_check_runs_the_filter_at_the_students_tau(rec, capsys):
-    # tau = 1.6 s: roll 0.99 deg accelerating and 0.95 deg quiet (both limits hold) although the old check's
+    # tau = 1.6 s: roll 0.99 deg accelerating and 0.89 deg quiet (both limits hold) although the old check's
     # window, interpolated from a 14-point grid, started at 1.67 s
     verdict, detail = lesson07.crossover_verdict(rec, 1.6)
-    assert verdict == selfcheck.PASS and "0.99 deg accelerating" in detail and "0.95 deg quiet" in detail
+    assert verdict == selfcheck.PASS and "0.99 deg accelerating" in detail and "0.89 deg quiet" in detail
     direct = evaluate.rms_table([evaluate.on_recording(rec, tau=1.6, bias=None)], rec)
     np.testing.assert_allclose(lesson07.crossover_roll_deg(rec, 1.6), [direct[k]["accelerating"][0] for k in direct]
                                + [direct[k]["quiet"][0] for k in direct], atol=1e-9)
     lesson07.check_crossover("tau", rec, 5.0)
     out = capsys.readouterr().out
-    assert out.startswith("[tau] not yet: at tau = 5 s") and "quiet roll is 1.50 deg > 1.2 deg" in out
+    assert out.startswith("[tau] not yet: at tau = 5 s") and "quiet roll is 1.53 deg > 1.2 deg" in out
     assert "a shorter tau lowers them" in out
     lesson07.check_crossover("tau", rec, 0.5)
     out = capsys.readouterr().out
-    assert "accelerating roll is 2.27 deg > 1 deg; a longer tau lowers it" in out and "quiet" not in out
+    assert "accelerating roll is 2.24 deg > 1 deg; a longer tau lowers it" in out and "quiet" not in out
     lesson07.check_crossover("tau", rec, ...)
     assert capsys.readouterr().out.startswith("[tau] not done yet")
     for bad, said in (("2", "text"), (-1.0, "positive"), ([1.0, 2.0], "one tau"), (1e-4, "Nyquist")):
@@ -347,7 +362,7 @@ def test_a_bias_in_deg_per_s_warns_once_and_names_the_fix(rec):
     b = fu.rest_bias(rec.gyr, rec.acc, rec.t)
     part = rec.between(0.0, 5.0)
     with pytest.warns(imu_lab.validate.UnitWarning, match=r"bias looks like deg/s, not rad/s: its largest component "
-                                                          r"is 2\.1\d.*Convert with np\.radians\(bias\)") as got:
+                                                          r"is 2\.0\d.*Convert with np\.radians\(bias\)") as got:
         evaluate.on_recording(part, bias=np.degrees(b))
     assert len([w for w in got if issubclass(w.category, imu_lab.validate.UnitWarning)]) == 1
     with pytest.warns(imu_lab.validate.UnitWarning, match="bias looks like deg/s"):
@@ -490,4 +505,84 @@ def test_the_crossover_check_says_when_no_tau_can_meet_the_limits(rec):
                              "(quiet = accelerating here); the nearest is tau = ")
     verdict, detail = lesson07.crossover_verdict(rec, 5.0, groups=same)  # one limit, the tighter: 1 deg
     assert verdict == selfcheck.FAIL and "accelerating (quiet = accelerating here) roll is" in detail
-    assert "> 1 deg" in detail and "1.2" not in detail
+    assert "> 1 deg" in detail and "1.2 deg" not in detail  # only the tighter limit is named
+
+
+# --- lesson 07's exercise and its closing: the update step, the steady-state Kalman filter, the bias loop -------
+from imu_lab import kalman  # noqa: E402
+
+
+def test_the_complementary_step_is_the_blend_of_the_prediction_and_the_accelerometer():
+    # tau 0.995 s, dt 5 ms: a = 0.995 exactly
+    assert kalman.complementary_step(0.1, 2.0, 0.3, 0.995, 0.005) == pytest.approx(0.995 * 0.11 + 0.005 * 0.3,
+                                                                                   abs=1e-15)
+    assert kalman.complementary_step(0.0, 0.0, 1.0, 1.0, 1.0) == pytest.approx(0.5)  # a = tau/(tau + dt) = 1/2
+    # the same as the discrete low-pass LP of y + tau omega by the backward difference, over a sequence
+    rng = np.random.default_rng(1)
+    w, y, tau, dt = rng.normal(size=50), rng.normal(size=50), 0.3, 0.01
+    x = kalman.complementary_run(w, y, tau, dt, theta0=0.0)
+    a = tau / (tau + dt)
+    want = signal.lfilter([1 - a], [1, -a], (y + tau * w) * 1.0)  # x_k = a x_{k-1} + (1-a)(y_k + tau w_k)
+    np.testing.assert_allclose(x, want, atol=1e-12)
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_the_step_check_passes_the_reference_and_fails_the_usual_slips(seed, capsys):
+    rng = np.random.default_rng(seed)
+    inputs = lesson07.fresh_steps(rng=rng)
+    ref = kalman.complementary_step
+    assert selfcheck.function_verdict("s", ref, ref, inputs, tol=1e-9) == selfcheck.PASS
+    slips = [lambda p, w, y, tau, dt: (dt / (tau + dt)) * (p + w * dt) + (tau / (tau + dt)) * y,  # a, 1 - a swapped
+             lambda p, w, y, tau, dt: (tau / (tau + dt)) * (p + w) + (dt / (tau + dt)) * y,  # rate not times dt
+             lambda p, w, y, tau, dt: np.exp(-dt / tau) * (p + w * dt) + (1 - np.exp(-dt / tau)) * y,  # exp pole
+             lambda p, w, y, tau, dt: (tau / (tau + dt)) * p + (dt / (tau + dt)) * y]  # no prediction
+    for slip in slips:
+        assert selfcheck.function_verdict("s", slip, ref, inputs, tol=1e-9) == selfcheck.FAIL
+    capsys.readouterr()
+
+
+def test_fresh_steps_are_fresh_and_in_range():
+    a, b = lesson07.fresh_steps(), lesson07.fresh_steps()
+    assert len(a) == 6 and not np.array_equal(a[0][0][:5], b[0][0][:5])
+    for theta, w, y, tau, dt in a:
+        assert theta.shape == w.shape == y.shape and 5 <= theta.size <= 50
+        assert 0.05 <= tau <= 20.0 and 5e-4 <= dt <= 0.05 and np.all(np.abs(theta) <= np.radians(80))
+
+
+@pytest.mark.parametrize("q, r", [(1e-6, 1e-3), (3.4e-10, 1.1e-5), (1.0, 1.0), (2.0, 0.5)])
+def test_the_steady_state_gain_solves_the_scalar_riccati_equation_and_matches_dlqe(q, r):
+    k, p = kalman.steady_state_gain(q, r)
+    assert p == pytest.approx(p - p * p / (p + r) + q, rel=1e-12)  # P = P - P^2/(P + R) + Q
+    assert k == pytest.approx(p / (p + r), rel=1e-14)
+    k2, p2 = kalman.dlqe_gain(q, r)
+    assert k2 == pytest.approx(k, rel=1e-9) and p2 == pytest.approx(p, rel=1e-9)
+
+
+def test_the_kalman_gain_of_one_case_by_hand():
+    # Q = R = 1: P^2 - P - 1 = 0, P = golden ratio 1.6180..., K = P / (P + 1) = 0.6180...
+    k, p = kalman.steady_state_gain(1.0, 1.0)
+    assert p == pytest.approx((1 + math.sqrt(5)) / 2, rel=1e-14) and k == pytest.approx((math.sqrt(5) - 1) / 2)
+    # the ICM-20948's densities at 200 Hz: 0.015 deg/s/sqrt(Hz), 230 ug/sqrt(Hz) as tilt
+    n_g, dt = math.radians(0.015), 1 / 200
+    sigma = 230e-6 * 9.80665 * math.sqrt(200) / 9.80665
+    k, _ = kalman.dlqe_gain(kalman.process_noise(n_g, dt), sigma**2)
+    tau = kalman.crossover_tau(k, dt)
+    assert tau == pytest.approx(0.876, abs=0.002)  # dt (1 - K) / K
+    assert kalman.noise_crossover_tau(sigma, n_g, dt) == pytest.approx(230e-6 / n_g, rel=1e-12)  # 0.879 s
+    assert tau == pytest.approx(kalman.noise_crossover_tau(sigma, n_g, dt), rel=0.01)
+    assert kalman.crossover_tau(0.5, 0.01) == pytest.approx(0.01)
+    with pytest.raises(IMULabError):
+        kalman.crossover_tau(1.0, 0.01)
+
+
+@pytest.mark.parametrize("ratio, zeta, rings", [(1.0, 0.5, True), (2.0, math.sqrt(0.5), True), (4.1, None, False),
+                                                (10.0, math.sqrt(10) / 2, False)])
+def test_the_bias_loop_is_critically_damped_at_four_tau(ratio, zeta, rings):
+    loop = kalman.bias_loop(5.0, ratio * 5.0, 1 / 200)
+    assert loop["zeta_theory"] == pytest.approx(0.5 * math.sqrt(ratio))
+    assert loop["zeta"] == pytest.approx(loop["zeta_theory"], rel=1e-6)
+    if zeta is not None:
+        assert loop["zeta"] == pytest.approx(zeta, rel=1e-6)
+    assert loop["oscillates"] is rings
+    assert loop["wn"] == pytest.approx(1 / math.sqrt(5.0 * ratio * 5.0), rel=1e-4)
+    assert np.all(np.abs(loop["poles"]) < 1)  # stable

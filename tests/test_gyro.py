@@ -209,7 +209,7 @@ def test_bias_estimate_is_within_the_noise_tolerance_of_the_true_bias(bias_insta
     spec0 = GyroSpec()
     b0 = D(np.array([0.7, -1.9, 3.1]))
     sig = spec0.bias_instability if bias_instability is None else bias_instability
-    rec = simulate_course(seed=5, gyro=GyroSpec(bias=tuple(b0), bias_instability=sig))
+    rec = simulate_course(seed=5, gyro=GyroSpec(bias=tuple(b0), bias_instability=sig), ideal=True)
     found = drift.detect_stationary(rec.gyr, rec.acc, rec.t)
     est = drift.estimate_bias(rec.gyr, found.mask)
     # white noise: the standard error is N / sqrt(T)
@@ -219,6 +219,20 @@ def test_bias_estimate_is_within_the_noise_tolerance_of_the_true_bias(bias_insta
     assert np.all(np.abs(est.bias - b0) < tol), (np.degrees(est.bias - b0), np.degrees(tol))
     # removing it leaves a mean of zero at rest
     assert np.all(np.abs(drift.remove_bias(rec.gyr, est.bias)[found.mask].mean(axis=0)) < 1e-12)
+    # On the realistic board the still mean is b0 plus the board's g-sensitivity to gravity and its temperature
+    # drift, averaged over the still samples: x_in - omega = (M - I) omega + G f + k (T - T_ref), omega = 0 there.
+    from imu_lab.recordings import sensor_errors as se
+    from imu_lab.recordings.simulate import board_of
+
+    real = simulate_course(seed=5, gyro=GyroSpec(bias=tuple(b0), bias_instability=sig))
+    found = drift.detect_stationary(real.gyr, real.acc, real.t)
+    est = drift.estimate_bias(real.gyr, found.mask)
+    b = board_of(5)
+    dT = se.board_temperature(real.t, b.warmup)[:, None] - b.warmup.reference
+    extra = (real.extras["true_acc"] @ b.G_gyr.T + dT * b.k_gyr + real.extras["true_gyr"] @ (b.M_gyr - np.eye(3)).T)
+    assert np.all(np.abs(est.bias - b0 - extra[found.mask].mean(axis=0)) < tol)
+    # and that part is not one number: over the still samples it moves by more than twice the tolerance
+    assert np.ptp(extra[found.mask], axis=0).max() > 2 * tol.max()
 
 
 def test_fit_bias_recovers_the_offset_that_makes_the_angle_follow():
@@ -390,3 +404,55 @@ def test_lesson02_on_a_recording_without_a_gyroscope_says_so_and_runs_on_the_sim
     assert "no gyroscope" in capsys.readouterr().out and rec2.gyr is not None and part2.scripted
     key = lesson02.key(rec)
     assert all(a.missing and "gyroscope" in a.missing for a in key.values())
+
+
+# --------------------------------------------------------------------------------------
+# Lesson 02's exercise: the references pass and the usual slips fail, on many fresh draws
+# --------------------------------------------------------------------------------------
+def _rectangle_uniform_dt(t, w):  # a slip: one mean step for all
+    return np.concatenate([[0.0], np.cumsum(w[:-1]) * np.mean(np.diff(t))])
+
+
+def _rectangle_end_rate(t, w):  # a slip: the rate at the end of the step
+    return np.concatenate([[0.0], np.cumsum(w[1:] * np.diff(t))])
+
+
+def _trapezoid(t, w):
+    return np.concatenate([[0.0], np.cumsum(0.5 * (w[:-1] + w[1:]) * np.diff(t))])
+
+
+@pytest.mark.parametrize("seed", range(30))
+def test_the_integration_exercise_accepts_the_rules_and_refuses_the_slips(seed):
+    from imu_lab.lessons.selfcheck import function_verdict
+
+    rng = np.random.default_rng(seed)
+    fresh = lesson02.fresh_rates(rng=rng)
+    assert all(np.all(np.diff(t) > 0) and t.shape == w.shape for t, w in fresh)
+    assert any(np.ptp(np.diff(t)) > 1e-3 for t, _ in fresh), "the time steps are uneven"
+    ok = lambda f, ref: function_verdict("x", f, ref, fresh, tol=1e-9) == "correct"  # noqa: E731
+    assert ok(_trapezoid, lesson02.trapezoid_reference)
+    assert ok(lambda t, w: gyro.integrate(w, t, method="rectangle"), lesson02.rectangle_reference)
+    for slip in (_rectangle_uniform_dt, _rectangle_end_rate, _trapezoid):
+        assert not ok(slip, lesson02.rectangle_reference)
+    assert not ok(lesson02.rectangle_reference, lesson02.trapezoid_reference)
+
+
+@pytest.mark.parametrize("seed", range(30))
+def test_the_bias_exercise_accepts_the_still_mean_and_refuses_the_mean_of_everything(seed):
+    from imu_lab.lessons.selfcheck import function_verdict
+
+    fresh = lesson02.fresh_still(rng=np.random.default_rng(seed))
+    ok = lambda f: function_verdict("x", f, lesson02.bias_reference, fresh, tol=1e-9) == "correct"  # noqa: E731
+    assert ok(lambda gyr, still: gyr[still].mean(axis=0))
+    assert not ok(lambda gyr, still: gyr.mean(axis=0))
+    assert not ok(lambda gyr, still: np.median(gyr[still], axis=0))
+    for gyr, still in fresh:  # the estimate is near the bias the data was made with: within 0.1 deg/s
+        assert np.all(np.abs(gyr[still].mean(axis=0)) <= np.radians(5.1))
+
+
+def test_the_exercise_inputs_are_fresh_each_call():
+    a, b = lesson02.fresh_rates(), lesson02.fresh_rates()
+    assert not np.array_equal(a[0][1][:5], b[0][1][:5])
+    c = lesson02.fresh_rates(rng=np.random.default_rng(3))
+    d = lesson02.fresh_rates(rng=np.random.default_rng(3))
+    assert all(np.array_equal(x[1], y[1]) for x, y in zip(c, d, strict=True))

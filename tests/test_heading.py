@@ -17,8 +17,8 @@ from imu_lab import IMULabError
 from imu_lab import heading as hd
 from imu_lab import magnetometer as mg
 from imu_lab.conventions import wrap_angle
-from imu_lab.recordings.simulate import BERLIN
-from imu_lab.rotations import euler_to_matrix, quat_to_euler
+from imu_lab.recordings.simulate import BERLIN, ICM20948
+from imu_lab.rotations import Rx, Ry, euler_to_matrix, quat_to_euler
 
 D = np.radians
 F = BERLIN.total_uT
@@ -129,8 +129,14 @@ def test_relative_heading_removes_the_circular_mean_of_the_start():
 
 
 # --- on the course recording -----------------------------------------------------------------------
-def test_heading_error_after_full_calibration_with_true_tilt(turns, cal):
-    r = evaluate.recording_heading(turns, cal, tilt="true")
+@pytest.fixture(scope="module")
+def exact():
+    """The simulated board's exact calibration S = D^-1: D is general (D = R P), and no ellipsoid fit finds its R."""
+    return mg.Calibration(h=ICM20948.mag.h, S=np.linalg.inv(ICM20948.mag.D), method="the simulator's distortion")
+
+
+def test_heading_error_after_full_calibration_with_true_tilt(turns, cal, exact):
+    r = evaluate.recording_heading(turns, exact, tilt="true")
     assert r["t"].size == 3901  # the distinct magnetometer samples of the 39 s segment
     assert np.degrees(hd.rms(r["error"])) < 2.0
     # in each turn: level, at 15 deg roll and at 30 deg pitch; the floor is the noise, 0.4 uT over F_h
@@ -139,19 +145,28 @@ def test_heading_error_after_full_calibration_with_true_tilt(turns, cal):
         assert n > 800, c
         assert np.degrees(e) < 2.0
         assert np.degrees(e) > 0.8 * floor
+    # The ellipsoid fit leaves the soft iron's rotation R (about 2 deg); at a dip of 68 deg it turns the horizontal
+    # field by up to tan(68 deg) = 2.5 times that: the fit's heading is off by 2 to 5 deg at every tilt.
+    fit = evaluate.recording_heading(turns, cal, tilt="true")
+    for c, (e, _) in lesson06.error_by_tilt(fit).items():
+        assert 2.0 < np.degrees(e) < 5.0, c
 
 
-def test_heading_error_with_accelerometer_tilt(turns, cal):
-    true = hd.rms(evaluate.recording_heading(turns, cal, tilt="true")["error"])
-    acc = hd.rms(evaluate.recording_heading(turns, cal, tilt="accelerometer")["error"])
-    # the accelerometer's bias tilts the horizon by a fraction of a degree: about 1.8 deg RMS in all
+def test_heading_error_with_accelerometer_tilt(turns, cal, exact):
+    true = hd.rms(evaluate.recording_heading(turns, exact, tilt="true")["error"])
+    acc = hd.rms(evaluate.recording_heading(turns, exact, tilt="accelerometer")["error"])
+    # the accelerometer's bias and cross-axis error tilt the horizon by a fraction of a degree
     assert true < acc < D(2.5)
+    # with the fit's calibration the accelerometer's errors may cancel part of the soft iron's rotation, or add
+    fit = hd.rms(evaluate.recording_heading(turns, cal, tilt="accelerometer")["error"])
+    assert D(2.0) < fit < D(5.0)
 
 
-def test_tilt_compensation_matters_on_the_recording(turns, cal):
+def test_tilt_compensation_matters_on_the_recording(turns, cal, exact):
+    assert np.degrees(lesson06.error_by_tilt(evaluate.recording_heading(turns, exact, tilt="none"))[0.0][0]) < 2.0
     r = evaluate.recording_heading(turns, cal, tilt="none")
     by = lesson06.error_by_tilt(r)
-    assert np.degrees(by[0.0][0]) < 2.0
+    assert np.degrees(by[0.0][0]) < 5.0
     assert np.degrees(by[15.0][0]) > 20.0
     assert np.degrees(by[30.0][0]) > 40.0
 
@@ -300,7 +315,7 @@ def test_heading_estimate_needs_no_ground_truth(turns, cal):
         np.testing.assert_allclose(est["psi"], res["psi"], atol=1e-12)
     blind = dataclasses.replace(turns, ref_quat=None, check_units=False)
     est = evaluate.recording_heading_estimate(blind, cal)
-    assert np.degrees(hd.rms(hd.heading_error(est["psi"], evaluate.recording_heading(turns, cal)["psi_true"]))) < 2.5
+    assert np.degrees(hd.rms(hd.heading_error(est["psi"], evaluate.recording_heading(turns, cal)["psi_true"]))) < 5.0
     with pytest.raises(IMULabError, match=r"no ground truth \(ref_quat\) for the true tilt; use tilt='accelerometer'"):
         evaluate.recording_heading_estimate(blind, cal, tilt="true")
     with pytest.raises(IMULabError, match="needs a sensor-frame calibration"):
@@ -352,3 +367,82 @@ def test_tilt_error_plot_keeps_equal_markers_visible(turns, cal):
     assert first.get_color() != second.get_color()
     assert second.get_markersize() < first.get_markersize() and second.get_zorder() > first.get_zorder()
     plt.close(fig)
+
+
+# --------------------------------------------------------------------------------------
+# Lesson 06's exercise: the compass checked on fresh inputs
+# --------------------------------------------------------------------------------------
+def _reference_compass(m_b, phi, theta):
+    m_h = Ry(theta) @ Rx(phi) @ np.asarray(m_b, float)
+    return imu_lab.wrap_angle(np.arctan2(-m_h[1], m_h[0]))
+
+
+_WRONG_COMPASSES = {
+    "the sign of y dropped": (lambda m, p, t: np.arctan2((Ry(t) @ Rx(p) @ m)[1], (Ry(t) @ Rx(p) @ m)[0]), "not yet"),
+    "no tilt compensation": (lambda m, p, t: np.arctan2(-m[1], m[0]), "not yet"),
+    "pitch undone before roll": (lambda m, p, t: np.arctan2(-(Rx(p) @ Ry(t) @ m)[1], (Rx(p) @ Ry(t) @ m)[0]),
+                                 "not yet"),
+    "the inverse tilt": (lambda m, p, t: np.arctan2(-((Ry(t) @ Rx(p)).T @ m)[1], ((Ry(t) @ Rx(p)).T @ m)[0]),
+                         "not yet"),
+    "atan instead of atan2": (lambda m, p, t: np.arctan((-(Ry(t) @ Rx(p) @ m)[1]) / (Ry(t) @ Rx(p) @ m)[0]),
+                              "not yet"),
+    "in [0, 2 pi)": (lambda m, p, t: _reference_compass(m, p, t) % (2 * np.pi), "full turn"),
+    "in degrees": (lambda m, p, t: np.degrees(_reference_compass(m, p, t)), "not yet"),
+}
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_the_compass_exercise_passes_the_reference_and_fails_the_usual_mistakes(seed, capsys):
+    from imu_lab.lessons.selfcheck import function_verdict
+
+    tests = lesson06.fresh_compass_tests(rng=np.random.default_rng(seed))
+    assert len(tests) == 8
+    tilts = [np.degrees(hd.tilt_angle(p, t)) for _, p, t in tests]
+    assert max(tilts) <= 60.0 + 1e-9
+    assert any(abs(abs(np.degrees(hd.heading_from_body(m, p, t))) - 180.0) <= 2.0 for m, p, t in tests)
+    assert function_verdict("my_heading", _reference_compass, hd.heading_from_body, tests, 1e-6, unit="rad",
+                            angle=True) == "correct"
+    for name, (wrong, says) in _WRONG_COMPASSES.items():
+        capsys.readouterr()
+        verdict = function_verdict("my_heading", wrong, hd.heading_from_body, tests, 1e-6, unit="rad", angle=True)
+        assert verdict == "not yet", name
+        if says == "full turn":
+            assert "full turn" in capsys.readouterr().out, name
+
+
+def test_fresh_compass_tests_are_fresh_and_cover_both_hemispheres():
+    a, b = lesson06.fresh_compass_tests(), lesson06.fresh_compass_tests()
+    assert not np.allclose(a[0][0], b[0][0])
+    many = [x for s in range(20) for x in lesson06.fresh_compass_tests(rng=np.random.default_rng(s))]
+    dips = [np.degrees(np.arctan2(-m[2], np.hypot(m[0], m[1]))) for m, *_ in
+            ((hd.tilt_correct(m, p, t), p, t) for m, p, t in many)]
+    assert min(dips) < -30 and max(dips) > 30
+
+
+def test_rolling_facing_north_is_pitching_by_minus_the_angle_facing_west():
+    r = lesson06.roll_is_pitch(15.0, 68.0)
+    assert np.degrees(r["west_minus"]) < 1e-9 and np.degrees(r["east_plus"]) < 1e-9
+    assert np.degrees(r["west_plus"]) > 10.0  # the sign dropped is wrong
+    z_roll = euler_to_matrix(D(15), 0.0, 0.0)[:, 2]
+    np.testing.assert_allclose(euler_to_matrix(0.0, D(-15), D(90))[:, 2], z_roll, atol=1e-12)
+    assert not np.allclose(euler_to_matrix(0.0, D(15), D(90))[:, 2], z_roll, atol=1e-3)
+
+
+def test_the_true_yaw_subtracts_an_east_declination():
+    # magnetic north D east of true north: a body facing magnetic north has a true yaw of -D (yaw grows to the west)
+    from imu_lab.earth_field import true_heading
+
+    D_deg = 5.0
+    psi_m = 0.0
+    assert np.degrees(imu_lab.wrap_angle(psi_m - np.radians(D_deg))) == pytest.approx(-5.0)
+    assert np.degrees(true_heading(-psi_m, D_deg)) == pytest.approx(5.0)  # the compass bearing, clockwise
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_the_circular_mean_exercise_passes_the_reference_and_fails_the_arithmetic_mean(seed):
+    from imu_lab.lessons.selfcheck import function_verdict
+
+    sets = lesson06.fresh_heading_sets(rng=np.random.default_rng(seed))
+    ref = lambda psi: imu_lab.wrap_angle(np.arctan2(np.mean(np.sin(psi)), np.mean(np.cos(psi))))  # noqa: E731
+    assert function_verdict("m", ref, hd.circular_mean, sets, 1e-9, unit="rad", angle=True) == "correct"
+    assert function_verdict("m", np.mean, hd.circular_mean, sets, 1e-9, unit="rad", angle=True) == "not yet"

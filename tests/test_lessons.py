@@ -315,7 +315,7 @@ def test_lesson_runs_on_another_recording(name, kind, broad_file, phone_file, tm
     load = (f"imu_lab.recordings.datasets.read_broad_mat({str(broad_file)!r})" if kind == "broad"
             else f"imu_lab.load_phyphox({str(phone_file)!r})")
     nb = nbformat.read(NOTEBOOKS / f"{name}.ipynb", as_version=4)
-    choosers = [c for c in nb.cells if c.cell_type == "code" and "rec = imu_lab.course_recording()" in c.source]
+    choosers = [c for c in nb.cells if c.cell_type == "code" and "imu_lab.course_recording()" in c.source]
     assert len(choosers) == 1, "a lesson chooses its recording in one cell"
     choosers[0].source = choosers[0].source.replace("imu_lab.course_recording()", load, 1)
     nb, _, error = classroom.execute(nb, tmp_path, timeout=120)

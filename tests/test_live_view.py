@@ -119,5 +119,5 @@ def test_the_first_code_cell_installs_only_in_colab_and_is_silent_elsewhere(path
     exec(compile(first, f"{path.stem} first cell", "exec"), {})  # not in Colab here: it must do nothing
     assert capsys.readouterr() == ("", "")
     lives = [c for c in cells if "live_view(" in "".join(c["source"])]
-    if path.stem[:2] in ("01", "02", "05", "06", "07"):
+    if path.stem[:3] in ("01_", "02_", "05_", "06_", "07_"):  # the core lessons; going-further ones need none
         assert len(lives) == 1 and "url=None" in "".join(lives[0]["source"]), "one live cell, without a phone"

@@ -19,6 +19,10 @@ from imu_lab.rotations import euler_to_matrix, quat_to_euler
 SPEC = ICM20948.mag  # the distortion the course recording was made with (simulate_course defaults)
 F = BERLIN.total_uT
 S_TRUE = np.linalg.inv(SPEC.D)  # the correction that undoes it: m_cal = S (m_raw - h)
+# D is general (D = R P, R a rotation of about 2 deg): a fit of |m| alone can only find the symmetric S with S D a
+# rotation, S = (D D^T)^(-1/2) = R P^-1 R^T; it leaves the field turned by R (sensor_errors.polar_parts).
+_w, _V = np.linalg.eigh(SPEC.D @ SPEC.D.T)
+S_REACHABLE = _V @ np.diag(_w**-0.5) @ _V.T
 
 
 @pytest.fixture(scope="module")
@@ -98,7 +102,9 @@ def test_ellipsoid_fit_recovers_the_course_distortion(sweep):
     _, _, m = sweep
     cal = mg.calibrate_ellipsoid(m, field_uT=F)
     assert coverage.offset_error(cal.h, SPEC.h, F) < 0.01
-    assert coverage.soft_iron_error(cal.S, S_TRUE) < 0.02
+    assert coverage.soft_iron_error(cal.S, S_REACHABLE) < 0.005  # all that |m| can tell
+    # but not D^-1: the rotation R of the soft iron (2 deg, 3.4 % of S) is out of any ellipsoid fit's reach
+    assert 0.02 < coverage.soft_iron_error(cal.S, S_TRUE) < 0.04
     assert cal.n_rejected == 0 and cal.n_samples == 4001
     # after calibration |m| varies only by the noise, 0.4 uT of 50 (0.8 %); raw it varies by tens of percent
     assert coverage.magnitude_spread(cal.apply(m)) < 0.012
@@ -111,7 +117,11 @@ def test_dip_angle_is_constant_after_calibration(sweep):
     cal = mg.calibrate_ellipsoid(m, field_uT=F)
     dip = coverage.dip_angle(cal.apply(m), phi, theta)
     assert np.degrees(dip.mean()) == pytest.approx(BERLIN.dip_deg, abs=0.2)
-    assert np.degrees(coverage.dip_spread(cal.apply(m), phi, theta)) < 1.0
+    # the soft iron's rotation R, which the fit leaves, tilts the calibrated field by up to 2 deg as the body turns:
+    # the dip spreads by over 1 deg; with the exact S = D^-1 the spread is the noise's
+    assert 1.0 < np.degrees(coverage.dip_spread(cal.apply(m), phi, theta)) < 2.0
+    exact = mg.apply_calibration(m, mg.Calibration(h=SPEC.h, S=S_TRUE, method="exact"))
+    assert np.degrees(coverage.dip_spread(exact, phi, theta)) < 1.0
     hard_only = mg.apply_calibration(m, mg.Calibration(h=SPEC.h, S=np.eye(3), method="true h only"))
     assert np.degrees(coverage.dip_spread(hard_only, phi, theta)) > 2.0
     assert np.degrees(coverage.dip_spread(m, phi, theta)) > 20.0
@@ -163,9 +173,9 @@ def test_one_outlier_ruins_minmax_but_not_the_fit(sweep):
     el = mg.calibrate_ellipsoid(bad, field_uT=F)
     assert el.n_rejected == 1
     assert coverage.offset_error(el.h, SPEC.h, F) < 0.01
-    assert coverage.soft_iron_error(el.S, S_TRUE) < 0.02
+    assert coverage.soft_iron_error(el.S, S_REACHABLE) < 0.005
     plain = mg.calibrate_ellipsoid(bad, field_uT=F, reject_outliers=False)
-    assert coverage.soft_iron_error(plain.S, S_TRUE) > 3 * coverage.soft_iron_error(el.S, S_TRUE)
+    assert coverage.soft_iron_error(plain.S, S_REACHABLE) > 3 * coverage.soft_iron_error(el.S, S_REACHABLE)
 
 
 def test_poor_coverage_ruins_minmax_more_than_the_fit(hemisphere):
@@ -174,7 +184,7 @@ def test_poor_coverage_ruins_minmax_more_than_the_fit(hemisphere):
     assert coverage.offset_error(mm.h, SPEC.h, F) > 0.3
     el = mg.calibrate_ellipsoid(hemisphere, field_uT=F)  # 49 % is enough for a fit: no warning
     assert coverage.offset_error(el.h, SPEC.h, F) < 0.02
-    assert coverage.soft_iron_error(el.S, S_TRUE) < 0.02
+    assert coverage.soft_iron_error(el.S, S_REACHABLE) < 0.02
 
 
 # --- coverage -----------------------------------------------------------------------------
@@ -219,7 +229,7 @@ def test_a_level_turn_is_too_little_for_either_method(rec):
     # min/max warns about the coverage and refuses to scale z, along which the circle hardly varies (issue 16:
     # it scaled z by 13, read from 2 uT of wobble)
     with pytest.warns(coverage.CoverageWarning, match="min/max needs readings near all six axis directions"):
-        with pytest.raises(IMULabError, match=r"hardly vary along axis z: they reach 2\.1 uT"):
+        with pytest.raises(IMULabError, match=r"hardly vary along axis z: they reach 1\.8 uT"):
             mg.calibrate_minmax(ring)
 
 
@@ -277,7 +287,7 @@ def test_a_sensor_that_was_not_turned_is_refused_not_counted_as_covered(rec):
     ("make", "shown", "fix"),
     [
         (lambda f8, idx, m: f8.gyr[idx], r"mean \|m\| is 1\.68", r"gyro data \(rad/s\).*pass the magnetometer channel"),
-        (lambda f8, idx, m: f8.acc[idx], r"mean \|m\| is 9\.8,", r"accelerometer data in m/s\^2.*not rec\.acc"),
+        (lambda f8, idx, m: f8.acc[idx], r"mean \|m\| is 9\.8[01]?,", r"accelerometer data in m/s\^2.*not rec\.acc"),
         (lambda f8, idx, m: m / 100, r"mean \|m\| is 0\.676", r"gauss .*multiply by 100"),
         (lambda f8, idx, m: m * 1000, r"mean \|m\| is 6\.76e\+04", r"nanotesla .*divide by 1000"),
     ],
@@ -393,3 +403,81 @@ def test_an_undisturbed_trial_has_no_disturbed_span():
         warnings.simplefilter("error", coverage.DisturbanceWarning)
         cal = mg.calibrate_ellipsoid(m, t=t)
     assert cal.disturbed == () and cal.n_rejected < 0.01 * len(m)
+
+
+# --------------------------------------------------------------------------------------
+# Lesson 05's exercise: the course's min/max, checked on fresh random sweeps
+# --------------------------------------------------------------------------------------
+def _typical_wrong_answers():
+    def half_range(m):  # (max - min) / 2: the radius, not the centre
+        h = (m.max(axis=0) - m.min(axis=0)) / 2
+        p = np.abs(m - h).max(axis=0)
+        return h, np.sqrt(np.sum(p**2)) / p
+
+    def inverted(m):  # max|m_iH| / r: the distortion, not its correction
+        h = (m.max(axis=0) + m.min(axis=0)) / 2
+        p = np.abs(m - h).max(axis=0)
+        return h, p / np.sqrt(np.sum(p**2))
+
+    def raw_peaks(m):  # the peaks of the raw readings, before the hard iron is taken off
+        h = (m.max(axis=0) + m.min(axis=0)) / 2
+        p = np.abs(m).max(axis=0)
+        return h, np.sqrt(np.sum(p**2)) / p
+
+    def mean_radius(m):  # r the mean of the three peaks
+        h = (m.max(axis=0) + m.min(axis=0)) / 2
+        p = np.abs(m - h).max(axis=0)
+        return h, p.mean() / p
+
+    return half_range, inverted, raw_peaks, mean_radius
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_fresh_sweeps_reach_every_axis_extreme_and_the_reference_passes(seed, capsys):
+    rng = np.random.default_rng(seed)
+    sweeps = lesson05.fresh_sweeps(rng=rng)
+    assert len(sweeps) == 6 and len({len(m) for m in sweeps}) > 1  # sizes differ from sweep to sweep
+    for m, h, half in lesson05.fresh_sweeps(rng=np.random.default_rng(seed), truth=True):
+        # every axis's extremes are reached: h +/- the half-width along each axis, to the noise
+        np.testing.assert_allclose(m.max(axis=0), h + half, atol=1.5)
+        np.testing.assert_allclose(m.min(axis=0), h - half, atol=1.5)
+    imu_lab.check_function("my_minmax", lesson05.course_minmax, lesson05.course_minmax, sweeps, tol=1e-6)
+    assert capsys.readouterr().out == "[my_minmax] correct: all 6 tests agree to within 1e-06\n"
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_typical_wrong_minmax_answers_fail_on_fresh_sweeps(seed, capsys):
+    sweeps = lesson05.fresh_sweeps(rng=np.random.default_rng(1000 + seed))
+    for wrong in _typical_wrong_answers():
+        imu_lab.check_function("my_minmax", wrong, lesson05.course_minmax, sweeps, tol=1e-6)
+        assert "not yet" in capsys.readouterr().out, wrong.__name__
+
+
+def test_fresh_sweeps_are_new_at_every_call():
+    a, b = lesson05.fresh_sweeps(), lesson05.fresh_sweeps()
+    assert not any(x.shape == y.shape and np.allclose(x, y) for x, y in zip(a, b, strict=True))
+
+
+def test_course_minmax_is_the_package_calibration():
+    m = lesson05.fresh_sweeps(1, rng=np.random.default_rng(3))[0]
+    h, s = lesson05.course_minmax(m)
+    cal = mg.calibrate_minmax(m, check="off")
+    np.testing.assert_array_equal(h, cal.h)
+    np.testing.assert_array_equal(np.diag(s), cal.S)
+
+
+def test_against_wmm_names_the_simulators_field_and_the_model(rec, capsys):
+    from imu_lab import lessons
+
+    r, part = lessons.choose(rec, verbose=False)
+    f8 = r.segment(part.sweep)
+    _, t, m = evaluate.distinct_samples(f8)
+    check = lesson05.check_sweep(t, m, r, verbose=False)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        fit = mg.calibrate_ellipsoid(m, t=t, check="off")
+    capsys.readouterr()
+    lesson05.against_wmm(r, part, check, fit, m, 52.51, 13.33, "TU Berlin")
+    out = capsys.readouterr().out
+    assert "WMM-2025 at 52.51 deg N, 13.33 deg E" in out and "the simulator's setting" in out
+    assert "dip at rest" in out and "median |m| over the sweep" in out

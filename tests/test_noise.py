@@ -162,3 +162,53 @@ def test_allan_deviation_warns_when_fs_looks_like_a_sample_period():
         warnings.simplefilter("error")
         noise.allan_deviation(x, 200.0)
         noise.allan_deviation(x, 1.0)  # 1 Hz is a rate, if a slow one
+
+
+# --------------------------------------------------------------------------------------
+# The non-overlapping Allan deviation (lesson 02b's exercise)
+# --------------------------------------------------------------------------------------
+def test_non_overlapping_allan_matches_allantools_and_theory():
+    rng = np.random.default_rng(4)
+    fs, n_dens = 100.0, 0.01
+    x = n_dens * np.sqrt(fs) * rng.standard_normal(200_000)
+    for m in (1, 10, 100, 1000):
+        _, a_ref, _, _ = allantools.adev(x, rate=fs, data_type="freq", taus=[m / fs])
+        assert noise.allan_nonoverlapping(x, m) == pytest.approx(a_ref[0], rel=1e-9)
+        assert noise.allan_nonoverlapping(x, m) == pytest.approx(n_dens / np.sqrt(m / fs), rel=0.15)
+    two = np.column_stack([x, 2 * x])
+    one = noise.allan_nonoverlapping(x, 50)
+    np.testing.assert_allclose(noise.allan_nonoverlapping(two, 50), [one, 2 * one])
+
+
+def test_non_overlapping_allan_refuses_too_few_clusters():
+    with pytest.raises(IMULabError, match="at least 2"):
+        noise.allan_nonoverlapping(np.zeros(10), 6)
+    with pytest.raises(IMULabError, match="whole number"):
+        noise.allan_nonoverlapping(np.zeros(10), 2.5)
+
+
+def _allan_no_half(y, m):  # a slip: the 1/2 forgotten
+    k = len(y) // m
+    return np.sqrt(np.mean(np.diff(y[: k * m].reshape(k, m).mean(axis=1)) ** 2))
+
+
+def _allan_over_k(y, m):  # a slip: divided by K, not K - 1
+    k = len(y) // m
+    return np.sqrt(np.sum(np.diff(y[: k * m].reshape(k, m).mean(axis=1)) ** 2) / (2 * k))
+
+
+@pytest.mark.parametrize("seed", range(30))
+def test_the_allan_exercise_accepts_the_estimator_and_refuses_the_slips(seed):
+    from imu_lab.lessons import lesson02
+    from imu_lab.lessons.selfcheck import function_verdict
+
+    fresh = lesson02.fresh_noise(rng=np.random.default_rng(seed))
+    ok = lambda f: function_verdict("x", f, lesson02.allan_reference, fresh, tol=1e-9) == "correct"  # noqa: E731
+
+    def mine(y, m):
+        k = len(y) // m
+        return np.sqrt(np.sum(np.diff(np.reshape(y[: k * m], (k, m)).mean(axis=1)) ** 2) / (2 * (k - 1)))
+
+    assert ok(mine)
+    for slip in (_allan_no_half, _allan_over_k, lambda y, m: noise.allan_deviation(y, 1.0, taus=[m])[1][0]):
+        assert not ok(slip)

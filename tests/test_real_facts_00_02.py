@@ -81,7 +81,8 @@ def test_lesson01_vertical_errors_on_trials_02_and_16():
 
 
 def _drift_cells(rec, part):
-    """Lesson 02's cells 15, 17 and 19 on ``rec``: the raw and corrected errors and the held-still range."""
+    """Lesson 02's bias and drift cells (``lesson02.show_attitude_drift``) on ``rec``: the raw and corrected errors
+    and the held-still range."""
     from scipy import stats
 
     rest = rec.segment(part.rest)
@@ -105,9 +106,6 @@ def test_lesson02_drift_on_trial_02(capsys):
     rec, part = _chosen("02")
     d = _drift_cells(rec, part)
     text = _markdown("02_gyro_integration_and_drift.ipynb")
-    _check(text, r"on BROAD trial 02 \(slow rotation, real\) the same cell reads at most (\d+\.\d+) °/s, and the raw "
-                 r"integral is (\d+\.\d+)° off after the (\d+) s of rest and (\d+\.\d+)° off after (\d+) s",
-           [d["bias_max"], d["raw_rest"], d["rest_s"], d["raw_end"], rec.duration])
     said = lesson02.say_beyond_held_still(rec, part, d["est"].bias, d["cor_end"], d["hi"])
     assert said is not None, "the observed drift on trial 02 should lie above the held-still range, as the prose says"
     _check(text, r"On BROAD trial 02 \(slow rotation, real\) the same cell leaves (\d+\.\d+)° after (\d+) s with the "
@@ -123,7 +121,7 @@ def test_lesson02_noise_at_rest_on_trial_02():
     f, P = noise.psd(quiet.gyr, quiet.fs, seconds=1.0)
     dens = np.round(np.degrees(noise.density_from_psd(f, P)), 4)
     std = np.round(np.degrees(quiet.gyr.std(axis=0)), 3)
-    text = _markdown("02_gyro_integration_and_drift.ipynb")
+    text = _markdown("02b_allan_deviation.ipynb")  # the spectrum at rest is in the going-further notebook
     _check(text, r"On BROAD trial 02 \(slow rotation, real\) the same cell gives a density of (\d+\.\d+) to (\d+\.\d+) "
                  r"°/s/√Hz and a standard deviation of (\d+\.\d+) to (\d+\.\d+) °/s",
            [dens.min(), dens.max(), std.min(), std.max()])

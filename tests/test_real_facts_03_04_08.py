@@ -55,24 +55,22 @@ def trials():
     return out
 
 
-def test_lesson03_noise_and_error_on_trial_02(trials):
-    md = _markdown("03_filter_bandwidth_bode")
+def test_lesson03_says_on_trial_02_that_the_filtered_rate_is_further_from_the_truth(trials, capsys):
+    """Lesson 03's say_cutoff prints its verdict from the numbers; on trial 02 (real) the filtered rate loses."""
     _, rec, part = trials[2]
     data = lesson03.prepare(rec, motion=part.sweep, rest=part.rest, axis=0)
     res = lesson03.cutoff_study(data, wn=50.0)
     raw_err = np.sqrt(np.mean((data.gyr - data.true_gyr)[data.motion] ** 2))
-    got = _find(r"On BROAD trial 02 \(slow rotation, real\), the same cell gives noise at rest ([\d.]+) -> ([\d.]+) "
-                r"mrad/s \((\d+) % left; the filter alone predicts (\d+) %\).*?while moving: ([\d.]+) against "
-                r"([\d.]+) mrad/s RMS.*?scatters by ([\d.]+) mrad/s", md)
-    want = (f"{1e3 * res['noise_raw']:.2f}", f"{1e3 * res['noise_filtered']:.2f}", f"{100 * res['noise_ratio']:.0f}",
-            f"{100 * res['noise_gain']:.0f}", f"{1e3 * res['rms_error']:.1f}", f"{1e3 * raw_err:.1f}",
-            f"{1e3 * data.true_std_rest:.1f}")
-    assert got == want
-    assert round(data.true_std_rest / data.noise_std) == 9  # "nine times the gyro's own noise"
+    assert res["rms_error"] > raw_err
+    lesson03.say_cutoff(data, part, wn=50.0)
+    out = capsys.readouterr().out
+    assert "the filtered rate is further from the truth than the raw rate" in out
+    assert f"noise at rest: {1e3 * res['noise_raw']:.2f} -> {1e3 * res['noise_filtered']:.2f} mrad/s" in out
+    assert f"scatters by {1e3 * data.true_std_rest:.1f} mrad/s" in out  # how exact the motion-capture truth is
 
 
 def test_lesson03_band_edges_on_trials_02_and_06(trials):
-    md = _markdown("03_filter_bandwidth_bode")
+    md = _markdown("03b_spectrum_and_discretisation")  # the spectrum moved to the going-further notebook
     _, rec, part = trials[2]
     spec = lesson03.cutoff_from_spectrum(lesson03.prepare(rec, motion=part.sweep, rest=part.rest, axis=0))
     got = _find(r"On BROAD trial 02 \(slow rotation, real, sampled at ([\d.]+) Hz\), the same cell gives a band edge "
@@ -87,33 +85,25 @@ def test_lesson03_band_edges_on_trials_02_and_06(trials):
     assert got == (f"{spec6['nyquist_hz']:.1f}", f"{spec6['lowest_ratio']:.1f}")
 
 
-def test_lesson04_errors_on_trial_02(trials):
-    md = _markdown("04_angular_acceleration")
+def test_lesson04_answers_on_trial_02_say_the_raw_difference_wins(trials, capsys):
+    """On trial 02 (real) the raw difference beats every wn of the grid; lesson 04's answers say so from the numbers."""
     _, rec, part = trials[2]
     data = lesson03.prepare(rec, motion=part.sweep, rest=part.rest, axis=1, window_s=3.0)
     s80 = lesson04.derivative_study(data, wn=80.0)
-    truth_rms = np.sqrt(np.mean(data.true_alpha[data.motion] ** 2))
-    scatter = np.nanstd(data.true_alpha[data.rest])
-    got = _find(r"On BROAD trial 02 \(slow rotation, real\), the same cells give the opposite: raw difference "
-                r"([\d.]+) rad/s², .*? 80 rad/s ([\d.]+) rad/s², against a truth whose own RMS is ([\d.]+) rad/s²\. "
-                r"Its gyro is quiet \(the raw difference's noise at rest is ([\d.]+) rad/s²\).*?scatters by "
-                r"([\d.]+) rad/s² at rest", md)
-    assert got == (f"{s80['rms_raw']:.3f}", f"{s80['rms_filtered']:.3f}", f"{truth_rms:.3f}",
-                   f"{s80['noise_raw']:.3f}", f"{scatter:.2f}")
-    assert s80["rms_raw"] < s80["rms_filtered"]  # "the opposite"
+    assert s80["rms_raw"] < s80["rms_filtered"]
     grid = lesson04.derivative_errors(data, np.arange(10.0, 201.0, 5.0))
     k = int(np.argmin(grid["rms"]))
-    got = _find(r"On BROAD trial 02 \(real\) there is no such best inside the lab's range: the error is still "
-                r"falling at (\d+) rad/s \(([\d.]+) rad/s²\), and the raw difference, ([\d.]+) rad/s², beats every", md)
-    assert got == (f"{grid['wn'][k]:.0f}", f"{grid['rms'][k]:.3f}", f"{s80['rms_raw']:.3f}")
     assert k == grid["wn"].size - 1 and s80["rms_raw"] < grid["rms"].min()
-    got = _find(r"is then a ratio\s+below 1 \(([\d.]+)\): no improvement\. Nor can this truth rank the cut-offs: it "
-                r"scatters at rest by ([\d.]+) times the raw\s+difference's own noise", md)
-    assert got == (f"{s80['rms_raw'] / grid['rms'][k]:.2f}", f"{scatter / s80['noise_raw']:.1f}")
+    lesson04.slider_answers(data, part)
+    out = capsys.readouterr().out
+    assert f"(4) best wn {grid['wn'][k]:.0f} rad/s: RMS error {grid['rms'][k]:.3f} rad/s^2" in out
+    assert "still falling at the top of the grid" in out and "beats every wn on the grid" in out
+    scatter = np.nanstd(data.true_alpha[data.rest])
+    assert scatter > s80["noise_raw"] and "this reference cannot rank the cut-offs" in out
 
 
 def test_lesson08_reference_check_on_trial_02(trials):
-    md = _markdown("08_your_own_recordings")
+    md = _markdown("08b_file_formats_and_sensor_rates")  # section 5 of the going-further notebook
     raw, _, _ = trials[2]
     c = datasets.reference_check(raw)
     got = _find(r"Run on trial 02 it prints about \$\[([-+\d., ]+)\]\$ m/s² and a field of \$\[([-+\d., ]+)\]\$ µT, "
@@ -139,7 +129,9 @@ def test_a_motion_with_power_up_to_nyquist_has_no_band_edge_and_the_lesson_says_
     out = capsys.readouterr().out
     assert "no band edge below Nyquist" in out and f"{rec.fs / 2:.1f} Hz" in out
     lesson03.say_band_edge(lesson03.cutoff_from_spectrum(data))  # the course session: its band edge, as before
-    assert capsys.readouterr().out.startswith("band edge 18.4 rad/s (2.93 Hz) -> wn = 28.6 rad/s")
+    spec0 = lesson03.cutoff_from_spectrum(data)
+    assert capsys.readouterr().out.startswith(f"band edge {spec0['edge']:.1f} rad/s ({spec0['edge_hz']:.2f} Hz) -> "
+                                              f"wn = {spec0['wn']:.1f} rad/s (its -3 dB bandwidth {spec0['edge']:.1f}")
 
 
 def test_without_a_gyroscope_lessons_03_and_04_say_so_and_use_the_simulated_session(capsys):

@@ -76,7 +76,7 @@ def _trial(key: str) -> dict:
 
 
 def test_lesson05_coverage_of_broad_02_and_16():
-    cov02, gap, cov16 = _quoted("05_magnetometer_calibration",
+    cov02, gap, cov16 = _quoted("05b_calibration_in_depth",
                                 r"On BROAD trial 02 \(slow rotation, real\), the same cells give (\d+) % of the bins "
                                 r"covered and the \+x direction missed by (\d+)°; on BROAD trial 16 .*?\) (\d+) %")
     assert (cov02, gap, cov16) == (round(_trial("02")["coverage"]), round(_trial("02")["gap_x"]),
@@ -84,13 +84,13 @@ def test_lesson05_coverage_of_broad_02_and_16():
 
 
 def test_lesson05_the_halves_of_broad_02_agree():
-    (uT,) = _quoted("05_magnetometer_calibration", r"the fits of the two halves of its sweep agree to (\d+\.\d+) µT")
+    (uT,) = _quoted("05b_calibration_in_depth", r"the fits of the two halves of its sweep agree to (\d+\.\d+) µT")
     assert uT == round(_trial("02")["halves_uT"], 2)
 
 
 def test_lesson05_spread_of_m_on_broad_02_and_16():
     raw02, fit02, raw16, fit16 = _quoted(
-        "05_magnetometer_calibration",
+        "05b_calibration_in_depth",
         r"gives a spread of \|m\| of (\d+\.\d+) % as the readings came and (\d+\.\d+) % after the fit; "
         r"on BROAD trial 16 .*? the fit makes it worse, (\d+\.\d+) % to (\d+\.\d+) %")
     t02, t16 = _trial("02"), _trial("16")
@@ -100,8 +100,8 @@ def test_lesson05_spread_of_m_on_broad_02_and_16():
 
 def test_lesson06_heading_errors_on_broad_02_and_16():
     fit02, raw02, none02, fit16, raw16 = _quoted(
-        "06_heading",
-        r"On BROAD trial 02 \(slow rotation, real\), the same cells give (\d+\.\d+)° RMS with the fit and the "
+        "06b_heading_in_depth",
+        r"On BROAD trial 02 \(slow rotation, real\), lesson 06's section 3 gives (\d+\.\d+)° RMS with the fit and the "
         r"true tilt \((\d+\.\d+)° with the readings as they came.*?\) and (\d+\.\d+)° without tilt compensation; "
         r"on BROAD trial 16 .*? the fit gives (\d+\.\d+)° against (\d+\.\d+)° with the readings as they came")
     t02, t16 = _trial("02"), _trial("16")
@@ -110,9 +110,10 @@ def test_lesson06_heading_errors_on_broad_02_and_16():
 
 
 def test_lesson06_offset_and_horizontal_field_of_broad_02():
-    h, moved, F_h, dip = _quoted("06_heading", r"On BROAD trial 02 \(real\) the fitted offset is under (\d+\.\d+) µT "
-                                               r"and moves by (\d+\.\d+) µT; its horizontal field, measured on its "
-                                               r"turns, is (\d+\.\d+) µT \(dip (\d+\.\d+)°\)")
+    h, moved, F_h, dip = _quoted("06b_heading_in_depth",
+                                 r"On BROAD trial 02 \(real\) the fitted offset is under (\d+\.\d+) µT "
+                                 r"and moves by (\d+\.\d+) µT; its horizontal field, measured on its "
+                                 r"turns, is (\d+\.\d+) µT \(dip (\d+\.\d+)°\)")
     t02 = _trial("02")
     assert t02["h"] < h and moved == round(t02["moved_30"], 1)
     assert (F_h, dip) == (round(t02["F_h"], 1), round(t02["dip"], 1))

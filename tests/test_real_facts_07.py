@@ -23,12 +23,14 @@ from imu_lab.lessons import lesson07
 ROOT = Path(__file__).resolve().parents[1]
 BROAD = Path(__file__).resolve().parents[1].parent / "shared" / "reference-data" / "broad"
 TRIAL = "02_undisturbed_slow_rotation_B"
-NOTEBOOK = ROOT / "notebooks" / "07_complementary_filter.ipynb"
+NOTEBOOKS = (ROOT / "notebooks" / "07_complementary_filter.ipynb", ROOT / "notebooks" / "07b_kalman_vqf_and_bias.ipynb")
 
 
 def _markdown() -> str:
-    nb = json.loads(NOTEBOOK.read_text(encoding="utf-8"))
-    return re.sub(r"\s+", " ", "\n".join("".join(c["source"]) for c in nb["cells"] if c["cell_type"] == "markdown"))
+    """The markdown of lesson 07 and of its going-further notebook 07b, which holds the real figures."""
+    nbs = [json.loads(p.read_text(encoding="utf-8")) for p in NOTEBOOKS]
+    return re.sub(r"\s+", " ", "\n".join("".join(c["source"]) for nb in nbs for c in nb["cells"]
+                                        if c["cell_type"] == "markdown"))
 
 
 @cache
@@ -53,7 +55,7 @@ def test_the_filter_on_broad_trial_02_is_as_the_prose_says():
     t = _table()
     quoted = re.findall(r"BROAD trial 02 (?:(?!VQF).){0,400}?roll ([\d.]+)°, pitch ([\d.]+)°, heading ([\d.]+)° RMS",
                         _markdown())  # not the sentence on VQF
-    assert len(quoted) == 2, "lesson 07 no longer quotes BROAD trial 02's filter errors twice (section 4, summary)"
+    assert len(quoted) == 2, "07b no longer quotes BROAD trial 02's filter errors twice (section 3, summary)"
     for q in quoted:
         np.testing.assert_allclose([float(x) for x in q], t["comp"], atol=0.006,
                                    err_msg="the complementary filter's RMS roll, pitch, heading on BROAD trial 02")

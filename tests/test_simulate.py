@@ -10,6 +10,7 @@ from scipy.signal import welch
 
 from imu_lab import IMULabError, load_recording
 from imu_lab.conventions import G
+from imu_lab.recordings import sensor_errors as se
 from imu_lab.recordings import simulate as sim
 from imu_lab.rotations import quat_angle, quat_from_rotvec, quat_rotate, quat_to_euler
 
@@ -25,12 +26,12 @@ def course():
 
 @pytest.fixture(scope="module")
 def quiet_stationary():
-    """Ten minutes at rest with the bias instability switched off: white noise and quantisation only."""
+    """Ten minutes at rest, ideal board, bias instability off: white noise and quantisation only."""
     imu = sim.IMUSpec(
         gyro=sim.GyroSpec(bias_instability=0.0),
         accel=sim.AccelSpec(bias_instability=0.0),
     )
-    return sim.simulate_stationary(600.0, FS, seed=3, imu=imu)
+    return sim.simulate_stationary(600.0, FS, seed=3, imu=imu, ideal=True)
 
 
 def _density_from_differences(y, fs):
@@ -76,8 +77,8 @@ def test_explicit_bias_is_used_and_leaves_the_noise_unchanged():
     quiet = dict(bias_instability=0.0)
     fixed = sim.IMUSpec(gyro=sim.GyroSpec(bias=bias, **quiet))
     zero = sim.IMUSpec(gyro=sim.GyroSpec(bias=(0.0, 0.0, 0.0), **quiet))
-    a = sim.simulate_stationary(60.0, FS, seed=5, imu=fixed, with_mag=False)
-    b = sim.simulate_stationary(60.0, FS, seed=5, imu=zero, with_mag=False)
+    a = sim.simulate_stationary(60.0, FS, seed=5, imu=fixed, with_mag=False, ideal=True)
+    b = sim.simulate_stationary(60.0, FS, seed=5, imu=zero, with_mag=False, ideal=True)
     np.testing.assert_allclose(a.gyr.mean(axis=0), bias, atol=5e-4)
     lsb = sim.GyroSpec().lsb
     assert np.abs((a.gyr - b.gyr) - np.array(bias)).max() <= lsb  # same noise, shifted by the bias
@@ -218,22 +219,27 @@ def test_same_seed_same_arrays_other_seed_other_noise(course):
         np.testing.assert_array_equal(getattr(again, ch), getattr(course, ch))
     for k, v in course.extras.items():
         np.testing.assert_array_equal(again.extras[k], v)
-        np.testing.assert_array_equal(other.extras[k], v)  # the truth does not depend on the seed
-    for ch in ("acc", "gyr", "mag"):
-        assert np.mean(getattr(other, ch) != getattr(course, ch)) > 0.5
+        if k != "temp":  # a measurement, with its own noise
+            np.testing.assert_array_equal(other.extras[k], v)  # the truth does not depend on the seed
+    pairs = [(getattr(other, ch), getattr(course, ch)) for ch in ("acc", "gyr", "mag")]
+    for a, b in pairs + [(other.extras["temp"], course.extras["temp"])]:
+        assert np.mean(a != b) > 0.5
 
 
 def test_overrides_replace_one_sensor_and_unknown_ones_are_refused():
     gyro = sim.GyroSpec(noise_density=0.0, bias=(0.0, 0.0, 0.0), bias_instability=0.0)
-    rec = sim.simulate_course(seed=1, gyro=gyro)
+    rec = sim.simulate_course(seed=1, gyro=gyro, ideal=True)
     assert np.abs(rec.gyr - rec.extras["true_gyr"]).max() <= gyro.lsb / 2 + 1e-12
     assert "cannot repeat" in rec.provenance
     with pytest.raises(IMULabError, match="unknown simulation option.*'noise'"):
         sim.simulate_course(noise=0)
     with pytest.raises(IMULabError, match="range_dps must be one of"):
         sim.GyroSpec(range_dps=300)
-    with pytest.raises(IMULabError, match="symmetric"):
-        sim.MagSpec(soft_iron=((1, 0.1, 0), (0, 1, 0), (0, 0, 1)))
+    sim.MagSpec(soft_iron=((1, 0.1, 0), (0, 1, 0), (0, 0, 1)))  # general soft iron: not symmetric, allowed
+    with pytest.raises(IMULabError, match="cannot mirror"):
+        sim.MagSpec(soft_iron=((-1, 0, 0), (0, 1, 0), (0, 0, 1)))
+    with pytest.raises(IMULabError, match="unknown board error"):
+        se.BoardErrors().without("nonlinearity")
     with pytest.raises(IMULabError, match="cannot exceed"):
         sim.hold_indices(10, 50.0, 100.0)
     assert dataclasses.is_dataclass(sim.ICM20948) and sim.ICM20948.gyro.range_dps == 500
@@ -261,7 +267,120 @@ def test_regenerated_file_matches_the_shipped_one(tmp_path, capsys):
     np.testing.assert_array_equal(fresh.t, shipped.t)
     for ch in ("acc", "gyr", "mag", "ref_quat"):
         np.testing.assert_allclose(getattr(fresh, ch), getattr(shipped, ch), rtol=0, atol=1e-9)
-    assert sorted(fresh.extras) == sorted(shipped.extras) == ["lin_acc", "true_acc", "true_gyr", "true_mag"]
+    assert sorted(fresh.extras) == sorted(shipped.extras) == ["lin_acc", "temp", "true_acc", "true_gyr", "true_mag"]
     for k in fresh.extras:
         np.testing.assert_allclose(fresh.extras[k], shipped.extras[k], rtol=0, atol=1e-9)
     assert DATA.stat().st_size < 6e6
+
+
+# --------------------------------------------------------------------------------------
+# The board's errors (sensor_errors): the realistic twin
+# --------------------------------------------------------------------------------------
+_SILENT = dict(noise_density=0.0, bias=(0.0, 0.0, 0.0), bias_instability=0.0)
+
+
+def test_ideal_board_repeats_the_earlier_twin_and_the_realistic_one_differs(course):
+    ideal = sim.simulate_course(seed=1, ideal=True)
+    by_errors = sim.simulate_course(seed=1, errors=se.IDEAL, mag=sim.MagSpec(soft_iron=se.SOFT_IRON_SYMMETRIC))
+    for ch in ("acc", "gyr", "mag"):
+        np.testing.assert_array_equal(getattr(ideal, ch), getattr(by_errors, ch))
+        assert np.mean(getattr(ideal, ch) != getattr(course, ch)) > 0.5
+    # with no noise and no bias, the ideal gyro reads the true rate to half an LSB
+    quiet = sim.simulate_course(seed=1, ideal=True, gyro=sim.GyroSpec(**_SILENT))
+    assert np.abs(quiet.gyr - quiet.extras["true_gyr"]).max() <= sim.GyroSpec().lsb / 2 + 1e-12
+
+
+def test_realistic_readings_follow_the_board_equations(course):
+    """x_in = M omega + G f + k (T - T_ref) for the gyro, M f + k (T - T_ref) for the accelerometer."""
+    rec = sim.simulate_course(seed=1, gyro=sim.GyroSpec(**_SILENT), accel=sim.AccelSpec(**_SILENT))
+    b = sim.board_of(1)
+    dT = se.board_temperature(rec.t, b.warmup)[:, None] - b.warmup.reference
+    w, f = rec.extras["true_gyr"], rec.extras["true_acc"]
+    gyr = w @ b.M_gyr.T + f @ b.G_gyr.T + dT * b.k_gyr
+    acc = f @ b.M_acc.T + dT * b.k_acc
+    assert np.abs(rec.gyr - gyr).max() <= sim.GyroSpec().lsb / 2 + 1e-12
+    assert np.abs(rec.acc - acc).max() <= sim.AccelSpec().lsb / 2 + 1e-12
+    # and the errors are there: the ideal reading is off by more than a few LSB somewhere
+    assert np.abs(rec.gyr - w).max() > 20 * sim.GyroSpec().lsb
+    assert np.abs(rec.acc - f).max() > 20 * sim.AccelSpec().lsb
+
+
+def test_drawn_board_errors_respect_the_datasheet_bounds():
+    gyro, accel = se.GYRO_ERRORS, se.ACCEL_ERRORS
+    assert gyro.scale_tolerance == 0.015 and accel.scale_tolerance == 0.005  # DS-000189 tables 1 and 2
+    assert gyro.cross_axis == accel.cross_axis == 0.02
+    assert np.degrees(gyro.tempco) == pytest.approx(0.05)  # dps per deg C
+    assert accel.tempco / (1e-3 * G) == pytest.approx(0.80)  # mg per deg C
+    assert np.degrees(gyro.g_sensitivity) * G == pytest.approx(0.1)  # dps per g (MPU-6050's figure)
+    boards = [se.draw_board(se.BoardErrors(), np.random.default_rng(s)) for s in range(400)]
+    s_g = np.array([np.diag(b.M_gyr) - 1 for b in boards])
+    off = ~np.eye(3, dtype=bool)
+    c_a = np.array([b.M_acc[off] for b in boards])
+    k_g = np.array([b.k_gyr for b in boards])
+    G_g = np.array([b.G_gyr for b in boards])
+    for x, bound in ((s_g, gyro.scale_tolerance), (c_a, accel.cross_axis), (k_g, gyro.tempco),
+                     (G_g, gyro.g_sensitivity)):
+        assert np.abs(x).max() <= bound * (1 + 1e-9)
+        np.testing.assert_allclose(x.std(), bound / 3, rtol=0.1)  # the 3-sigma reading
+
+
+def test_board_errors_can_be_switched_off_one_at_a_time():
+    rng = np.random.default_rng
+    full = se.draw_board(se.BoardErrors(), rng(7))
+    warm = se.draw_board(se.BoardErrors().without("temperature"), rng(7))
+    assert np.all(warm.k_gyr == 0) and np.all(warm.k_acc == 0)
+    np.testing.assert_array_equal(warm.M_gyr, full.M_gyr)  # the other errors unchanged
+    np.testing.assert_array_equal(warm.G_gyr, full.G_gyr)
+    flat = se.draw_board(se.BoardErrors().without("scale", "cross_axis", "g_sensitivity"), rng(7))
+    np.testing.assert_array_equal(flat.M_gyr, np.eye(3))
+    np.testing.assert_array_equal(flat.G_gyr, np.zeros((3, 3)))
+    np.testing.assert_array_equal(flat.k_gyr, full.k_gyr)
+    pinned = se.BoardErrors(gyro=dataclasses.replace(se.GYRO_ERRORS, tempco_value=(0.001, 0.0, -0.001)))
+    np.testing.assert_array_equal(se.draw_board(pinned, rng(7)).k_gyr, [0.001, 0.0, -0.001])
+
+
+def test_temperature_channel_warms_up_on_the_imu_time_base(course, tmp_path):
+    T, w = course.extras["temp"], se.Warmup()
+    assert T.shape == course.t.shape
+    codes = T / w.lsb
+    assert np.abs(codes - np.round(codes)).max() < 1e-6  # 333.87 LSB per deg C
+    truth = se.board_temperature(course.t, w)
+    assert truth[0] == w.ambient
+    np.testing.assert_allclose(truth[-1], w.ambient + w.rise * (1 - math.exp(-course.t[-1] / w.time_constant)))
+    np.testing.assert_allclose((T - truth).std(), w.noise, rtol=0.05)
+    assert abs((T - truth).mean()) < 0.001
+    assert course.segment("rest_end").extras["temp"].mean() - course.segment("rest").extras["temp"].mean() > 5.0
+    back = load_recording(course.save(tmp_path / "c.npz"))  # saved as extra_temp and loaded back
+    np.testing.assert_array_equal(back.extras["temp"], T)
+    np.testing.assert_array_equal(back.segment("rest").extras["temp"], course.segment("rest").extras["temp"])
+
+
+def test_gyro_bias_follows_the_temperature_with_the_drawn_coefficient():
+    rec = sim.simulate_stationary(900.0, FS, seed=2, with_mag=False,
+                                  imu=sim.IMUSpec(gyro=sim.GyroSpec(bias_instability=0.0)))
+    b = sim.board_of(2)
+    first, last = rec.between(0, 20), rec.between(880, 900)
+    dT = last.extras["temp"].mean() - first.extras["temp"].mean()
+    assert dT > 7.0
+    drift = last.gyr.mean(axis=0) - first.gyr.mean(axis=0)
+    # noise on each 20 s mean: 0.015 dps/sqrt(Hz) / sqrt(20 s); two of them
+    np.testing.assert_allclose(drift, b.k_gyr * dT, atol=5 * math.sqrt(2 / 20) * sim.GyroSpec().noise_density)
+    flat = sim.simulate_stationary(900.0, FS, seed=2, with_mag=False, ideal=True,
+                                   imu=sim.IMUSpec(gyro=sim.GyroSpec(bias_instability=0.0)))
+    still = flat.between(880, 900).gyr.mean(axis=0) - flat.between(0, 20).gyr.mean(axis=0)
+    assert np.abs(still).max() < 5 * math.sqrt(2 / 20) * sim.GyroSpec().noise_density
+
+
+def test_soft_iron_is_general_and_an_ellipsoid_fit_leaves_its_rotation(course):
+    from imu_lab.magnetometer import calibrate_ellipsoid
+
+    D = sim.MagSpec().D
+    assert not np.allclose(D, D.T)
+    R, P = se.polar_parts(D)
+    np.testing.assert_allclose(P, se.SOFT_IRON_SYMMETRIC, atol=1e-4)  # the earlier twin's symmetric D
+    assert se.rotation_deg(R) == pytest.approx(np.linalg.norm(se.SOFT_IRON_ROTATION_DEG), abs=0.01)
+    cal = calibrate_ellipsoid(course.segment("figure8").mag, sim.BERLIN.total_uT, check="off")
+    Q = cal.S @ D  # what the fit leaves of the distortion: a rotation, and it is R
+    np.testing.assert_allclose(Q @ Q.T, np.eye(3), atol=0.01)
+    assert se.rotation_deg(se.polar_parts(Q)[0] @ R.T) < 0.3
+    np.testing.assert_allclose(cal.S, cal.S.T, atol=1e-9)  # the fit's S is symmetric; D^-1 is not

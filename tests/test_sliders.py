@@ -15,7 +15,7 @@ import pytest
 from PIL import Image
 
 from imu_lab import lessons
-from imu_lab.lessons import lesson00, lesson02, lesson03, lesson04, lesson05, lesson06, lesson07, lesson08
+from imu_lab.lessons import lesson00, lesson01, lesson02, lesson03, lesson04, lesson05, lesson06, lesson07, lesson08
 from imu_lab.lessons.widgets import _png, figure_png
 
 
@@ -33,6 +33,7 @@ def _cases(course):
     d7 = lesson07.prepare(rec, part.groups)
     return {
         "00": (lesson00.tilt_explorer, lesson00.show_tilt),
+        "01b": (lambda: lesson01.lever_arm_explorer(rec), lambda **v: lesson01.show_lever_arm_figure(rec, **v)),
         "02 drift": (lesson02.drift_explorer, lesson02.show_drift),
         "02 bias": (lambda: lesson02.bias_tuning_explorer(lab.t, lab.gyr[:, 2], yaw, title="yaw"),
                     lambda **v: lesson02.show_bias_tuning(lab.t, lab.gyr[:, 2], yaw, title="yaw", **v)),
@@ -45,7 +46,7 @@ def _cases(course):
     }
 
 
-LESSONS = ["00", "02 drift", "02 bias", "03", "04", "05", "06", "07", "08"]
+LESSONS = ["00", "01b", "02 drift", "02 bias", "03", "04", "05", "06", "07", "08"]
 
 
 def _contents(fig):

@@ -151,3 +151,119 @@ def test_tilt_error_is_the_angle_between_the_verticals_and_never_exceeds_180():
 def test_course_form_error_is_wrapped():
     err_phi, _ = course_form_error(D(179.0), D(0.0))  # atan answers -1 deg for 179: 180 off, not -180 or 360
     assert -np.pi < float(err_phi) <= np.pi
+
+
+# --------------------------------------------------------------------------------------
+# The lever arm (notebook 01b)
+# --------------------------------------------------------------------------------------
+def test_a_steady_spin_gives_w2r_towards_the_centre():
+    from imu_lab.tilt import lever_arm_acceleration
+
+    w = 2 * np.pi  # one turn per second about z, rad/s
+    a = lever_arm_acceleration([0, 0, w], [0, 0, 0], [0.10, 0, 0])
+    np.testing.assert_allclose(a, [-w**2 * 0.10, 0, 0], atol=1e-12)  # 3.948 m/s^2 towards the axis
+    assert a[0] == pytest.approx(-3.9478, abs=1e-4)
+    # the distance from the axis counts, not from O: r with a part along the axis gives the same
+    np.testing.assert_allclose(lever_arm_acceleration([0, 0, w], [0, 0, 0], [0.10, 0, 0.05]), a, atol=1e-12)
+    # on the axis: nothing
+    np.testing.assert_allclose(lever_arm_acceleration([0, 0, w], [0, 0, 0], [0, 0, 0.1]), 0.0, atol=1e-12)
+
+
+def test_a_spin_up_gives_alpha_r_tangentially_and_rows_work():
+    from imu_lab.tilt import lever_arm_acceleration
+
+    np.testing.assert_allclose(lever_arm_acceleration([0, 0, 0], [0, 0, 5.0], [0.1, 0, 0]), [0, 0.5, 0], atol=1e-12)
+    w = np.array([[0.0, 0.0, 2.0], [1.0, 0.0, 0.0]])
+    a = lever_arm_acceleration(w, np.zeros((2, 3)), [0.0, 0.1, 0.0])
+    np.testing.assert_allclose(a, [[0, -0.4, 0], [0, -0.1, 0]], atol=1e-12)
+    with pytest.raises(IMULabError, match="one position"):
+        lever_arm_acceleration(w, np.zeros((2, 3)), np.zeros((2, 3)))
+
+
+def test_the_fix_removes_the_lever_arm_of_a_known_motion():
+    from imu_lab.tilt import angle_between, lever_arm_acceleration, remove_lever_arm
+
+    fs = 200.0
+    t = np.arange(0, 20, 1 / fs)
+    w = np.stack([2.0 * np.sin(2 * np.pi * 0.5 * t), 1.5 * np.sin(2 * np.pi * 0.3 * t + 1), 0.5 + 0 * t], axis=1)
+    alpha = np.gradient(w, t, axis=0)
+    r = np.array([0.08, 0.02, 0.0])
+    centre = gravity_in_body(0.2 * np.sin(t), 0.1 * np.cos(t))
+    off = centre + lever_arm_acceleration(w, alpha, r)
+    added = np.degrees(angle_between(off, centre))
+    assert added.max() > 1.0  # a real effect: over a degree at 8 cm
+    for causal, share in ((False, 0.01), (True, 0.05)):  # offline (zero phase) and in real time (it lags)
+        fixed = np.degrees(angle_between(remove_lever_arm(off, w, fs, r, wn=80.0, causal=causal), centre))
+        assert fixed[int(fs):-int(fs)].max() < share * added.max()  # away from the filter's start and end
+    assert angle_between([1, 0, 0], [0, 0, 2]) == pytest.approx(np.pi / 2)
+
+
+# --------------------------------------------------------------------------------------
+# The exercises' fresh inputs (lessons 00 and 01)
+# --------------------------------------------------------------------------------------
+def test_the_tilt_exercise_passes_the_solution_and_fails_typical_slips(capsys):
+    from imu_lab.lessons import lesson01
+    from imu_lab.lessons.selfcheck import FAIL, PASS, function_verdict
+
+    def exact_with_atan(acc):
+        a_x, a_y, a_z = acc
+        return np.arctan(a_y / a_z), np.arctan2(-a_x, np.hypot(a_y, a_z))
+
+    def exact_assuming_g(acc):
+        a_x, a_y, a_z = acc
+        return np.arctan2(a_y, a_z), np.arcsin(np.clip(-a_x / G, -1, 1))
+
+    def course_wrong_sign(acc):
+        a_x, a_y, a_z = acc
+        theta = np.arctan(a_x / a_z)
+        return np.arctan(a_y / (-a_x * np.sin(theta) + a_z * np.cos(theta))), theta
+
+    for seed in range(200):
+        rng = np.random.default_rng(seed)
+        course = lesson01.fresh_readings(rng=rng, upside_down=False)
+        exact = lesson01.fresh_readings(rng=rng)
+        assert all(a[2] > 0 for a in course) and sum(a[2] < 0 for a in exact) == 4
+        lengths = np.linalg.norm(exact, axis=1) / G
+        assert lengths.min() >= 0.3 and lengths.max() <= 2.0 and np.ptp(lengths) > 0.05
+        for mine, ref, inputs in ((lesson01.worked_tilt_course, tilt_course, course),
+                                  (lesson01.worked_tilt_exact, tilt_exact, exact)):
+            assert function_verdict("mine", mine, ref, inputs, 1e-6, unit="rad", angle=True) == PASS
+        for wrong in (exact_with_atan, exact_assuming_g):
+            assert function_verdict("wrong", wrong, tilt_exact, exact, 1e-6, unit="rad", angle=True) == FAIL
+        assert function_verdict("wrong", course_wrong_sign, tilt_course, course, 1e-6, unit="rad") == FAIL
+    capsys.readouterr()
+    assert lesson01.fresh_readings(rng=np.random.default_rng(1))[0].shape == (3,)
+    first, again = lesson01.fresh_readings(), lesson01.fresh_readings()
+    assert not np.allclose(first, again)  # unseeded: new readings on every run
+
+
+def test_the_units_exercise_passes_the_solution_and_fails_typical_slips(capsys):
+    from imu_lab.lessons import lesson00
+    from imu_lab.lessons.selfcheck import FAIL, PASS, function_verdict
+
+    for seed in range(200):
+        inputs = lesson00.fresh_raw(rng=np.random.default_rng(seed))
+        assert function_verdict("mine", lesson00.worked_to_course_units, lesson00.to_course_units, inputs, 1e-9) == PASS
+        for wrong in (lambda a, w: (a * 9.81, np.radians(w)), lambda a, w: (a * G, w),
+                      lambda a, w: (a * G, np.degrees(w))):
+            assert function_verdict("wrong", wrong, lesson00.to_course_units, inputs, 1e-9) == FAIL
+    capsys.readouterr()
+    acc, gyr = lesson00.to_course_units([0, 0, 1.0], [180.0, 0, 0])
+    np.testing.assert_allclose(acc, [0, 0, G])
+    np.testing.assert_allclose(gyr, [np.pi, 0, 0])
+
+
+def test_the_lever_arm_exercise_passes_the_solution_and_fails_typical_slips(capsys):
+    from imu_lab.lessons import lesson01
+    from imu_lab.lessons.selfcheck import FAIL, PASS, function_verdict
+    from imu_lab.tilt import lever_arm_acceleration
+
+    slips = (lambda w, a, r: np.cross(r, a) + np.cross(w, np.cross(w, r)),  # r x alpha
+             lambda w, a, r: np.cross(a, r) + np.cross(w, np.cross(r, w)),  # the centripetal term outwards
+             lambda w, a, r: np.cross(w, np.cross(w, r)))  # the tangential term forgotten
+    for seed in range(200):
+        inputs = lesson01.fresh_motions(rng=np.random.default_rng(seed))
+        assert function_verdict("mine", lesson01.worked_lever_arm, lever_arm_acceleration, inputs, 1e-9) == PASS
+        for wrong in slips:
+            assert function_verdict("wrong", wrong, lever_arm_acceleration, inputs, 1e-9) == FAIL
+    capsys.readouterr()

@@ -37,7 +37,7 @@ from collections.abc import Callable
 
 from ..recordings.recording import Recording
 from ..validate import IMULabError
-from . import lesson00, lesson01, lesson02, lesson03, lesson04, lesson05, lesson06, lesson07, lesson08
+from . import lesson00, lesson01, lesson02, lesson03, lesson04, lesson05, lesson06, lesson07, lesson08, lesson09
 from .answers import Answer
 
 #: The lessons with an answer key: number -> (notebook name, title).
@@ -51,6 +51,7 @@ LESSONS = {
     "06": ("06_heading", "Heading from the magnetometer"),
     "07": ("07_complementary_filter", "The complementary filter"),
     "08": ("08_your_own_recordings", "Your own recordings"),
+    "09": ("09_your_filter_on_the_benchmark", "Your filter on the benchmark"),
 }
 
 # --------------------------------------------------------------------------------------
@@ -59,6 +60,7 @@ LESSONS = {
 KEYS: dict[str, Callable[[Recording], dict[str, Answer]]] = {
     "00": lesson00.key, "01": lesson01.key, "02": lesson02.key, "03": lesson03.key, "04": lesson04.key,
     "05": lesson05.key, "06": lesson06.key, "07": lesson07.key, "08": lesson08.key,
+    "09": lesson09.key,
 }
 
 

@@ -1,4 +1,4 @@
-"""Lesson 00, start here: the frames picture and the tilt slider."""
+"""Lesson 00, start here: the frames picture, the recording at rest, the tilt slider, the exercise's fresh inputs."""
 
 from __future__ import annotations
 
@@ -8,7 +8,8 @@ import numpy as np
 from ..conventions import G
 from ..recordings.recording import Recording
 from ..rotations import euler_to_matrix
-from ..tilt import tilt_course, tilt_exact
+from ..tilt import gravity_in_body, tilt_course, tilt_exact
+from ..validate import IMULabError
 from .answers import Answer, _deg, _fmt3, _Missing, _segments, answer_key
 from .figures import ESTIMATE_COLORS, Live, _cube, draw_frame, move_arrow, move_frame
 
@@ -126,6 +127,80 @@ def tilt_explorer():
 
 
 # --------------------------------------------------------------------------------------
+# The lesson's cells: one call each
+# --------------------------------------------------------------------------------------
+def describe(rec: Recording) -> None:
+    """Print where the recording comes from and its named segments (s)."""
+    print(rec.provenance)
+    for name, (t0, t1) in rec.segments.items():
+        print(f"  {name:13s} {t0:6.1f} s to {t1:6.1f} s")
+
+
+def plot_rest(rec: Recording, part):
+    """The accelerometer and the gyroscope over the opening rest (the gyro panel is skipped, with a sentence,
+    when the recording has no gyroscope)."""
+    rest = rec.segment(part.rest)
+    fig, axs = plt.subplots(1, 2, figsize=(10, 3), sharex=True)
+    axs[0].plot(rest.t, rest.acc, lw=0.7)
+    fig.suptitle(rest.label, fontsize=10)
+    axs[0].set(title="accelerometer at rest", xlabel="time (s)", ylabel="m/s^2")
+    axs[0].legend(["x", "y", "z"], fontsize=8)
+    if has_gyro(rest, "the gyroscope panel"):
+        axs[1].plot(rest.t, np.degrees(rest.gyr), lw=0.7)
+        axs[1].set(title="gyroscope at rest", xlabel="time (s)", ylabel="deg/s")
+        axs[1].legend(["x", "y", "z"], fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def show_refusal(n: int = 5) -> None:
+    """Print what the package says to a recording whose accelerometer array is transposed, (3, N) for (N, 3)."""
+    t = np.arange(n) / 100.0
+    try:
+        Recording(t=t, acc=np.zeros((3, n)), gyr=np.zeros((n, 3)), name="transposed")
+    except IMULabError as err:
+        print("refused:", err)
+
+
+def slider_answers() -> dict:
+    """The computed answers to lesson 00's slider questions (for the instructor's cell and the key)."""
+    theta = float(np.degrees(np.arcsin(-0.5)))
+    a = gravity_in_body(0.0, np.radians(theta))
+    print(f"1. a_x = -g sin(theta) = +g/2 at pitch {theta:+.1f} deg (nose up): the reading is "
+          f"[{a[0]:.3f}, {a[1]:.3f}, {a[2]:.3f}] m/s^2")
+    b = gravity_in_body(np.radians(180.0), 0.0)
+    exact, course = (float(np.degrees(f(b)[0])) for f in (tilt_exact, tilt_course))
+    print(f"2. at roll 180 deg (upside down) a_z = {b[2]:+.3f} m/s^2: -g, what holds the sensor now pushes on its "
+          f"top; the exact form gives roll {abs(exact):.1f} deg (+180 and -180 are the same), the course form "
+          f"{round(course, 1) + 0.0:+.1f} deg")
+    return {"pitch_for_half_g_deg": theta, "a_z_upside_down": float(b[2])}
+
+
+def to_course_units(acc_g, gyr_dps):
+    """The exercise's reference: an accelerometer in g and a gyro in deg/s -> (m/s^2, rad/s), same shapes."""
+    return np.asarray(acc_g, float) * G, np.radians(np.asarray(gyr_dps, float))
+
+
+def worked_to_course_units(acc_g, gyr_dps):
+    """The exercise's worked solution, as the notebook shows it."""
+    return acc_g * G, gyr_dps * np.pi / 180
+
+
+def fresh_raw(n: int = 6, rng=None) -> list[tuple[np.ndarray, np.ndarray]]:
+    """``n`` raw readings for the exercise, new on every call: ``(acc_g, gyr_dps)``, each (3,).
+
+    The accelerometer reading (in g) is a resting one at a random tilt, scaled by 0.5 to 2 (a moving
+    body); the gyro reading (deg/s) is random within +/-250 deg/s on each axis, a common full scale.
+    ``rng``: a ``numpy.random.Generator`` for a repeatable draw (the default is unseeded).
+    """
+    rng = np.random.default_rng() if rng is None else rng
+    phi, theta = np.radians(rng.uniform(-180, 180, n)), np.radians(rng.uniform(-80, 80, n))
+    acc = gravity_in_body(phi, theta, g=1.0) * rng.uniform(0.5, 2.0, n)[:, None]
+    gyr = rng.uniform(-250, 250, (n, 3))
+    return [(acc[k], gyr[k]) for k in range(n)]
+
+
+# --------------------------------------------------------------------------------------
 # A recording without a gyroscope
 # --------------------------------------------------------------------------------------
 #: how to record for the gyroscope lessons (02, 03, 04, 07)
@@ -181,11 +256,33 @@ def _q3_gyroscope(ask):
     return lines, {"gyr_mean_dps": w}
 
 
+def _q4_slider(ask):
+    import contextlib
+    import io
+
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        values = slider_answers()
+    return buf.getvalue().strip().splitlines(), values
+
+
+def _q5_exercise(ask):
+    rng = np.random.default_rng(0)
+    gap = max(float(np.max(np.abs(np.subtract(worked_to_course_units(*x), to_course_units(*x)))))
+              for x in fresh_raw(50, rng))
+    return (["acc_m_s2 = acc_g * imu_lab.G (g = 9.80665 m/s^2, not 9.81); gyr_rad_s = gyr_dps * np.pi / 180 "
+             "(or np.radians)",
+             f"the self-check runs it on 6 fresh random readings, to 1e-9; these lines differ by at most {gap:.0e}"],
+            {"solution_gap": gap})
+
+
 QUESTIONS = (("What the recording holds", _q1_holds),
              ("The accelerometer at rest", _q2_accelerometer),
-             ("The gyroscope at rest", _q3_gyroscope))
+             ("The gyroscope at rest", _q3_gyroscope),
+             ("The slider questions", _q4_slider),
+             ("The exercise: raw readings into the course's units", _q5_exercise))
 
 
 def key(rec: Recording) -> dict[str, Answer]:
-    """Lesson 00: what the recording holds; what a still accelerometer and gyroscope read."""
+    """Lesson 00: what the recording holds; what a still accelerometer and gyroscope read; the slider; the exercise."""
     return answer_key(rec, QUESTIONS)

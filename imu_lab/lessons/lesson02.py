@@ -433,6 +433,303 @@ def say_beyond_held_still(rec: Recording, part, bias, observed_deg: float, upper
 
 
 # --------------------------------------------------------------------------------------
+# The exercises: fresh inputs each run, and the package's functions as the reference
+# --------------------------------------------------------------------------------------
+def _rng(rng):
+    return np.random.default_rng() if rng is None else rng
+
+
+def fresh_rates(n: int = 6, rng=None) -> list[tuple[np.ndarray, np.ndarray]]:
+    """``n`` fresh ``(t, w)`` pairs: sample times (s, uneven steps of 2 to 20 ms) and a rate (rad/s).
+
+    Drawn at random on every call (``rng`` for a repeatable draw): a smooth rate (a few sines and
+    a ramp) plus white noise, 20 to 300 samples, the first time anywhere in 0 to 100 s.
+    """
+    rng = _rng(rng)
+    out = []
+    for _ in range(n):
+        size = int(rng.integers(20, 301))
+        t = float(rng.uniform(0.0, 100.0)) + np.concatenate([[0.0], np.cumsum(rng.uniform(0.002, 0.02, size - 1))])
+        s = t - t[0]
+        w = (rng.uniform(-2.0, 2.0) + rng.uniform(-1.0, 1.0) * s
+             + rng.uniform(0.2, 2.0) * np.sin(2 * np.pi * rng.uniform(0.2, 3.0) * s + rng.uniform(0, 2 * np.pi))
+             + 0.05 * rng.standard_normal(size))
+        out.append((t, w))
+    return out
+
+
+def rectangle_reference(t, w) -> np.ndarray:
+    """The exercise's reference: ``gyro.integrate(w, t, method="rectangle")`` (rad, one per sample, from 0)."""
+    return integrate(w, t, method="rectangle")
+
+
+def trapezoid_reference(t, w) -> np.ndarray:
+    """The exercise's reference: ``gyro.integrate(w, t, method="trapezoid")`` (rad, one per sample, from 0)."""
+    return integrate(w, t, method="trapezoid")
+
+
+def fresh_still(n: int = 6, rng=None) -> list[tuple[np.ndarray, np.ndarray]]:
+    """``n`` fresh ``(gyr, still)`` pairs: gyro readings (rad/s, (N, 3)) and a True/False mask of the still samples.
+
+    Each has a known bias (up to 5 deg/s per axis, the ICM-20948's tolerance), white noise of
+    0.01 to 0.5 deg/s per sample, and motion (turns of up to 90 deg/s) outside one still stretch
+    that starts anywhere: the mean of all samples is not the bias, the mean of the still ones is.
+    """
+    rng = _rng(rng)
+    out = []
+    for _ in range(n):
+        size = int(rng.integers(200, 2001))
+        a = int(rng.integers(0, size // 2))
+        b = int(rng.integers(a + 50, size + 1))
+        still = np.zeros(size, bool)
+        still[a:b] = True
+        bias = np.radians(rng.uniform(-5.0, 5.0, 3))
+        motion = np.radians(rng.uniform(-90.0, 90.0, 3)) * np.sin(np.linspace(0, rng.uniform(3, 30), size))[:, None]
+        gyr = bias + np.where(still[:, None], 0.0, motion) + np.radians(rng.uniform(0.01, 0.5)) * \
+            rng.standard_normal((size, 3))
+        out.append((gyr, still))
+    return out
+
+
+def bias_reference(gyr, still) -> np.ndarray:
+    """The exercise's reference: ``drift.estimate_bias(gyr, still).bias``, the mean reading of the still samples."""
+    return drift.estimate_bias(gyr, still).bias
+
+
+def fresh_noise(n: int = 6, rng=None) -> list[tuple[np.ndarray, int]]:
+    """``n`` fresh ``(y, m)`` pairs for the Allan exercise: a rate record and a cluster size (samples).
+
+    White noise (std 0.5 to 2) or a random walk (its cumulative sum), 300 to 5000 samples, with
+    an offset; ``m`` between 1 and a third of the record, so that the last cluster is often partial.
+    """
+    rng = _rng(rng)
+    out = []
+    for k in range(n):
+        size = int(rng.integers(300, 5001))
+        y = rng.uniform(0.5, 2.0) * rng.standard_normal(size)
+        if k % 2:
+            y = np.cumsum(y) / np.sqrt(size)
+        m = int(rng.integers(1, size // 3 + 1))
+        out.append((y + rng.uniform(-3.0, 3.0), m))
+    return out
+
+
+def allan_reference(y, m) -> float:
+    """The exercise's reference: :func:`imu_lab.noise.allan_nonoverlapping` of one rate record."""
+    return noise.allan_nonoverlapping(y, m)
+
+
+# --------------------------------------------------------------------------------------
+# What the lesson's cells call on the recording
+# --------------------------------------------------------------------------------------
+def bias_at_rest(rec: Recording, part) -> drift.BiasEstimate:
+    """Find the still stretches, print them and the bias from the first (mean reading there); return the estimate."""
+    rest = rec.segment(part.rest)
+    print("mean gyro reading in the opening rest (deg/s):", np.round(_DPS_INV * rest.gyr.mean(axis=0), 3))
+    found, est = _opening_bias(rec)
+    print("still stretches found (s):", [(round(a, 3), round(b, 3)) for a, b in found.segments])
+    print("bias from the opening rest (deg/s):", np.round(_DPS_INV * est.bias, 4),
+          "+/-", np.round(_DPS_INV * est.stderr, 4))
+    return est
+
+
+_DPS_INV = 180.0 / np.pi
+
+
+def attitude_drift(rec: Recording, part, est) -> dict | None:
+    """Integrate the raw and the bias-corrected gyro from the true attitude; print the errors (:func:`show_drift_run`
+    draws them).
+
+    First the predicted range for a sensor held still (bias uncertainty times t, the random walk,
+    and for the simulated sensor its bias wander); then, where the recording has a reference, the
+    observed errors after the opening rest and at the end, and a sentence when the observed error lies
+    above the range (:func:`say_beyond_held_still`). Without a reference, one sentence and None.
+    """
+    from scipy import stats
+
+    from ..recordings.simulate import ICM20948
+
+    T = rec.duration
+    n_gyr = lessons.noise_density(rec, part)
+    per_axis = total_drift(T, est.stderr, n_gyr)
+    print(f"predicted 1-sigma drift after {T:.0f} s from the bias uncertainty and the random walk: "
+          f"{_DPS_INV * per_axis[2]:.2f} deg per axis")
+    if rec.simulated:
+        spec = ICM20948.gyro
+        found, _ = _opening_bias(rec)
+        wander = drift.wander_drift(T, spec.bias_instability, spec.bias_corr_time,
+                                    rest_s=found.segments[0][1] - rec.t[0])
+        per_axis = np.hypot(per_axis, wander)
+        print(f"the simulated bias wander ({3600 * _DPS_INV * spec.bias_instability:.0f} deg/h std, "
+              f"{spec.bias_corr_time:.0f} s) adds {_DPS_INV * wander:.2f} deg per axis")
+    lo, hi = _DPS_INV * np.sqrt(np.mean(per_axis**2)) * stats.chi(3).ppf([0.05, 0.95])
+    print(f"predicted 3-axis attitude error of a sensor held still: 90 % of runs between {lo:.2f} and {hi:.2f} deg")
+    if not part.compare("the attitude error of the raw and the corrected integral"):
+        return None
+    t_rest = rec.segment(part.rest).t[-1]
+    q_raw = gyro.integrate_quat(rec.gyr, rec.t, rec.ref_quat[0])
+    q_cor = gyro.integrate_quat(drift.remove_bias(rec.gyr, est.bias), rec.t, rec.ref_quat[0])
+    err_raw = _DPS_INV * quat_angle(q_raw, rec.ref_quat)
+    err_cor = _DPS_INV * quat_angle(q_cor, rec.ref_quat)
+    for label, err, fmt in (("of the raw integral", err_raw, ".1f"), ("with the bias removed", err_cor, ".2f")):
+        print(f"attitude error {label}: {format(err[rec.t <= t_rest][-1], fmt)} deg after "
+              f"{t_rest - rec.t[0]:.0f} s, {format(err[-1], fmt)} deg after {T:.0f} s")
+    if err_cor[-1] <= hi:  # above the range, say_beyond_held_still says so and why
+        print(f"the corrected error at the end lies {'inside' if err_cor[-1] >= lo else 'below'} the held-still range")
+    said = say_beyond_held_still(rec, part, est.bias, err_cor[-1], hi)
+    return {"raw_end": float(err_raw[-1]), "cor_end": float(err_cor[-1]), "lo": float(lo), "hi": float(hi),
+            "beyond": said, "q_raw": q_raw, "q_cor": q_cor}
+
+
+def show_drift_run(rec: Recording, run: dict | None):
+    """The figure of :func:`attitude_drift`'s run (yaw and attitude error against the reference); None without one."""
+    if run is None:  # attitude_drift has said why
+        return None
+    return show_integration(rec.t, rec.ref_quat, {"raw gyro": run["q_raw"], "bias removed": run["q_cor"]},
+                            title=rec.label)
+
+
+def opening_bias(rec: Recording) -> np.ndarray:
+    """The bias (rad/s, 3 values) from the first still stretch :func:`drift.detect_stationary` finds."""
+    return _opening_bias(rec)[1].bias
+
+
+def allan_readoff(taus, adev, stat: Recording, spec) -> dict:
+    """Read N and B off an Allan curve per axis; print them next to the figures the simulator was given.
+
+    ``spec`` is the simulated gyro's model (``ICM20948.gyro``): its datasheet noise density and the
+    Gauss-Markov wander it assumes. Returns ``arw``, ``bi`` (rad/s/sqrt(Hz), rad/s; per axis) and ``model``.
+    """
+    arw, bi = [], []
+    for j, axis in enumerate("xyz"):
+        arw.append(noise.arw_from_allan(taus, adev[:, j]))
+        b, tau_b = noise.bias_instability_from_allan(taus, adev[:, j], tau_max=stat.duration / 10)
+        bi.append(b)
+        print(f"gyro {axis}: N = {_DPS_INV * arw[-1]:.4f} deg/s/sqrt(Hz) ({60 * _DPS_INV * arw[-1]:.2f} deg/sqrt(h)), "
+              f"B = {3600 * _DPS_INV * b:4.1f} deg/h at tau = {tau_b:.0f} s")
+    n_sheet = float(spec.noise_density)
+    ratio = np.asarray(arw) / n_sheet
+    print(f"datasheet noise density: {_DPS_INV * n_sheet:.4f} deg/s/sqrt(Hz); the read-offs are "
+          f"{ratio.min():.3f} to {ratio.max():.3f} times it")
+    model = noise.allan_model(taus, spec.noise_density, spec.bias_instability, spec.bias_corr_time)
+    b_model, _ = noise.bias_instability_from_allan(taus, model, tau_max=stat.duration / 10)
+    print(f"clusters of 100 s that fit side by side into the {stat.duration:.0f} s: {int(stat.duration // 100)}")
+    print(f"simulator's bias wander (assumed, not in the datasheet): {3600 * _DPS_INV * spec.bias_instability:.1f} "
+          f"deg/h std, correlation time {spec.bias_corr_time:.0f} s; B read from its model curve: "
+          f"{3600 * _DPS_INV * b_model:.1f} deg/h; B read off the three axes: {3600 * _DPS_INV * min(bi):.1f} to "
+          f"{3600 * _DPS_INV * max(bi):.1f} deg/h")
+    return {"arw": np.asarray(arw), "bi": np.asarray(bi), "model": model, "b_model": float(b_model)}
+
+
+def show_allan_readoff(taus, adev, stat: Recording, spec):
+    """:func:`show_allan` with the read-offs of :func:`allan_readoff` (not printed again) and the model curve."""
+    import contextlib
+    import io
+
+    with contextlib.redirect_stdout(io.StringIO()):
+        r = allan_readoff(taus, adev, stat, spec)
+    return show_allan(taus, adev, model=r["model"], arw=float(np.mean(r["arw"])),
+                      bias_instability=float(np.mean(r["bi"])), title=f"Allan deviation: {stat.label}")
+
+
+def say_per_sample(quiet: Recording, f, p) -> None:
+    """Print the measured standard deviation at rest against ``N sqrt(fs)``, whether the spectrum stays flat up to
+    the Nyquist frequency, and the rms of the noise below a few cut-offs (those up to the Nyquist frequency)."""
+    dens = noise.density_from_psd(f, p)
+    std = quiet.gyr.std(axis=0)
+    ratio = std / (dens * np.sqrt(quiet.fs))
+    f = np.asarray(f, float)
+    nyq = f[-1]
+    mid = np.median(p[(f >= 0.1 * nyq) & (f <= 0.5 * nyq)], axis=0)
+    drop = np.sqrt(np.median(p[f >= 0.9 * nyq], axis=0) / mid)
+    print(f"N sqrt(fs) at fs = {quiet.fs:.0f} Hz: {_fmt3(np.round(_DPS_INV * dens * np.sqrt(quiet.fs), 3), '.3f')} "
+          f"deg/s; the measured standard deviation is {ratio.min():.2f} to {ratio.max():.2f} times it")
+    print(f"amplitude spectrum near Nyquist ({0.9 * nyq:.0f} to {nyq:.0f} Hz) against mid-band: "
+          f"{drop.min():.2f} to {drop.max():.2f} times")
+    if np.all((drop >= 0.8) & (drop <= 1.25)):
+        print("the spectrum stays flat (within 25 %) up to Nyquist here")
+    elif np.any(drop < 0.8):
+        print("the spectrum falls towards Nyquist on at least one axis, as a low-pass inside the sensor (or before "
+              "the export) makes it: the top of the band is trimmed")
+    else:
+        print("the spectrum rises towards Nyquist on at least one axis: it is not white up to Nyquist")
+    if np.all(np.abs(ratio - 1.0) <= 0.15):
+        print("the spread per sample is within 15 % of N sqrt(fs), as the convention assumes for white noise flat "
+              "up to Nyquist")
+    elif np.all(ratio < 1.0):
+        print("the spread per sample is smaller than N sqrt(fs): here the convention overstates it")
+    else:
+        print("the spread per sample exceeds N sqrt(fs) by more than 15 % on at least one axis: the rest holds more "
+              "than white noise (a knock, a slow drift), so measure the spread rather than compute it from N")
+    for fc in (100.0, 20.0, 5.0):
+        if fc <= nyq:
+            print(f"rms of the noise below {fc:5.1f} Hz: {np.round(_DPS_INV * noise.band_rms(f, p, fc), 3)} deg/s")
+
+
+def three_turns(rec: Recording, part) -> None:
+    """The simulated session's three turns (level, rolled 15, pitched 30 deg): the integral of r against the turn."""
+    if not part.scripted_only("the check on the three turns (level, rolled, pitched)"):
+        return
+    w_cor = drift.remove_bias(rec.gyr, opening_bias(rec))
+    yaw_ref = np.unwrap(quat_to_euler(rec.ref_quat)[2])
+    for name, (t0, t1), tilt_deg in (("level", (69.0, 79.0), (0, 0)), ("rolled 15 deg", (81.5, 91.5), (15, 0)),
+                                     ("pitched 30 deg", (94.5, 104.5), (0, 30))):
+        sel = (rec.t >= t0) & (rec.t <= t1)
+        turn = _DPS_INV * (yaw_ref[sel][-1] - yaw_ref[sel][0])
+        r_only = _DPS_INV * gyro.integrate(w_cor[sel, 2], rec.t[sel])[-1]
+        factor = np.cos(np.radians(tilt_deg[0])) * np.cos(np.radians(tilt_deg[1]))
+        print(f"turn {name:14s}: reference {turn:+7.1f} deg, integral of r alone {r_only:+7.1f} deg, "
+              f"reference x cos(phi) cos(theta) = {turn * factor:+7.1f} deg")
+
+
+def _slider_lines() -> tuple[list[str], dict]:
+    n_dens, b = np.radians(0.015), np.radians(0.005)
+    d0 = drift_demo(0.0, n_dens, duration=60.0)
+    k = -1
+    spread = float(_DPS_INV * np.std(d0["runs"][:, k]))
+    mean_end = float(_DPS_INV * d0["mean"][k])
+    slope = float(np.polyfit(np.log(d0["t"][100:]), np.log(d0["rms"][100:]), 1)[0])
+    t1, t2 = crossover_time(b, n_dens), crossover_time(2 * b, n_dens)
+    dz = drift_demo(b, 0.0, duration=60.0)
+    same = bool(np.ptp(dz["runs"], axis=0).max() < 1e-12)
+    tac = float(_DPS_INV * total_drift(60.0, np.radians(0.0003), np.radians(0.002)))
+    lines = [f"(1) bias 0: only the random walk is left; the rms grows with slope {slope:.2f} on the log-log plot; "
+             f"the runs end spread about 0 (mean {mean_end:+.3f} deg, std {spread:.3f} deg after 60 s)",
+             f"(2) doubling the bias moves t* = (N/b)^2 from {t1:.2f} s to {t2:.2f} s: a quarter of the time",
+             f"(3) noise 0: every run is the same straight line b t ({'all equal' if same else 'not all equal'})",
+             f"(4) tactical grade (N = 0.002 deg/s/sqrt(Hz), bias known to 0.0003 deg/s) after 60 s: {tac:.3f} deg rms"]
+    return lines, {"rw_slope": slope, "mean_end_deg": mean_end, "spread_end_deg": spread,
+                   "crossover_s": t1, "crossover_double_s": t2, "tactical_deg": tac}
+
+
+def slider_answers() -> None:
+    """Print the computed answers to the drift experiment's four questions (the instructor's cell)."""
+    for line in _slider_lines()[0]:
+        print(line)
+
+
+def exercise_answers(rec: Recording, part) -> None:
+    """Print what the exercise's reference functions give on the recording (the instructor's cell)."""
+    for line in _exercise_lines(rec, part)[0]:
+        print(line)
+
+
+def _exercise_lines(rec: Recording, part) -> tuple[list[str], dict]:
+    rest = rec.segment(part.rest)
+    rect = float(_DPS_INV * rectangle_reference(rest.t, rest.gyr[:, 2])[-1])
+    trap = float(_DPS_INV * trapezoid_reference(rest.t, rest.gyr[:, 2])[-1])
+    found, _ = _opening_bias(rec)
+    mine = bias_reference(rec.gyr, drift.segments_mask(rec.t, found.segments[:1]))
+    lines = [f"integral of the z rate over the rest ({rest.t[0]:.1f} s to {rest.t[-1]:.1f} s): "
+             f"rectangle {rect:+.3f} deg, trapezoid {trap:+.3f} deg",
+             "the rectangle rule: angle[k+1] = angle[k] + w[k] (t[k+1] - t[k]); the trapezoid: "
+             "angle[k+1] = angle[k] + (w[k] + w[k+1]) (t[k+1] - t[k]) / 2; both start at 0",
+             f"the bias: the mean of the still samples, gyr[still].mean(axis=0); on the opening rest "
+             f"{_fmt3(np.round(_DPS_INV * mine, 4), '+.4f')} deg/s"]
+    return lines, {"rect_deg": rect, "trap_deg": trap, "bias_dps": _DPS_INV * mine}
+
+
+# --------------------------------------------------------------------------------------
 # 02 Gyroscope: integration and drift
 # --------------------------------------------------------------------------------------
 def _opening_bias(rec: Recording):
@@ -543,10 +840,23 @@ def _q4_by_hand(ask):
                    "rms_untuned_deg": float(_deg(untuned["rms_error"]))}
 
 
+def _q5_slider(ask):
+    _needs_gyro(ask.chosen()[0])  # the answers are the simulated experiment's; the lesson needs a gyro to run
+    return _slider_lines()
+
+
+def _q6_exercise(ask):
+    r, part = ask.chosen()
+    _needs_gyro(r)
+    return _exercise_lines(r, part)
+
+
 QUESTIONS = (("The gyro bias from a still stretch", _q1_bias),
              ("How far the integrated attitude drifts, with and without the bias", _q2_drift),
-             ("The gyro's noise at rest", _q3_noise),
-             ("How closely the integrated yaw follows the reference, and the bias that makes it", _q4_by_hand))
+             ("The gyro's noise at rest (02b)", _q3_noise),
+             ("How closely the integrated yaw follows the reference, and the bias that makes it (02b)", _q4_by_hand),
+             ("The drift experiment's four questions (the sliders)", _q5_slider),
+             ("The exercise: rectangle and trapezoid integration, the bias from a still stretch", _q6_exercise))
 
 
 def key(rec: Recording, stretch: tuple[float, float] | None = None) -> dict[str, Answer]:

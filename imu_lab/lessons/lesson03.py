@@ -475,7 +475,7 @@ def cutoff_from_spectrum(data: LessonData, factor: float = 2.0, nperseg: int = 1
     f, pm = spectrum(moving, data.fs, n)
     _, pr = spectrum(still, data.fs, n)
     floor = float(np.mean(pr[1:]))
-    out = {"f": f, "p_motion": pm, "p_rest": pr, "floor": floor, "factor": factor, "fs": data.fs,
+    out = {"f": f, "p_motion": pm, "p_rest": pr, "floor": floor, "factor": factor, "fs": data.fs, "zeta": zeta,
            "nyquist_hz": data.fs / 2.0, "edge_hz": None, "edge": None, "wn": None, "no_edge": None}
     if floor > 0:
         ratio = pm[1:] / floor
@@ -500,7 +500,8 @@ def say_band_edge(spec: dict) -> None:
         beyond = (f"; that is above the lab's range of {LAB_WN_RANGE[0]:g} to {LAB_WN_RANGE[1]:g} rad/s"
                   if wn > LAB_WN_RANGE[1] else "")
         print(f"band edge {spec['edge']:.1f} rad/s ({spec['edge_hz']:.2f} Hz) -> wn = {wn:.1f} rad/s "
-              f"(bandwidth 0.644 wn at the edge), delay {1e3 * 2 / wn:.0f} ms{beyond}")
+              f"(its -3 dB bandwidth {frequency.bandwidth_theory(wn, spec['zeta']):.1f} rad/s at the edge), "
+              f"delay {1e3 * 2 * spec['zeta'] / wn:.0f} ms{beyond}")
         return
     nyq = spec["nyquist_hz"]
     if spec["no_edge"] == "above":
@@ -510,31 +511,43 @@ def say_band_edge(spec: dict) -> None:
               f"{spec['lowest_ratio']:.1f} times the floor).")
         print("So at every frequency this gyro records, the moving rate holds more than the noise at rest (fast "
               "turns, jolts, impacts, vibration): a low-pass removes that together with the noise, the spectrum asks "
-              "for no cut-off, and wn must come from the delay budget (section 7), or the rate is better left "
-              "unfiltered.")
+              "for no cut-off, and wn must come from the delay budget (lesson 03, section 4), or the rate is better "
+              "left unfiltered.")
     else:
         print(f"no band edge: the motion's spectrum is already below {factor:g} times the noise floor at the lowest "
               f"frequency, so this gyro axis hardly moves in the motion segment; choose a segment in which it turns.")
 
 
-def show_spectra(data: LessonData, factor: float = 2.0, nperseg: int = 1024) -> Figure:
-    """The measured rate's PSD while moving and at rest, against frequency in rad/s, with the band edge."""
+def show_spectra(data: LessonData, factor: float = 2.0, nperseg: int = 1024, zeta: float = 1.0) -> Figure:
+    """The measured rate's PSD while moving and at rest, per Hz against frequency in Hz, with the band edge.
+
+    Units agree: a PSD per Hz on a Hz axis. The shaded band is where the -3 dB bandwidths of the
+    lab's range of ``wn`` lie (``bandwidth_theory(wn, zeta)``, 0.644 ``wn`` for ``zeta = 1``), so the
+    band edge is compared with the filter's -3 dB point, not with ``wn``; the suggested ``wn`` is marked
+    too (``wn / 2 pi`` Hz), above the edge.
+    """
     _lesson_data(data, "show_spectra")
-    res = cutoff_from_spectrum(data, factor, nperseg)
-    w = 2 * np.pi * res["f"]
+    res = cutoff_from_spectrum(data, factor, nperseg, zeta)
+    f = res["f"]
     fig, ax = plt.subplots(figsize=(7, 4))
-    ax.loglog(w[1:], res["p_motion"][1:], color="tab:blue", lw=1, label="moving (motion segment)")
-    ax.loglog(w[1:], res["p_rest"][1:], color="0.5", lw=1, label="at rest: the noise floor")
+    ax.loglog(f[1:], res["p_motion"][1:], color="tab:blue", lw=1, label="moving (motion segment)")
+    ax.loglog(f[1:], res["p_rest"][1:], color="0.5", lw=1, label="at rest: the noise floor")
     ax.axhline(factor * res["floor"], color="k", lw=0.8, ls=":", label=f"{factor:g} x the noise floor")
     if res["edge"] is not None:
-        ax.axvline(res["edge"], color="tab:red", lw=1, ls="--", label=f"band edge {res['edge']:.1f} rad/s")
+        ax.axvline(res["edge_hz"], color="tab:red", lw=1, ls="--",
+                   label=f"band edge {res['edge_hz']:.2f} Hz = the -3 dB point of the suggested filter")
+        if res["wn"] / (2 * np.pi) < f[-1]:
+            ax.axvline(res["wn"] / (2 * np.pi), color="tab:red", lw=0.8, ls=":",
+                       label=f"its wn = {res['wn']:.1f} rad/s = {res['wn'] / (2 * np.pi):.2f} Hz")
     else:
-        ax.axvline(w[-1], color="tab:red", lw=1, ls="--", label=f"Nyquist {w[-1]:.0f} rad/s: no band edge below it")
-    ax.axvspan(*LAB_WN_RANGE, color="0.92", zorder=0, label="lab's range of wn")
-    ax.set_xlabel("frequency (rad/s)")
+        ax.axvline(f[-1], color="tab:red", lw=1, ls="--", label=f"Nyquist {f[-1]:.1f} Hz: no band edge below it")
+    lo, hi = (frequency.bandwidth_theory(w, zeta) / (2 * np.pi) for w in LAB_WN_RANGE)
+    ax.axvspan(lo, hi, color="0.92", zorder=0, label=f"-3 dB points of the lab's wn = {LAB_WN_RANGE[0]:g} to "
+               f"{LAB_WN_RANGE[1]:g} rad/s")
+    ax.set_xlabel("frequency (Hz)")
     ax.set_ylabel(f"PSD of {AXES[data.axis].split()[0]} ((rad/s)^2/Hz)")
     ax.set_title(data.label, fontsize=9, y=1.0)
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=7)
     fig.tight_layout()
     return fig
 
@@ -643,6 +656,192 @@ def true_angular_acceleration(rec: Recording) -> np.ndarray:
 
 
 # --------------------------------------------------------------------------------------
+# Printed numbers of the lesson's cells (so that the notebook's cells stay one or two lines)
+# --------------------------------------------------------------------------------------
+def filter_numbers(wn: float = 50.0, zetas=(0.7071, 1.0, 1.5)) -> None:
+    """Print the numbers of the course's low-pass at ``wn`` (rad/s): poles, -3 dB bandwidth, delay, phase at wn.
+
+    The bandwidth is :func:`imu_lab.frequency.bandwidth` (root finding at exactly ``1/sqrt 2``;
+    python-control 0.10's ``bandwidth()`` uses 3.000 dB and fails on a discrete system), the poles
+    :func:`imu_lab.filters.poles` (a double pole shown as double, not split by rounding). Then one
+    line per damping ratio in ``zetas``: bandwidth / wn, delay ``2 zeta / wn``, largest gain.
+    """
+    wn = _positive(wn, "wn", "rad/s", "It is the filter's natural frequency, for example 50.")
+    H = lowpass(wn)
+    p = filters.poles(H)
+    bw = bandwidth(H)
+    print(f"zeta = 1, wn = {wn:g} rad/s: poles {', '.join(f'{x.real:.4f}' for x in p)} rad/s (a double pole)")
+    print(f"-3 dB bandwidth {bw:.2f} rad/s = {bw / wn:.4f} wn (formula wn sqrt(sqrt 2 - 1) = "
+          f"{wn * np.sqrt(np.sqrt(2) - 1):.2f} rad/s); |H| there = {abs(frequency.response(H, bw)):.4f}")
+    print(f"group delay at low frequency {1e3 * group_delay(H, 0.0):.1f} ms (2 zeta/wn = {2e3 / wn:.1f} ms), at the "
+          f"bandwidth {1e3 * group_delay(H, bw):.1f} ms; phase lag at wn {np.degrees(-phase(H, wn)):.1f} deg")
+    w = np.linspace(0.0, 2.0 * wn, 4001)
+    for zeta in zetas:
+        Hz = lowpass(wn, zeta)
+        peak = 20 * np.log10(np.abs(frequency.response(Hz, w)).max())
+        print(f"zeta {zeta:5.3f}: bandwidth {bandwidth(Hz) / wn:.3f} wn, delay 2 zeta/wn = "
+              f"{1e3 * group_delay(Hz, 0.0):4.1f} ms, largest gain {peak:+.2f} dB")
+
+
+def discrete_numbers(fs: float, wn_values=(10.0, 50.0, 200.0)) -> None:
+    """Print, at ``fs`` Hz, the -3 dB bandwidth and delay of the continuous, Tustin, prewarped and ZOH filters.
+
+    Also where Tustin puts each ``wn`` (:func:`imu_lab.frequency.tustin_warp`).
+    """
+    fs = _fs(fs)
+    nyq = np.pi * fs
+    print(f"at {fs:g} Hz: Nyquist pi fs = {nyq:.0f} rad/s; Tustin's H(z) does at (2/T) atan(w T/2) what H(s) "
+          "does at w")
+    for wn in wn_values:
+        if wn >= nyq:
+            print(f"wn {wn:5.1f}: at or above Nyquist at this rate; the course does not discretise it")
+            continue
+        H = lowpass(wn)
+        bw = bandwidth(H)
+        tus, zoh = discretize(H, fs, "tustin"), discretize(H, fs, "zoh")
+        pre = discretize(H, fs, "tustin", prewarp=bw)
+        print(f"wn {wn:5.1f}: bandwidth continuous {bw:6.2f}, Tustin {bandwidth(tus):6.2f}, prewarped "
+              f"{bandwidth(pre):6.2f}, ZOH {bandwidth(zoh):6.2f} rad/s; delay Tustin "
+              f"{1e3 * group_delay(tus, 0):.2f} ms, ZOH {1e3 * group_delay(zoh, 0):.2f} ms; Tustin puts wn at "
+              f"{frequency.tustin_warp(wn, fs):.1f} rad/s")
+
+
+def say_cutoff(data: LessonData, part, wn: float = 50.0) -> None:
+    """Print the filter at ``wn`` measured on the recording: delay, noise at rest, and the error against a truth.
+
+    The error against the truth is printed only when the recording has one (``part.compare``
+    prints a one-sentence skip otherwise), with how exact a motion-capture truth is.
+    """
+    _lesson_data(data, "say_cutoff")
+    res = cutoff_study(data, wn=wn)
+    print(f"delay: measured {1e3 * res['delay_measured']:.1f} ms, filter {1e3 * res['delay_discrete']:.1f} ms, "
+          f"2 zeta/wn {1e3 * res['delay_theory']:.1f} ms")
+    print(f"noise measured over the last {data.t[data.rest.stop - 1] - data.t[data.rest.start]:.0f} s of the rest "
+          "(its first 2 s left out while the filter settles)")
+    print(f"noise at rest: {1e3 * res['noise_raw']:.2f} -> {1e3 * res['noise_filtered']:.2f} mrad/s "
+          f"({100 * res['noise_ratio']:.0f} % left; the filter alone predicts {100 * res['noise_gain']:.0f} %)")
+    if part is None or part.compare("the error against the true rate"):
+        if data.true_gyr is None:
+            return
+        raw = _rms((data.gyr - data.true_gyr)[data.motion])
+        filt = res["rms_error"]
+        verdict = ("closer to the truth than the raw rate" if filt < raw else
+                   "further from the truth than the raw rate: its delay on this motion costs more than the noise "
+                   "it removes")
+        print(f"RMS error against the truth in {motion_words(part)}: measured {1e3 * raw:.1f} mrad/s, filtered "
+              f"{1e3 * filt:.1f} mrad/s: the filtered rate is {verdict}")
+        about_truth(data)
+
+
+def say_trade(data: LessonData, trade: dict, mark=(10.0, 20.0, 50.0, 100.0, 200.0)) -> None:
+    """Print delay and noise left (from the filter and measured) at the ``mark`` values of ``trade["wn"]``,
+    with ``r^2 tau / (T/2)``, then why the measured values depart from the filter's, if they do."""
+    _lesson_data(data, "say_trade")
+    for wn in mark:
+        hit = np.flatnonzero(np.isclose(trade["wn"], wn))
+        if not hit.size:
+            continue
+        i = int(hit[0])
+        r, tau = trade["noise_gain"][i], trade["delay"][i]
+        print(f"wn {wn:5.1f} rad/s: delay {1e3 * tau:5.1f} ms (measured {1e3 * trade['delay_measured'][i]:5.1f}), "
+              f"noise left {100 * r:4.1f} % (measured {100 * trade['noise_ratio'][i]:4.1f} %), "
+              f"r^2 tau / (T/2) = {r**2 * tau * 2 * data.fs:.3f}")
+    say_noise_left(data, trade)
+    say_delay_gap(trade)
+
+
+def slider_answers(data: LessonData, budget_s: float = 0.025) -> None:
+    """Print the computed answers to the lesson's four slider questions (instructor's cell and key)."""
+    _lesson_data(data, "slider_answers")
+    got = {}
+    for wn, zeta in ((100.0, 1.0), (50.0, 1.0), (50.0, 0.5)):
+        st = cutoff_study(data, wn, zeta)
+        peak = 20 * np.log10(np.abs(frequency.response(st["H"], np.linspace(0, 2 * wn, 2001))).max())
+        got[wn, zeta] = (st["bandwidth_discrete"], st["delay_discrete"], st["noise_gain"], peak)
+        print(f"wn {wn:5.1f}, zeta {zeta:.1f}: bandwidth {st['bandwidth_discrete']:5.1f} rad/s, "
+              f"delay {1e3 * st['delay_discrete']:4.1f} ms, noise left {100 * st['noise_gain']:4.1f} %, "
+              f"largest gain {peak:+.2f} dB")
+    (b1, d1, n1, _), (b2, d2, n2, _), (_, d3, n3, p3) = got.values()
+    print(f"(1) 100 -> 50 rad/s: bandwidth x {b2 / b1:.2f}, delay x {d2 / d1:.2f}, noise left x {n2 / n1:.3f} "
+          f"(1/sqrt 2 = {1 / np.sqrt(2):.3f}, from r^2 tau = T/2)")
+    print(f"(3) zeta 1 -> 0.5 at wn 50: delay x {d3 / d2:.2f}, noise left x {n3 / n2:.2f}, the gain peaks at "
+          f"{p3:+.2f} dB near wn (a resonance)")
+    if 200.0 < data.nyquist:
+        H200 = lowpass(200.0)
+        T200 = discretize(H200, data.fs)
+        w = np.geomspace(1.0, 0.995 * data.nyquist, 20000)
+        apart = np.abs(20 * np.log10(np.abs(frequency.response(T200, w)) / np.abs(frequency.response(H200, w))))
+        where = (f"Tustin parts from continuous by 0.5 dB at {w[np.argmax(apart > 0.5)]:.0f} rad/s, by 1 dB at "
+                 f"{w[np.argmax(apart > 1.0)]:.0f} rad/s" if np.any(apart > 1.0) else
+                 "Tustin stays within 1 dB of continuous up to Nyquist")
+        print(f"(2) wn 200: -3 dB at {bandwidth(T200):.1f} rad/s = Nyquist ({data.nyquist:.0f} rad/s) / "
+              f"{data.nyquist / bandwidth(T200):.1f}; {where}")
+    wn = frequency.wn_for_delay(budget_s)
+    Hd = discretize(lowpass(wn), data.fs)
+    left = noise_gain(Hd)
+    measured = cutoff_study(data, wn)["noise_ratio"]
+    print(f"(4) a budget of {1e3 * budget_s:g} ms: the lowest wn spends all of it, 2 zeta / {budget_s:g} s;")
+    print(f"wn = {wn:.1f} rad/s: delay {1e3 * group_delay(Hd, 0):.1f} ms, noise left {left:.3f} "
+          f"(sqrt(wn T / 4) = {np.sqrt(wn / data.fs / 4):.3f}; measured at rest {measured:.3f})")
+
+
+# --------------------------------------------------------------------------------------
+# The exercise: the low-pass discretised by Tustin by hand
+# --------------------------------------------------------------------------------------
+def tustin_reference(wn: float, zeta: float, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """The reference for the exercise: python-control's Tustin ``H(z)`` of the course's low-pass, as ``(b, a)``.
+
+    ``ct.sample_system(lowpass(wn, zeta), dt, method="tustin")``, its polynomials in ``z^-1``
+    with ``a[0] = 1`` (:func:`imu_lab.filters.coefficients`), for ``y[n] = b0 x[n] + b1 x[n-1] +
+    b2 x[n-2] - a1 y[n-1] - a2 y[n-2]``.
+    """
+    return filters.coefficients(ct.sample_system(lowpass(wn, zeta), dt, method="tustin"))
+
+
+def fresh_filters(n: int = 8, rng=None) -> list[tuple[float, float, float]]:
+    """``n`` fresh ``(wn, zeta, dt)`` for the exercise's self-check, drawn at random each call.
+
+    ``fs`` from 50 to 2000 Hz (log-uniform; ``dt = 1/fs``), ``zeta`` from 0.3 to 2, ``wn``
+    log-uniform from 1 rad/s to half of Nyquist. Unseeded unless ``rng`` (a numpy Generator
+    or a seed) is given.
+    """
+    rng = np.random.default_rng(rng)
+    out = []
+    for _ in range(int(n)):
+        fs = float(np.exp(rng.uniform(np.log(50.0), np.log(2000.0))))
+        wn = float(np.exp(rng.uniform(0.0, np.log(0.5 * np.pi * fs))))
+        out.append((wn, float(rng.uniform(0.3, 2.0)), 1.0 / fs))
+    return out
+
+
+def fresh_warps(n: int = 8, rng=None) -> list[tuple[float, float]]:
+    """``n`` fresh ``(omega, fs)`` for 03b's exercise: ``fs`` log-uniform 50 to 2000 Hz, ``omega`` log-uniform
+    from 0.1 rad/s to 100 times Nyquist. Unseeded unless ``rng`` is given."""
+    rng = np.random.default_rng(rng)
+    out = []
+    for _ in range(int(n)):
+        fs = float(np.exp(rng.uniform(np.log(50.0), np.log(2000.0))))
+        out.append((float(np.exp(rng.uniform(np.log(0.1), np.log(100 * np.pi * fs)))), fs))
+    return out
+
+
+def tustin_on_data(func, data: LessonData, wn: float = 50.0) -> None:
+    """Run the coefficients ``func(wn, 1, 1/fs)`` on the recording's rate and compare with the package's filter."""
+    _lesson_data(data, "tustin_on_data")
+    got = func(wn, 1.0, 1.0 / data.fs) if callable(func) else func
+    if got is None or got is Ellipsis:
+        print("write my_tustin in the exercise cell first; then this runs your filter on the recording")
+        return
+    b, a = (np.asarray(c, dtype=float) for c in got)
+    print(f"wn {wn:g} rad/s, zeta 1 at {data.fs:g} Hz: b = [{', '.join(f'{x:.6f}' for x in b)}], "
+          f"a = [{', '.join(f'{x:.6f}' for x in a)}]")
+    yours = signal.lfilter(b, a, data.gyr - data.gyr[0]) + data.gyr[0]  # started at the first value, as apply does
+    ref = filters.lowpass_filter(data.gyr, data.fs, wn)
+    same = bool(np.max(np.abs(yours - ref)) < 1e-9)
+    print(f"run on the recorded roll rate, it agrees with filters.lowpass_filter to 1e-9 rad/s: {same}")
+
+
+# --------------------------------------------------------------------------------------
 # 03 Filter bandwidth
 # --------------------------------------------------------------------------------------
 def _key_data(ask, axis: int, window_s: float = 1.0) -> LessonData:
@@ -667,7 +866,8 @@ def _q1_where(ask):
              f"{2 * data.noise_std**2 / data.fs:.2e})",
              f"the motion's spectrum sinks into it at {spec['edge']:.1f} rad/s ({spec['edge_hz']:.2f} Hz): above "
              "that the readings are mostly noise, so attenuate there",
-             f"-> wn = {spec['wn']:.1f} rad/s (bandwidth 0.644 wn at the edge), "
+             f"-> wn = {spec['wn']:.1f} rad/s (its -3 dB bandwidth "
+             f"{frequency.bandwidth_theory(spec['wn']):.1f} rad/s at the edge), "
              f"delay {1e3 * 2 / spec['wn']:.0f} ms"]
     return lines, {"floor": spec["floor"], "edge_rad_s": spec["edge"], "edge_hz": spec["edge_hz"],
                    "wn_rad_s": spec["wn"]}
@@ -726,12 +926,26 @@ def _q4_budget(ask):
     return lines, {"wn_rad_s": wn, "noise_left": left, "noise_left_measured": measured}
 
 
+def _q5_tustin(ask):
+    data = _key_data(ask, axis=0)
+    wn, dt = 50.0, 1.0 / data.fs
+    b, a = tustin_reference(wn, 1.0, dt)
+    k = 2.0 / dt
+    lines = ["s = K (z - 1)/(z + 1), K = 2/T, in H(s): H(z) = wn^2 (1 + 2 z^-1 + z^-2) / (a0 + a1 z^-1 + a2 z^-2), "
+             "a0 = K^2 + 2 zeta wn K + wn^2, a1 = 2 wn^2 - 2 K^2, a2 = K^2 - 2 zeta wn K + wn^2; divide all by a0",
+             f"wn {wn:g} rad/s, zeta 1 at {data.fs:g} Hz (K = {k:g} /s): b = [{', '.join(f'{x:.6f}' for x in b)}], "
+             f"a = [{', '.join(f'{x:.6f}' for x in a)}] (python-control's sample_system, method='tustin')"]
+    return lines, {"b": b, "a": a}
+
+
 QUESTIONS = (("Which part of the spectrum to attenuate, and why", _q1_where),
              ("The transfer function used and its effect", _q2_filter),
              ("What lowering or raising the cut-off trades", _q3_trade),
-             ("The largest noise reduction within 25 ms of delay", _q4_budget))
+             ("The largest noise reduction within 25 ms of delay", _q4_budget),
+             ("The low-pass discretised by Tustin by hand", _q5_tustin))
 
 
 def key(rec: Recording) -> dict[str, Answer]:
-    """Lesson 03 (roll rate p in the figure-8): where to cut, the filter and its effect, the trade, a delay budget."""
+    """Lesson 03 (roll rate p in the figure-8): where to cut, the filter and its effect, the trade, a delay budget,
+    the Tustin coefficients."""
     return answer_key(rec, QUESTIONS)

@@ -293,7 +293,7 @@ def say_best(wn_values, errors, rms_raw: float, data=None) -> None:
     if rms_raw < errors[k]:
         print(f"And the raw difference ({rms_raw:.3f} rad/s^2) beats every wn on the grid: this gyro's noise, "
               "differentiated, costs less than any filter's delay and lost peaks on this motion.")
-        print(f"So the exercise's 'improvement' (the raw difference's error over the best one) is a ratio below 1 "
+        print(f"So the improvement (the raw difference's error over the best one) is a ratio below 1 "
               f"here, {rms_raw / errors[k]:.2f}: filtering is no improvement on this recording, against this truth.")
     if data is not None and not data.simulated and data.true_gyr is not None:
         ref = float(np.nanstd(data.true_alpha[data.rest]))
@@ -304,6 +304,165 @@ def say_best(wn_values, errors, rms_raw: float, data=None) -> None:
                   f"the raw difference's own noise ({own:.3f} rad/s^2), and it is smoothed zero-phase (at "
                   f"{SMOOTH_HZ:g} Hz), so any causal filter's delay counts against it as error: this "
                   "reference cannot rank the cut-offs, nor the raw difference against them.")
+
+
+# --------------------------------------------------------------------------------------
+# Printed numbers of the lesson's cells
+# --------------------------------------------------------------------------------------
+def gain_table(wn: float = 80.0, fs: float = 200.0, omegas=(1.0, 10.0, 80.0, 300.0, 600.0)) -> None:
+    """Print the gains (per s) of ``s``, the backward difference and ``s H(z)`` at ``omegas`` below Nyquist,
+    and their white-noise gains."""
+    fd, D = backward_difference(fs), discretize(differentiator(wn), fs)
+    nyq = _nyquist(1.0 / fs)
+    for w in omegas:
+        if w >= nyq:
+            continue
+        print(f"at {w:5.0f} rad/s the gain (per s) of s is {w:5.0f}, of the backward difference "
+              f"{abs(response(fd, w)):5.1f}, of s H(z) {abs(response(D, w)):5.1f}")
+    print(f"white-noise gain: backward difference {noise_gain(fd):.1f} /s (sqrt 2 fs = {np.sqrt(2) * fs:.1f}), "
+          f"s H(z) {noise_gain(D):.1f} /s (continuous estimate "
+          f"{np.sqrt(wn**3 / (4 * fs)):.1f})")
+
+
+def say_rest_noise(data: LessonData, wn: float = 80.0) -> None:
+    """Print the noise at rest of the gyro, of the raw difference and of ``s H(z)`` at ``wn``, against the formulas."""
+    _lesson_data(data, "say_rest_noise")
+    sigma = data.noise_std
+    st = derivative_study(data, wn=wn)
+    print(f"gyro noise at rest: sigma = {1e3 * sigma:.2f} mrad/s per sample, mean (bias) "
+          f"{1e3 * data.gyr[data.rest].mean():+.2f} mrad/s")
+    print(f"raw difference: std {st['noise_raw']:.3f} rad/s^2 (sqrt 2 fs sigma = {np.sqrt(2) * data.fs * sigma:.3f})")
+    print(f"s H(s), wn {wn:g}: std {st['noise_filtered']:.3f} rad/s^2 (noise gain x sigma = "
+          f"{noise_gain(st['Dd']) * sigma:.3f}), {st['noise_raw'] / st['noise_filtered']:.1f} times less")
+    raw_mean = finite_difference(data.gyr, data.fs)[data.rest].mean()
+    filt_mean = apply(st["Dd"], data.gyr)[data.rest].mean()
+    print(f"mean at rest: raw difference {raw_mean:+.4f}, s H(s) {filt_mean:+.4f} rad/s^2 (a derivative does not "
+          "see a constant bias)")
+    say_white(data, st)
+
+
+def show_errors(data: LessonData, part, wn: float = 80.0) -> None:
+    """Print the RMS errors of the raw difference and of ``s H`` at ``wn`` against the truth over the motion,
+    or the one-sentence skip of a recording without a truth (``part.compare``)."""
+    _lesson_data(data, "show_errors")
+    if not (part is None or part.compare("the errors against the true angular acceleration")):
+        return
+    if data.true_alpha is None:
+        return
+    from .lesson03 import about_truth, motion_words
+
+    st = derivative_study(data, wn=wn)
+    truth_rms = _rms(data.true_alpha[data.motion])
+    print(f"RMS error against the truth in {motion_words(part)}: raw difference {st['rms_raw']:.3f} rad/s^2, "
+          f"s H(s) with wn {wn:g} {st['rms_filtered']:.3f} rad/s^2")
+    print(f"the truth's own RMS there: {truth_rms:.3f} rad/s^2; errors as a share of it: raw difference "
+          f"{100 * st['rms_raw'] / truth_rms:.0f} %, s H(s) {100 * st['rms_filtered'] / truth_rms:.0f} %; the "
+          f"filtered derivative's delay {1e3 * st['delay']:.1f} ms")
+    about_truth(data, derivative=True)
+
+
+def slider_answers(data: LessonData, part) -> None:
+    """Print the computed answers to the lesson's five slider questions (instructor's cell and key)."""
+    _lesson_data(data, "slider_answers")
+    for w_n in (10.0, 50.0, 100.0):
+        st = derivative_study(data, w_n)
+        print(f"wn {w_n:5.1f} rad/s: noise at rest {st['noise_filtered']:.3f} rad/s^2, "
+              f"delay {1e3 * st['delay']:5.1f} ms")
+    n50, n100 = (derivative_study(data, w)["noise_filtered"] for w in (50.0, 100.0))
+    why = ("below it: the discrete filter's gain is held down near Nyquist" if n100 / n50 < 2**1.5 else
+           "not below it: this rest noise is not white")
+    print(f"(1) noise ratio wn 100 / wn 50: {n100 / n50:.2f}; 2^(3/2) = {2**1.5:.2f} ({why})")
+    truth = data.true_alpha is not None
+    if truth:
+        s10 = derivative_study(data, 10.0)
+        peak = np.abs(apply(s10["Dd"], data.gyr)[data.motion]).max()
+        print(f"(2) wn  10.0 rad/s: RMS error {s10['rms_filtered']:.2f} rad/s^2 (raw difference {s10['rms_raw']:.2f}); "
+              f"largest value {100 * peak / np.abs(data.true_alpha[data.motion]).max():.0f} % of the truth's; "
+              f"delay {1e3 * s10['delay']:.0f} ms")
+    lm = derivative_landmarks(wn=80.0, fs=data.fs)
+    print(f"(3) wn 80 at {data.fs:g} Hz: s H(s) is 1 dB under s at {lm['below_s_1db']:.0f} rad/s, 3 dB under at "
+          f"{lm['below_s_3db']:.0f} rad/s ({lm['below_s_3db'] / 80:.2f} wn); peak {lm['peak_gain']:.1f} per s at "
+          f"{lm['peak_omega']:.0f} rad/s; s H(z) differs from s H(s) by 1 dB from {lm['discrete_1db']:.0f} rad/s "
+          f"(Nyquist {data.nyquist:.0f} rad/s); at 0.995 Nyquist: s H(s) {lm['near_nyquist_c_db']:+.1f} dB, "
+          f"s H(z) {lm['near_nyquist_d_db']:+.1f} dB")
+    if truth:
+        wns = np.arange(10.0, 201.0, 5.0)
+        grid = derivative_errors(data, wns)
+        k = int(np.argmin(grid["rms"]))
+        rms_raw = derivative_study(data, 80.0)["rms_raw"]
+        print(f"(4) best wn {grid['wn'][k]:.0f} rad/s: RMS error {grid['rms'][k]:.3f} rad/s^2; the raw difference's "
+              f"{rms_raw:.3f} rad/s^2 is {rms_raw / grid['rms'][k]:.1f} times that")
+        say_best(wns, grid["rms"], rms_raw, data)
+    else:
+        print("(2) and (4) need a truth; this recording has none")
+    for z in (1.0, 0.4):
+        st, lz = derivative_study(data, 50.0, zeta=z), derivative_landmarks(50.0, data.fs, zeta=z)
+        error = f", RMS error {st['rms_filtered']:.3f} rad/s^2" if truth else ""
+        print(f"(5) wn 50, zeta {z:.1f}: noise at rest {st['noise_filtered']:.3f} rad/s^2, delay "
+              f"{1e3 * st['delay']:4.1f} ms, largest |s H| / w {lz['peak_over_s']:.2f}, step overshoot "
+              f"{lz['step_overshoot_pct']:.0f} %" + error)
+
+
+# --------------------------------------------------------------------------------------
+# The exercise: the central difference
+# --------------------------------------------------------------------------------------
+def central_reference(x, fs: float) -> np.ndarray:
+    """The exercise's reference: the central difference ``(x[n+1] - x[n-1]) fs / 2`` at the inner samples.
+
+    Samples 1 .. N-2 of :func:`imu_lab.filters.finite_difference` with ``kind="central"``
+    (``numpy.gradient``), so N-2 rows for N samples; (N,) or (N, 3).
+    """
+    return finite_difference(x, fs, "central")[1:-1]
+
+
+def fresh_rates(n: int = 6, rng=None) -> list[tuple[np.ndarray, float]]:
+    """``n`` fresh ``(x, fs)`` for the exercise's self-check: gyro-like rates, drawn at random each call.
+
+    ``fs`` log-uniform from 50 to 2000 Hz, 20 to 300 samples, (N,) or (N, 3) at random: a sum of
+    three sinusoids (0.1 to 3 rad/s, up to 0.4 of Nyquist) plus white noise of 0.01 rad/s.
+    Unseeded unless ``rng`` (a numpy Generator or a seed) is given.
+    """
+    rng = np.random.default_rng(rng)
+    out = []
+    for k in range(int(n)):
+        fs = float(np.exp(rng.uniform(np.log(50.0), np.log(2000.0))))
+        size = int(rng.integers(20, 301))
+        t = np.arange(size) / fs
+        cols = 3 if k % 2 else 1
+        x = np.zeros((size, cols))
+        for c in range(cols):
+            for _ in range(3):
+                w = rng.uniform(0.0, 0.4 * np.pi * fs)
+                x[:, c] += rng.uniform(0.1, 3.0) * np.sin(w * t + rng.uniform(0, 2 * np.pi))
+        x += 0.01 * rng.standard_normal(x.shape)
+        out.append((x[:, 0] if cols == 1 else x, fs))
+    return out
+
+
+def central_on_data(func, data: LessonData) -> None:
+    """Run the student's central difference on the recording's pitch rate: its noise at rest and its error."""
+    _lesson_data(data, "central_on_data")
+    got = func(data.gyr, data.fs) if callable(func) else func
+    if got is None or got is Ellipsis:
+        print("write my_central in the exercise cell first; then this runs it on the recording")
+        return
+    yours = np.asarray(got, dtype=float)
+    if yours.shape != (data.gyr.size - 2,):
+        print(f"my_central returns shape {yours.shape} for the {data.gyr.size} samples of the recording; the "
+              f"central difference at the inner samples has {data.gyr.size - 2}")
+        return
+    raw = finite_difference(data.gyr, data.fs)[1:-1]
+    rest = slice(data.rest.start - 1, data.rest.stop - 1)  # the inner samples start one row later
+    sigma = data.noise_std
+    print(f"noise at rest: central difference {np.std(yours[rest]):.3f} rad/s^2 (fs sigma / sqrt 2 = "
+          f"{data.fs * sigma / np.sqrt(2):.3f}), backward difference {np.std(raw[rest]):.3f} rad/s^2 "
+          f"(sqrt 2 fs sigma = {np.sqrt(2) * data.fs * sigma:.3f})")
+    if data.true_alpha is not None:
+        mot = slice(data.motion.start - 1, data.motion.stop - 1)
+        truth = data.true_alpha[1:-1][mot]
+        print(f"RMS error against the truth while moving: central difference {_rms(yours[mot] - truth):.3f}, "
+              f"backward difference {_rms(raw[mot] - truth):.3f} rad/s^2 (the central one needs the next sample: "
+              "one sample late if run live)")
 
 
 # --------------------------------------------------------------------------------------
@@ -359,9 +518,25 @@ def _q3_best(ask):
                    "best_wn": float(grid["wn"][k]), "best_rms": float(grid["rms"][k]), "improvement": improvement}
 
 
+def _q4_central(ask):
+    data = _key_data(ask, axis=1, window_s=3.0)
+    c = central_reference(data.gyr, data.fs)
+    b = finite_difference(data.gyr, data.fs)[1:-1]
+    rest = slice(data.rest.start - 1, data.rest.stop - 1)
+    sigma = data.noise_std
+    nc, nb = float(np.std(c[rest])), float(np.std(b[rest]))
+    lines = ["y[n] = (x[n+1] - x[n-1]) fs / 2 at n = 1 .. N-2: (x[2:] - x[:-2]) * fs / 2",
+             f"noise at rest: central {nc:.3f} rad/s^2 (fs sigma / sqrt 2 = {data.fs * sigma / np.sqrt(2):.3f}), "
+             f"backward {nb:.3f} rad/s^2 ({nb / nc:.2f} times the central's; 2 for white noise, as the central "
+             "difference's gain sin(w T) / T falls back to 0 at Nyquist); it needs the next sample (acausal, one "
+             "sample late if run live)"]
+    return lines, {"noise_central": nc, "noise_backward": nb}
+
+
 QUESTIONS = (("Noise of the raw and the filtered derivative at rest", _q1_noise),
              ("What raising or lowering the cut-off does", _q2_cutoff),
-             ("The best cut-off against the truth", _q3_best))
+             ("The best cut-off against the truth", _q3_best),
+             ("The central difference, written by hand", _q4_central))
 
 
 def key(rec: Recording) -> dict[str, Answer]:

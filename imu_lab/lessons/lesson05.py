@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -473,6 +473,8 @@ def against_truth(part, fit, minmax, h_true, S_true, F: float, t, m) -> None:
         print("true S = D^-1    :", np.round(S_true, 3).tolist())
         print(f"soft-iron error: fit {100 * soft_iron_error(fit.S, S_true):.2f} %, "
               f"min/max {100 * soft_iron_error(minmax.S, S_true):.2f} %; readings dropped by the fit: {fit.n_rejected}")
+        print(f"up to a rotation (S^T S against the true one, what magnitudes can see): fit "
+              f"{100 * _metric_error(fit.S, S_true):.2f} %, min/max {100 * _metric_error(minmax.S, S_true):.2f} %")
         return
     print("no true distortion to hold the fit against on a real recording; the real counterpart:")
     half, halves = len(m) // 2, _halves(m, F)
@@ -523,6 +525,265 @@ def against_none(m, fit, phi, theta, halves=None) -> str:
                 "other worse; do not trust it for a heading without a check (lesson 06 shows the heading both ways)")
     return (f"{said}: on this recording it is worse than no calibration (the readings as they came); do not use it "
             "for a heading (lesson 06 shows the heading both ways)")
+
+
+# --------------------------------------------------------------------------------------
+# The slider experiment's answers (instructor version and answer key only)
+# --------------------------------------------------------------------------------------
+_SLIDER_SETTINGS = {"h_x 20, scales 1 and 1  ": {"hx": 20.0}, "h_x 40, scales 1 and 1  ": {"hx": 40.0},
+                    "h_x 40, scales 1.3 and 1": {"hx": 40.0, "scale_x": 1.3}}
+
+
+def _slider_lines() -> tuple[list[str], dict]:
+    lines, values = [], {}
+    for label, kw in _SLIDER_SETTINGS.items():
+        d = distortion_demo(**{"scale_x": 1.0, "scale_y": 1.0, **kw})
+        shapes = "; ".join(f"{plane} ({s['centre'][0]:+.0f}, {s['centre'][1]:+.0f}) {s['half_width'][0]:.0f} x "
+                           f"{s['half_width'][1]:.0f}" for plane, s in circle_shapes(d["raw"]).items())
+        lines.append(f"{label}: centre and half-widths (uT): {shapes}; after min/max spread "
+                     f"{100 * d['spread_minmax']:.2f} %")
+        values[label.strip()] = float(d["spread_minmax"])
+    for kw in ({"shear_xy": s} for s in (0.0, 0.1, 0.2)):
+        d = distortion_demo(**kw)
+        err = np.linalg.norm(d["calibration"].h - d["h"])
+        lines.append(f"shear {kw['shear_xy']:.1f} (scales 1.2 and 0.9): spread of |m| after min/max "
+                     f"{100 * d['spread_minmax']:.2f} %, offset error {err:.2f} uT")
+        values[f"shear_{kw['shear_xy']:.1f}_spread"] = float(d["spread_minmax"])
+    d = distortion_demo(hx=40.0, scale_x=1.3, scale_y=1.0, shear_xy=0.2)
+    lines.append(f"shear 0.2 with h_x 40 and scales 1.3 and 1: spread of |m| after min/max "
+                 f"{100 * d['spread_minmax']:.2f} %")
+    lines.append("(1) h_x moves the x-y and z-x curves along x, the y-z curve stays, no size changes; (2) scale x "
+                 "stretches the same two curves along x into ellipses, min/max makes them round again; (3) a shear "
+                 "turns the ellipse: a scale per axis cannot make it round, the offset is still found")
+    return lines, values
+
+
+def slider_answers() -> None:
+    """Print the computed answers to the slider questions (the curves' centres and sizes, the spread after min/max)."""
+    for line in _slider_lines()[0]:
+        print(line)
+
+
+# --------------------------------------------------------------------------------------
+# The exercise: the course's min/max calibration, checked on fresh random sweeps
+# --------------------------------------------------------------------------------------
+def course_minmax(m) -> tuple[np.ndarray, np.ndarray]:
+    """The exercise's reference: ``(h, s)``, the course's hard iron (uT, (3,)) and per-axis scale ``S_ii`` ((3,)),
+    from :func:`imu_lab.magnetometer.calibrate_minmax`."""
+    cal = calibrate_minmax(m, check="off")
+    return cal.h, np.diag(cal.S).copy()
+
+
+def fresh_sweeps(n: int = 6, rng=None, truth: bool = False) -> list:
+    """``n`` simulated sweeps (N, 3) uT, new at every call (``rng``: a numpy Generator, unseeded if None).
+
+    Each has its own field (25 to 65 uT), hard iron (up to 60 uT per axis), gain per axis (0.7 to 1.3), noise
+    (0.3 uT) and number of readings (40 to 400) in directions bunched towards a random side of the sphere; the six
+    axis directions are always among them, so every axis's extremes are reached, as min/max needs. ``truth``: each
+    item is ``(m, h, half_widths)`` instead, with the true hard iron and ``F * gain`` per axis (uT), for tests.
+    """
+    rng = np.random.default_rng() if rng is None else rng
+    out = []
+    for _ in range(int(n)):
+        F, h, gain = rng.uniform(25.0, 65.0), rng.uniform(-60.0, 60.0, 3), rng.uniform(0.7, 1.3, 3)
+        k = int(rng.integers(40, 401))
+        u = rng.standard_normal((k, 3)) + rng.uniform(-1.5, 1.5, 3)
+        u /= np.linalg.norm(u, axis=1, keepdims=True)
+        u = np.insert(u, np.sort(rng.integers(0, k + 1, 6)), np.vstack([np.eye(3), -np.eye(3)]), axis=0)
+        m = F * u * gain + h + rng.normal(0.0, 0.3, u.shape)
+        out.append((m, h, F * gain) if truth else m)
+    return out
+
+
+# --------------------------------------------------------------------------------------
+# The figure-8 sweep, drawn from the recording
+# --------------------------------------------------------------------------------------
+def sweep_motion(sweep: Recording, idx, m, title: str = ""):
+    """The sweep as a motion: the tips of the body's x and z axes in the world frame (from the reference attitude,
+    or, without one, the vertical seen from the body, from the accelerometer) and the field's direction in the
+    sensor frame (the readings seen from the centre of a sphere fitted to them), coloured by time."""
+    import matplotlib.pyplot as plt
+
+    from ..rotations import quat_to_matrix
+
+    idx = np.asarray(idx)
+    t = sweep.t[idx] - sweep.t[idx][0]
+    fig = plt.figure(figsize=(11, 5.2))
+    ax1 = fig.add_subplot(1, 2, 1, projection="3d")
+    ok = (np.all(np.isfinite(sweep.ref_quat[idx]), axis=1) if sweep.ref_quat is not None
+          else np.zeros(len(idx), dtype=bool))
+    if ok.sum() > 10:
+        R = quat_to_matrix(sweep.ref_quat[idx[ok]])
+        for col, name, c in ((0, "body x", "tab:red"), (2, "body z", "tab:blue")):
+            ax1.plot(*R[:, :, col].T, lw=0.8, color=c, label=f"tip of {name}")
+        ax1.set_title("the motion: body axes in the world frame (reference attitude)", fontsize=9)
+        ax1.set_xlabel("north")
+        ax1.set_ylabel("west")
+        ax1.set_zlabel("up")
+        ax1.legend(fontsize=8, loc="upper left")
+    else:
+        g = sweep.acc[idx] / np.linalg.norm(sweep.acc[idx], axis=1, keepdims=True)
+        ax1.scatter(*g.T, c=t, s=2, cmap="viridis")
+        ax1.set_title("the motion: the vertical seen from the body (accelerometer)", fontsize=9)
+        ax1.set_xlabel("x")
+        ax1.set_ylabel("y")
+        ax1.set_zlabel("z")
+    ax2 = fig.add_subplot(1, 2, 2, projection="3d")
+    u = m - coverage.sphere_fit(m)[0]
+    u = u / np.linalg.norm(u, axis=1, keepdims=True)
+    sc = ax2.scatter(*u.T, c=t, s=2, cmap="viridis")
+    ax2.set_title("the field's direction in the sensor frame filling the sphere", fontsize=9)
+    ax2.set_xlabel("x")
+    ax2.set_ylabel("y")
+    ax2.set_zlabel("z")
+    for ax in (ax1, ax2):
+        for setlim in (ax.set_xlim, ax.set_ylim, ax.set_zlim):
+            setlim(-1.05, 1.05)
+        ax.set_box_aspect((1, 1, 1))
+    fig.colorbar(sc, ax=ax2, shrink=0.6, label="time in the sweep (s)")
+    if title:
+        fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+# --------------------------------------------------------------------------------------
+# The core lesson's calibration and its judgement
+# --------------------------------------------------------------------------------------
+def _metric_error(S_est, S_true) -> float:
+    """How far ``S_est^T S_est`` is from ``S_true^T S_true`` (relative, Frobenius): the part of a soft-iron
+    correction that field magnitudes can see (a rotation ``S -> R S`` leaves every ``|S (m - h)|`` unchanged)."""
+    a, b = np.asarray(S_est, float), np.asarray(S_true, float)
+    A, B = a.T @ a, b.T @ b
+    return float(np.linalg.norm(A - B) / np.linalg.norm(B))
+
+
+def calibrate(rec: Recording, check: SweepCheck, m, t) -> tuple[mag.Calibration, mag.Calibration]:
+    """Both calibrations of the sweep ``m`` (N, 3) uT at times ``t``, printed: ``(minmax, fit)``.
+
+    Min/max (:func:`~imu_lab.magnetometer.calibrate_minmax`, the course's r) and the ellipsoid fit
+    (:func:`~imu_lab.magnetometer.calibrate_ellipsoid` with ``t``, no field given, so that the sensor's own scale is
+    kept). Without a sweep both are the readings as they came. A simulated recording's true distortion is printed
+    beside them; on a real one the fits of the two halves of the sweep stand in as the fit's uncertainty.
+    """
+    if not check.sweep:
+        print("no calibration sweep: both calibrations are the readings as they came (none)")
+        return check.as_they_came, check.as_they_came
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            minmax = calibrate_minmax(m, check="off")
+        except IMULabError as err:
+            print(f"min/max: {err}; it stands at the readings as they came")
+            minmax = check.as_they_came
+        fit = calibrate_ellipsoid(m, t=t, anchor=check.anchor, check="off")
+    print(f"min/max: h = {_fmt3(minmax.h, '+.2f')} uT, S_ii = {_fmt3(np.diag(minmax.S), '.3f')} (the course's r)")
+    print(f"fit    : h = {_fmt3(fit.h, '+.2f')} uT, S = {np.round(fit.S, 3).tolist()}")
+    if rec.simulated:
+        h_true, S_true = lessons.true_distortion(rec, m, 1.0)
+        scale = float(np.linalg.det(S_true) ** (1 / 3)) / float(np.linalg.det(fit.S) ** (1 / 3))
+        print(f"true (simulated): h = {_fmt3(h_true, '+.2f')} uT, S = D^-1 = {np.round(S_true, 3).tolist()}")
+        print(f"hard-iron error: min/max {np.linalg.norm(minmax.h - h_true):.2f} uT, fit "
+              f"{np.linalg.norm(fit.h - h_true):.2f} uT")
+        print(f"soft iron against D^-1 (both at its scale): fit {100 * soft_iron_error(scale * fit.S, S_true):.2f} %, "
+              f"up to a rotation {100 * _metric_error(scale * fit.S, S_true):.2f} % (a fit of magnitudes cannot see a "
+              "rotation: it returns the symmetric S)")
+    else:
+        halves = _halves(m, None)
+        if halves is None:
+            print("the two halves of the sweep cannot be fitted apart (each needs readings from every direction)")
+        else:
+            a, b = halves
+            print(f"no true distortion on a real recording; the two halves of the sweep, fitted apart: hard irons "
+                  f"{np.linalg.norm(a.h - b.h):.2f} uT apart, soft irons {100 * soft_iron_error(a.S, b.S):.1f} % apart")
+    if fit.disturbed:
+        print(f"the fit left out {len(fit.disturbed)} disturbed time span(s): {_spans_text(fit.disturbed)}")
+    return minmax, fit
+
+
+def judge(sweep: Recording, idx, m, check: SweepCheck, minmax, fit) -> None:
+    """The spread of |m| and of the dip over the sweep after each calibration, and the verdict against none."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        phi, theta = lessons.tilt_at(sweep, idx)
+    rows = [("raw", m)] + ([("hard iron only", m - minmax.h), ("min/max", minmax.apply(m)),
+                            ("ellipsoid fit", fit.apply(m))] if check.sweep else [])
+    for name, mc in rows:
+        dip = np.degrees(coverage.dip_angle(mc, phi, theta))
+        print(f"{name:15s}: spread of |m| {100 * magnitude_spread(mc):5.2f} %; "
+              f"dip {dip.mean():5.1f} deg, spread {dip.std():5.2f} deg")
+    if check.sweep:
+        F = float(np.median(np.linalg.norm(fit.apply(m), axis=1)))
+        print(check.against_none(m, replace(fit, field_uT=F), phi, theta))
+
+
+#: Where the lesson judges a calibration against the World Magnetic Model unless the student says otherwise.
+TU_BERLIN = (52.51, 13.33)
+
+
+def against_wmm(rec: Recording, part, check: SweepCheck, fit, m, latitude_deg: float, longitude_deg: float,
+                place: str = "") -> None:
+    """Print the calibrated ``|m|`` of the sweep and the dip at rest (accelerometer tilt) against the WMM's field.
+
+    ``fit`` must keep the sensor's own scale (an ellipsoid fit without ``field_uT``); ``place`` names the location.
+    """
+    from ..earth_field import expected_field
+    from ..tilt import tilt_exact
+
+    f = expected_field(latitude_deg, longitude_deg)
+    print(f"the model at {place or 'the place set'}: {f}")
+    calm = check.calm if check.spans and check.calm is not None and check.calm.sum() >= 10 else slice(None)
+    r = float(np.median(np.linalg.norm(fit.apply(m[calm]), axis=1)))
+    if rec.simulated:
+        from ..recordings.simulate import BERLIN
+
+        print(f"this recording is simulated: its field is the simulator's setting, |B| = {BERLIN.total_uT:g} uT, dip "
+              f"{BERLIN.dip_deg:g} deg ({BERLIN.place}), not the model's: the comparison below is against the model "
+              f"all the same; against the setting, |m| is off by {r - BERLIN.total_uT:+.1f} uT")
+    else:
+        print("a real recording: the model is right for it only if it was made at the place set (change latitude and "
+              "longitude to where it was made)")
+    what = "calibrated (ellipsoid fit, the sensor's own scale)" if check.sweep else "as they came (no sweep)"
+    what += ", outside the disturbed spans" if check.spans else ""
+    print(f"median |m| over the sweep, {what}: {r:.1f} uT against the model's {f.total_uT:.1f} uT: "
+          f"{r - f.total_uT:+.1f} uT ({100 * (r / f.total_uT - 1):+.0f} %)")
+    rest = rec.segment(part.rest)
+    i_r, _, m_r = evaluate.distinct_samples(rest)
+    moving = float(np.degrees(np.linalg.norm(rest.gyr, axis=1).mean())) if rest.gyr is not None else 0.0
+    phi, theta = tilt_exact(rest.acc[i_r].mean(axis=0))
+    dip = float(np.degrees(coverage.dip_angle(fit.apply(m_r.mean(axis=0)), phi, theta)))
+    still = "" if moving < 5 else (f" (the segment is not still: the gyro reads {moving:.0f} deg/s on average, so "
+                                   "the accelerometer's tilt, and this dip, are off)")
+    print(f"dip at rest ({part.rest}, tilt from the accelerometer): {dip:.1f} deg against the model's "
+          f"{f.dip_deg:.1f} deg: {dip - f.dip_deg:+.1f} deg{still}")
+    near = abs(r / f.total_uT - 1) <= 0.10 and abs(dip - f.dip_deg) <= 5 and not still
+    if not check.sweep:
+        print("no calibration here (no sweep): the readings as they came stand against the model, and a difference "
+              "shows what a calibration would have to correct, not how good one is")
+    elif not check.clean:
+        print(f"the calibration itself is not to be trusted here ({check.why()}): whatever the numbers above, they do "
+              "not judge it")
+    elif near:
+        print("within 10 % and 5 deg of the model: as near as a field indoors, bent by the building's steel, can be "
+              "expected to come")
+    else:
+        print(
+"more than 10 % or 5 deg from the model: the calibration's scale, the place set, or steel near the "
+              "sensor (indoors it changes the field by several uT and the dip by degrees) is to blame; the model "
+              "alone cannot tell which")
+
+
+def _q5_slider(ask):
+    return _slider_lines()
+
+
+def _q6_exercise(ask):
+    _, _, m = _sweep(ask)
+    h, s = course_minmax(m)
+    lines = [f"the course's min/max on the sweep: h = {_fmt3(np.round(h, 2), '+.2f')} uT, "
+             f"S_ii = {_fmt3(np.round(s, 3), '.3f')}",
+             "h_i = (max m_i + min m_i) / 2; S_ii = r / max|m_i - h_i|, r = sqrt(sum of the three max|m_i - h_i|^2)"]
+    return lines, {"h_uT": h, "s": s}
 
 
 # --------------------------------------------------------------------------------------
@@ -600,9 +861,12 @@ def _q4_dip(ask):
 QUESTIONS = (("Did the sweep cover the sphere?", _q1_coverage),
              ("The hard-iron offset, by min/max and by the ellipsoid fit", _q2_hard_iron),
              ("How much calibration shrank the spread of |m|", _q3_spread),
-             ("The dip angle after each calibration", _q4_dip))
+             ("The dip angle after each calibration", _q4_dip),
+             ("The slider experiment: the curves' centres and sizes, and the spread after min/max", _q5_slider),
+             ("The exercise: the course's min/max hard iron and per-axis scale of the sweep", _q6_exercise))
 
 
 def key(rec: Recording) -> dict[str, Answer]:
-    """Lesson 05: coverage of the sweep, hard iron two ways, how much calibration shrank |m|, the dip angle."""
+    """Lesson 05: coverage of the sweep, hard iron two ways, how much calibration shrank |m|, the dip angle, the
+    slider experiment and the exercise."""
     return answer_key(rec, QUESTIONS)

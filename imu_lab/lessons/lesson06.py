@@ -10,8 +10,8 @@ from .. import magnetometer as mag
 from ..conventions import wrap_angle
 from ..heading import _tilt_matrix, _turn, field_world, heading, heading_error, rms
 from ..recordings.recording import Recording
-from ..recordings.simulate import BERLIN
-from ..rotations import Rx, Ry
+from ..recordings.simulate import BERLIN, ICM20948
+from ..rotations import Rx, Ry, euler_to_matrix, quat_to_euler
 from ..tilt import tilt_exact
 from ..validate import IMULabError, numbers, radians
 from . import parts as lessons
@@ -56,8 +56,9 @@ def uncompensated_error_curve(tilts, dip, axis: str = "pitch", n_yaw: int = 360,
     """Heading error (rad) over a full turn when tilt compensation is skipped, for each tilt (rad).
 
     ``stat``: "max" the worst over all yaws, "rms" the root mean square over a turn.
-    ``axis``: tilt about "roll" or "pitch" (both give the same curves: rolling while
-    facing north is pitching while facing west). Rolled by phi while facing north, the
+    ``axis``: tilt about "roll" or "pitch" (both give the same curves: rolling by phi while
+    facing north turns the body about the north axis as pitching by -phi does while facing
+    west, or by +phi while facing east; :func:`roll_is_pitch` computes it). Rolled by phi while facing north, the
     heading reads ``atan(sin(phi) tan(dip))`` instead of 0; pitched by theta while
     facing west, ``atan2(F_h, F_v sin(theta))`` instead of 90 deg. The error grows with
     ``tan(dip) = F_v / F_h``: fast at high latitudes, where the field is steep.
@@ -310,6 +311,10 @@ def against_none(turns: Recording, cal: mag.Calibration, check) -> dict:
         why = f" ({check.why()})" if check.why() else ""
         print(f"the calibration is worse than none on this recording{why}: the cells below keep it, to show "
               "what it does, but the readings as they came give the better heading here")
+    elif e_cal >= e_none and check.spans:
+        spans = ", ".join(f"{a:.1f}-{b:.1f} s" for a, b, _ in check.spans)
+        print(f"the calibration gains nothing over the readings as they came here: both headings include the "
+              f"disturbed spans ({spans}), where no heading from this magnetometer is to be trusted")
     elif e_cal >= e_none:
         print("the calibration gains nothing over the readings as they came here (a magnetometer its maker "
               "calibrated has little left to correct)")
@@ -385,22 +390,7 @@ def _q1_compensation(ask):
 
 
 def _q2_accelerometer_tilt(ask):
-    cal = _calibration(ask)
-    turns = _turns(ask)
-    res_acc = evaluate.recording_heading(turns, cal, tilt="accelerometer")
-    res_true = evaluate.recording_heading(turns, cal, tilt="true")
-    idx, _, _ = evaluate.distinct_samples(turns)
-    phi_a, theta_a = tilt_exact(turns.acc[idx])
-    e_roll, e_pitch = (_deg(hd.rms(wrap_angle(a - b))) for a, b in ((phi_a, res_acc["phi"]),
-                                                                     (theta_a, res_acc["theta"])))
-    e_acc, e_true = hd.rms(res_acc["error"]), hd.rms(res_true["error"])
-    added = float(np.sqrt(max(e_acc**2 - e_true**2, 0.0)))
-    lines = [f"accelerometer tilt error: roll RMS {e_roll:.2f} deg, pitch RMS {e_pitch:.2f} deg",
-             f"RMS heading error with the accelerometer's tilt: {_deg(e_acc):.2f} deg (true tilt: "
-             f"{_deg(e_true):.2f} deg); added in quadrature: {_deg(added):.2f} deg"]
-    return lines, {"tilt_rms_roll_deg": float(e_roll), "tilt_rms_pitch_deg": float(e_pitch),
-                   "rms_acc_deg": float(_deg(e_acc)), "rms_true_deg": float(_deg(e_true)),
-                   "added_deg": float(_deg(added))}
+    return _q2_lines(_turns(ask), _calibration(ask))
 
 
 def _q3_calibrate_first(ask):
@@ -416,11 +406,450 @@ def _q3_calibrate_first(ask):
     return lines, values
 
 
+def _q3_sliders(ask):
+    import contextlib
+    import io
+
+    with contextlib.redirect_stdout(io.StringIO()):
+        lines = slider_answers()
+    r = roll_is_pitch()
+    return lines, {"west_minus_deg": float(_deg(r["west_minus"])), "west_plus_deg": float(_deg(r["west_plus"]))}
+
+
+#: The place the key takes for the lab when none is given: TU Berlin, where BROAD was recorded.
+LAB = ("TU Berlin", 52.512, 13.327)
+
+
+def _q4_declination(ask):
+    import contextlib
+    import io
+
+    from ..earth_field import expected_field
+
+    here = expected_field(LAB[1], LAB[2])
+    cal = _calibration(ask)
+    turns = _turns(ask)
+    F, F_h, dip, how = _measured_field(turns, cal)
+    res = evaluate.recording_heading_estimate(turns, cal)
+    psi_m = hd.initial_heading(res["t"], res["psi"], 2.0)
+    psi_t = float(wrap_angle(psi_m - np.radians(here.declination_deg)))
+    with contextlib.redirect_stdout(io.StringIO()) as out:
+        say_true_heading(psi_m, psi_t, here)
+    lines = [f"at {LAB[0]}: {here}",
+             f"the recording's turns ({how}): |m| = {F:.1f} uT, horizontal {F_h:.1f} uT, dip {_deg(dip):.1f} deg",
+             *out.getvalue().splitlines(),
+             "a compass (and this course's heading) is from magnetic north: the true heading adds the declination "
+             "to the clockwise bearing, so it is subtracted from the course's yaw, which grows to the left"]
+    return lines, {"declination_deg": here.declination_deg, "model_total_uT": here.total_uT,
+                   "model_dip_deg": here.dip_deg, "total_uT": F, "dip_deg": float(_deg(dip)),
+                   "psi_m_deg": float(_deg(psi_m)), "psi_true_deg": float(_deg(psi_t))}
+
+
 QUESTIONS = (("Heading error with and without tilt compensation", _q1_compensation),
              ("Heading with the accelerometer's tilt", _q2_accelerometer_tilt),
-             ("Why calibrate before tilt-correcting", _q3_calibrate_first))
+             ("The tilt-compensation sliders", _q3_sliders),
+             ("Magnetic declination and the field at the lab", _q4_declination))
 
 
 def key(rec: Recording) -> dict[str, Answer]:
     """Lesson 06: heading error with and without tilt compensation, with the accelerometer's tilt, the offset's move."""
     return answer_key(rec, QUESTIONS)
+
+
+# --------------------------------------------------------------------------------------
+# The core lesson's cells: one call each, the printing and the skips in here
+# --------------------------------------------------------------------------------------
+def sign_and_quadrant(field=BERLIN, yaws_deg=(0, 90, -90, 180, 135, -45)) -> None:
+    """A level body at known yaws in ``field``: its reading, and the heading read by atan2 and by atan (printed)."""
+    m_world = field.world
+    print(f"the simulator's field ({field.place}): m_I = {_fmt3(m_world, '.2f')} uT "
+          f"(F = {field.total_uT:g} uT, dip {field.dip_deg:g} deg)")
+    for psi_deg in yaws_deg:
+        m_b = euler_to_matrix(0.0, 0.0, np.radians(psi_deg)).T @ m_world
+        psi = np.degrees(heading(m_b))
+        course = (f"{np.degrees(np.arctan(m_b[1] / m_b[0])):6.1f} deg" if abs(m_b[0]) > 1e-9
+                  else "undefined (m_x = 0: division by zero)")
+        print(f"true yaw {psi_deg:5d} deg: m_B = {_fmt3(m_b + 0.0, '6.2f')} uT -> atan2(-m_y, m_x) = {psi:7.1f} deg, "
+              f"atan(m_y / m_x) = {course}")
+
+
+def tilt_cost(dip_deg: float = BERLIN.dip_deg, tilts_deg=(2, 5, 10, 15, 30)) -> None:
+    """The worst and the RMS heading error over a full turn without tilt compensation, for each tilt (printed)."""
+    tilts = np.radians(np.asarray(tilts_deg, float))
+    names = " / ".join(f"{t:g}" for t in tilts_deg)
+    for stat in ("max", "rms"):
+        e = _deg(uncompensated_error_curve(tilts, np.radians(dip_deg), "pitch", stat=stat))
+        print(f"dip {dip_deg:g} deg, no compensation, tilt {names} deg -> {stat} error over a turn "
+              + " / ".join(f"{x:.1f}" for x in e) + " deg")
+
+
+def roll_is_pitch(tilt_deg: float = 15.0, dip_deg: float = BERLIN.dip_deg) -> dict:
+    """Rolling by phi facing north against pitching by -phi facing west and by +phi facing east.
+
+    All three turn the body's axes about the north axis by the same angle, so the world sees the
+    same tilt; the heading errors over a full turn are compared with the yaw moved by the 90 deg
+    between the headings. Returns the largest differences (rad) of the error curves:
+    ``west_minus`` (pitch -phi, yaw + 90 deg), ``west_plus`` (pitch +phi, yaw + 90 deg, the sign
+    dropped) and ``east_plus`` (pitch +phi, yaw - 90 deg).
+    """
+    psi = np.radians(np.arange(-180.0, 180.0, 1.0))
+    t, dip = np.radians(tilt_deg), np.radians(dip_deg)
+
+    def err(phi, theta, yaw):
+        return heading_error_model(phi, theta, yaw, dip)["uncompensated"]
+
+    roll = err(t, 0.0, psi)
+    return {name: float(np.max(np.abs(heading_error(err(0.0, th, psi + dy), roll))))
+            for name, th, dy in (("west_minus", -t, np.pi / 2), ("west_plus", t, np.pi / 2),
+                                 ("east_plus", t, -np.pi / 2))}
+
+
+def slider_answers(dip_deg: float = BERLIN.dip_deg) -> list[str]:
+    """The computed answers to the three slider questions (printed, and returned as lines for the key)."""
+    lines = []
+    for roll, pitch in ((15.0, 0.0), (0.0, 15.0)):
+        w = uncompensated_error_where(roll, pitch, dip_deg)
+        lines.append(f"(1) roll {roll:2.0f} deg, pitch {pitch:2.0f} deg, dip {dip_deg:g} deg: largest error "
+                     f"{_deg(w['worst']):.1f} deg at yaw " + " and ".join(f"{x:.0f}" for x in _deg(w["psi_worst"]))
+                     + " deg; zero at yaw " + " and ".join(f"{x:.0f}" for x in _deg(w["psi_zero"])) + " deg")
+    r = roll_is_pitch(15.0, dip_deg)
+    lines.append(f"(1) the pitch's curve is the roll's moved by 90 deg: rolling by +15 deg facing north is "
+                 f"pitching by -15 deg facing west (the error curves differ by up to {_deg(r['west_minus']):.2f} deg) "
+                 f"or by +15 deg facing east ({_deg(r['east_plus']):.2f} deg); pitching by +15 deg facing west "
+                 f"differs by up to {_deg(r['west_plus']):.1f} deg")
+    for dip in (0.0, 30.0, dip_deg, -dip_deg):
+        d = tilt_compensation_demo(15.0, 0.0, dip, tilt_error_deg=1.0)
+        lines.append(f"(2, 3) dip {dip:5.0f} deg, roll 15 deg: worst error without compensation "
+                     f"{_deg(d['worst_uncompensated']):5.1f} deg; compensated with roll and pitch 1 deg off "
+                     f"{_deg(d['worst_compensated']):.2f} deg (sqrt(2) tan|dip| = "
+                     f"{np.sqrt(2) * np.tan(np.radians(abs(dip))):.2f})")
+    psi = np.radians(np.arange(-180.0, 180.0, 1.0))
+    e_n = heading_error_model(np.radians(15), 0.0, psi, np.radians(dip_deg))["uncompensated"]
+    e_s = heading_error_model(np.radians(15), 0.0, psi, np.radians(-dip_deg))["uncompensated"]
+    e_n_half = heading_error_model(np.radians(15), 0.0, psi + np.pi, np.radians(dip_deg))["uncompensated"]
+    lines.append(f"(2) south of the equator the curve is the northern one moved by half a turn (they differ by up to "
+                 f"{_deg(np.max(np.abs(heading_error(e_s, e_n_half)))):.2f} deg), not its sign flipped (up to "
+                 f"{_deg(np.max(np.abs(heading_error(e_s, -e_n)))):.1f} deg)")
+    lines.append("(3) a tilt error eps costs about eps tan(dip) of heading: nothing at the magnetic equator, "
+                 "more the steeper the field")
+    for line in lines:
+        print(line)
+    return lines
+
+
+def calibration(rec: Recording, part) -> tuple[mag.Calibration, object]:
+    """Lesson 05's calibration for the heading: the ellipsoid fit on the figure-8 sweep, or the readings as they came.
+
+    Returns ``(cal, check)``, ``check`` lesson 05's :func:`~imu_lab.lessons.lesson05.check_sweep` of the
+    sweep (it prints whether there is a sweep, and how good).
+    """
+    from .lesson05 import check_sweep
+
+    sweep = rec.segment(part.sweep)
+    _, t8, m8 = evaluate.distinct_samples(sweep)
+    check = check_sweep(t8, m8, rec)
+    cal = (mag.calibrate_ellipsoid(m8, field_uT=check.field_strength(rec, m8), t=t8, anchor=check.anchor)
+           if check.sweep else check.as_they_came)
+    return cal, check
+
+
+def show_headings(rec: Recording, part, cal: mag.Calibration, check) -> dict:
+    """The heading on the yaw turns, tilt-compensated and not, drawn against the truth where there is one.
+
+    With a ground truth the roll and pitch are the true ones (only the magnetometer is tested);
+    without one, the accelerometer's. ``check`` is :func:`calibration`'s; where the calibration does
+    no better than the readings as they came, they are drawn too (printed). Returns the results
+    by label, for :func:`heading_errors`.
+    """
+    turns = rec.segment(part.yaw_turns)
+    if part.truth:
+        results = {"tilt-compensated (true tilt)": evaluate.recording_heading(turns, cal, tilt="true"),
+                   "not compensated": evaluate.recording_heading(turns, cal, tilt="none")}
+        what = "yaw turns: level, at 15 deg roll, at 30 deg pitch" if part.scripted else part.yaw_turns
+    else:
+        results = {"tilt-compensated (accelerometer tilt)": evaluate.recording_heading_estimate(turns, cal),
+                   "not compensated": evaluate.recording_heading_estimate(turns, cal, tilt="none")}
+        what = f"{part.yaw_turns}: heading, no ground truth to compare with"
+    results |= against_none(turns, cal, check)
+    heading_plot(results, title=f"{what}; {rec.label}")
+    return results
+
+
+def heading_errors(rec: Recording, part, cal: mag.Calibration, results: dict) -> None:
+    """The RMS heading errors of :func:`show_headings`' results, tilt-compensated and not (printed).
+
+    By pose on the simulated session; beside them, on a simulated recording, the noise floor (the
+    sensor's noise over the horizontal field) and the heading with the simulator's own calibration.
+    Without a truth, a sentence saying so.
+    """
+    if not part.compare("the heading errors against the reference"):
+        return
+    res_true, res_none = results["tilt-compensated (true tilt)"], results["not compensated"]
+    print(f"{len(res_true['t'])} magnetometer samples in the turns")
+    print(f"RMS heading error, {label(cal)}, true tilt: {_deg(rms(res_true['error'])):.2f} deg")
+    if part.scripted:
+        for name, res in (("true tilt", res_true), ("no tilt compensation", res_none)):
+            by = error_by_tilt(res)
+            print(f"{name:21s}: RMS error level {_deg(by[0.0][0]):5.2f} deg, at 15 deg tilt "
+                  f"{_deg(by[15.0][0]):5.2f} deg, at 30 deg tilt {_deg(by[30.0][0]):5.2f} deg")
+    else:
+        print(f"RMS heading error without tilt compensation: {_deg(rms(res_none['error'])):.2f} deg")
+    if rec.simulated:
+        F_h = BERLIN.total_uT * np.cos(np.radians(BERLIN.dip_deg))
+        noise = ICM20948.mag.noise_std
+        print(f"noise floor: sensor noise / F_h = {noise:.1f} / {F_h:.1f} uT = {_deg(noise / F_h):.2f} deg")
+        from ..recordings.sensor_errors import polar_parts
+
+        turns = rec.segment(part.yaw_turns)
+        _, P = polar_parts(ICM20948.mag.D)
+        exact = mag.Calibration(h=ICM20948.mag.h, S=np.linalg.inv(ICM20948.mag.D), method="exact")
+        no_r = mag.Calibration(h=ICM20948.mag.h, S=np.linalg.inv(P), method="without R")
+        for name, c in (("the fitted calibration", cal), ("the simulator's exact calibration", exact),
+                        ("the simulator's calibration without the rotation R of its soft iron D = R P", no_r)):
+            e = evaluate.recording_heading(turns, c)["error"]
+            print(f"true tilt, {name}: RMS heading error {_deg(rms(e)):.2f} deg, mean {_deg(np.mean(e)):+.2f} deg")
+        print("an ellipsoid fit finds P but never R (|R P m| = |P m|, lesson 05): the rotation it leaves turns the "
+              "calibrated field, a heading bias that only a reference direction reveals")
+
+
+def show_accelerometer_tilt(rec: Recording, part, cal: mag.Calibration) -> None:
+    """The heading with the accelerometer's tilt against the true tilt's (printed, or skipped without a truth)."""
+    if not part.compare("the heading with the accelerometer's tilt"):
+        return
+    for line in _q2_lines(rec.segment(part.yaw_turns), cal, by_pose=part.scripted)[0]:
+        print(line)
+
+
+def _q2_lines(turns: Recording, cal: mag.Calibration, by_pose: bool = False):
+    res_acc = evaluate.recording_heading(turns, cal, tilt="accelerometer")
+    res_true = evaluate.recording_heading(turns, cal, tilt="true")
+    idx, _, _ = evaluate.distinct_samples(turns)
+    phi_a, theta_a = tilt_exact(turns.acc[idx])
+    e_roll, e_pitch = (_deg(hd.rms(wrap_angle(a - b))) for a, b in ((phi_a, res_acc["phi"]),
+                                                                     (theta_a, res_acc["theta"])))
+    e_acc, e_true = hd.rms(res_acc["error"]), hd.rms(res_true["error"])
+    added = float(np.sqrt(max(e_acc**2 - e_true**2, 0.0)))  # 0 when the accelerometer does better
+    b_acc, b_true = (_deg(np.mean(r["error"])) for r in (res_acc, res_true))
+    lines = [f"accelerometer tilt error: roll RMS {e_roll:.2f} deg, pitch RMS {e_pitch:.2f} deg",
+             f"RMS heading error with the accelerometer's tilt: {_deg(e_acc):.2f} deg (true tilt: "
+             f"{_deg(e_true):.2f} deg); added in quadrature: {_deg(added):.2f} deg",
+             f"mean heading error (its bias): {b_acc:+.2f} deg with the accelerometer's tilt, {b_true:+.2f} deg "
+             "with the true tilt"]
+    if e_acc < e_true:
+        why = (": its tilt error partly offsets the bias the calibration leaves" if abs(b_acc) < abs(b_true)
+               else "")
+        lines.append(f"the accelerometer's tilt gives the smaller heading error here{why}; nothing is added")
+    dip, eps = _dip_of(turns, cal), max(e_roll, e_pitch)
+    if eps <= 5.0:
+        lines.append(f"for comparison, tan(dip) times the larger tilt error: the dip measured on these turns "
+                     f"{_deg(dip):.1f} deg gives {np.tan(dip) * eps:.2f} deg")
+    else:
+        lines.append(f"a tilt error of {eps:.0f} deg RMS is beyond the few degrees for which a tilt error eps costs "
+                     "about eps tan(dip) of heading: that law does not apply here")
+    if by_pose:
+        by = _by_tilt(res_acc)
+        lines.append("by pose: " + ", ".join(f"{c:.0f} deg tilt {_deg(e):.2f} deg" for c, (e, _) in by.items()))
+    values = {"tilt_rms_roll_deg": float(e_roll), "tilt_rms_pitch_deg": float(e_pitch),
+              "rms_acc_deg": float(_deg(e_acc)), "rms_true_deg": float(_deg(e_true)), "added_deg": float(_deg(added))}
+    return lines, values
+
+
+def _measured_field(turns: Recording, cal: mag.Calibration) -> tuple[float, float, float, str]:
+    """|m| (uT), horizontal part (uT), dip (rad) of the calibrated turns turned level (medians); the tilt used."""
+    idx, _, m = evaluate.distinct_samples(turns)
+    if turns.ref_quat is not None:
+        phi, theta, _ = quat_to_euler(turns.ref_quat[idx])
+        how = "the true tilt"
+    else:
+        phi, theta = tilt_exact(turns.acc[idx])
+        how = "the accelerometer's tilt"
+    m_h = np.einsum("nij,nj->ni", Ry(theta) @ Rx(phi), cal.apply(m))
+    horiz = np.hypot(m_h[:, 0], m_h[:, 1])
+    return (float(np.median(np.linalg.norm(m_h, axis=1))), float(np.median(horiz)),
+            float(np.median(np.arctan2(-m_h[:, 2], horiz))), how)
+
+
+def _dip_of(turns: Recording, cal: mag.Calibration) -> float:
+    return _measured_field(turns, cal)[2]
+
+
+def field_at_the_lab(rec: Recording, part, cal: mag.Calibration, here) -> dict:
+    """The World Magnetic Model's field at the lab (``here``, from :func:`imu_lab.earth_field.expected_field`)
+    beside what the recording measures on its turns (printed): strength, horizontal part and dip.
+
+    Says where the recording's field comes from: the simulator's own figures for a simulated one,
+    the building's field for a real one (indoors, steel shifts it by microtesla and degrees).
+    """
+    F, F_h, dip, how = _measured_field(rec.segment(part.yaw_turns), cal)
+    print(here)
+    print(f"the recording's turns ({label(cal)}, turned level with {how}): |m| = {F:.1f} uT, horizontal "
+          f"{F_h:.1f} uT, dip {_deg(dip):.1f} deg")
+    print(f"recording minus model: |m| {F - here.total_uT:+.1f} uT, dip {_deg(dip) - here.dip_deg:+.1f} deg")
+    if cal.disturbed:
+        spans = ", ".join(f"{a:.1f}-{b:.1f} s" for a, b, _ in cal.disturbed)
+        print(f"the turns include spans the calibration found disturbed ({spans}): there the sensor does not read "
+              "the Earth's field alone, and the medians above include them")
+    if rec.simulated:
+        print(f"this recording is simulated: its field is the simulator's, F = {BERLIN.total_uT:g} uT and dip "
+              f"{BERLIN.dip_deg:g} deg, fixed in the simulator (described there as \"{BERLIN.place}\"), not the "
+              "model's at the place set above")
+        if cal.field_uT is not None:
+            print(f"and the calibration scales |m| to the F it was given, {cal.field_uT:g} uT, so |m| cannot "
+                  "judge it here")
+    elif rec.name.startswith("BROAD"):
+        print("BROAD was recorded in a motion-capture lab in Berlin: indoors the field can differ from the "
+              "model's by microtesla and degrees (steel in the building, the lab's equipment)")
+    else:
+        print("set the place above to where this recording was made: the model's field is that of the place set")
+    if cal.field_uT is not None and not rec.simulated:
+        print(f"(the calibration scales |m| to the radius of the sphere fitted to the sweep, {cal.field_uT:.1f} uT; "
+              "set field_uT=here.total_uT in lesson 05's fit to scale it to the model instead)")
+    return {"total_uT": F, "horizontal_uT": F_h, "dip_deg": float(_deg(dip))}
+
+
+def start_heading(rec: Recording, part, cal: mag.Calibration, seconds: float = 2.0) -> float:
+    """Yaw (rad, from magnetic north, positive to the left) at the start of the turns: the circular mean of the
+    tilt-compensated heading over the first ``seconds`` (the accelerometer's tilt, as without a truth)."""
+    turns = rec.segment(part.yaw_turns)
+    res = evaluate.recording_heading_estimate(turns, cal)
+    psi_0 = hd.initial_heading(res["t"], res["psi"], seconds)
+    print(f"the compass's yaw over the first {seconds:g} s of the turns (accelerometer tilt, circular mean): "
+          f"{_deg(psi_0):.1f} deg from magnetic north")
+    if turns.ref_quat is not None:
+        idx, _, _ = evaluate.distinct_samples(turns)
+        sel = res["t"] <= res["t"][0] + seconds
+        ref = hd.circular_mean(quat_to_euler(turns.ref_quat[idx])[2][sel], "psi_ref")
+        print(f"the reference's yaw there (its north is magnetic north): {_deg(ref):.1f} deg; the two differ by "
+              f"{_deg(hd.heading_error(psi_0, ref)):+.1f} deg")
+    return psi_0
+
+
+def say_true_heading(psi_m: float, psi_true: float, here) -> None:
+    """The start's yaw from magnetic and from true north, and the same as compass bearings (clockwise, printed)."""
+    from ..earth_field import true_heading
+
+    bearing_m = -psi_m  # a compass reads clockwise from north, the course's yaw grows to the left
+    bearing_t = float(true_heading(bearing_m, here.declination_deg))
+    print(f"declination at the lab {here.declination_deg:+.1f} deg (magnetic north lies "
+          f"{abs(here.declination_deg):.1f} deg {'east' if here.declination_deg >= 0 else 'west'} of true north)")
+    D = here.declination_deg
+    want = wrap_angle(psi_m - np.radians(D))
+    same = abs(float(heading_error(psi_true, want))) < 1e-9
+    print(f"yaw from true north: psi_true = {_deg(psi_true):.1f} deg (positive to the left; "
+          + (f"psi_m - D = {_deg(psi_m):.1f} - ({D:+.1f}), wrapped)" if same else
+             f"not psi_m - D, which is {_deg(want):.1f} deg)"))
+    print(f"as compass bearings (clockwise): {_deg(wrap_angle(bearing_m)) % 360:.1f} deg magnetic + ({D:+.1f}) deg = "
+          f"{_deg(bearing_t) % 360:.1f} deg true")
+
+
+def fresh_compass_tests(n: int = 8, rng=None) -> list[tuple[np.ndarray, float, float]]:
+    """Fresh inputs for the compass exercise: ``n`` tuples ``(m_b, phi, theta)``, new at every call.
+
+    Each is one calibrated reading (uT) of a field of random strength (25-65 uT) and dip (-80 to
+    80 deg) by a body at a random heading in (-180, 180] deg with roll and pitch each within
+    +/-45 deg (a total tilt up to 60 deg). One body faces within 2 deg of south, where a heading
+    that is not wrapped to (-pi, pi] shows. ``rng``: a numpy Generator (unseeded by default).
+    """
+    rng = np.random.default_rng() if rng is None else rng
+    out = []
+    for k in range(int(n)):
+        dip = np.radians(rng.uniform(-80.0, 80.0))
+        F = rng.uniform(25.0, 65.0)
+        psi = np.pi - np.radians(rng.uniform(0.0, 2.0)) * rng.choice((-1, 1)) if k == 0 else rng.uniform(-np.pi, np.pi)
+        phi, theta = np.radians(rng.uniform(-45.0, 45.0, 2))
+        m_b = euler_to_matrix(phi, theta, float(wrap_angle(psi))).T @ field_world(dip, F)
+        out.append((m_b, float(phi), float(theta)))
+    order = rng.permutation(len(out))
+    return [out[i] for i in order]
+
+
+# --------------------------------------------------------------------------------------
+# 06b, going further
+# --------------------------------------------------------------------------------------
+def show_roll_is_pitch(tilt_deg: float = 15.0, dip_deg: float = BERLIN.dip_deg) -> dict:
+    """Rolling facing north against pitching facing west or east: the body's z axis in the world, and the
+    heading-error curves with the yaw moved by 90 deg (printed; :func:`roll_is_pitch`)."""
+    t = np.radians(tilt_deg)
+    cases = {f"roll {tilt_deg:+g} deg facing north": (t, 0.0, 0.0),
+             f"pitch {-tilt_deg:+g} deg facing west": (0.0, -t, np.pi / 2),
+             f"pitch {tilt_deg:+g} deg facing west": (0.0, t, np.pi / 2),
+             f"pitch {tilt_deg:+g} deg facing east": (0.0, t, -np.pi / 2)}
+    for name, (phi, theta, psi) in cases.items():
+        z = euler_to_matrix(phi, theta, psi)[:, 2]
+        print(f"{name:28s}: body z axis in the world (NWU) {_fmt3(z + 0.0, '6.3f')}")
+    r = roll_is_pitch(tilt_deg, dip_deg)
+    for key, name in (("west_minus", f"pitch {-tilt_deg:+g} deg facing west"),
+                      ("east_plus", f"pitch {tilt_deg:+g} deg facing east"),
+                      ("west_plus", f"pitch {tilt_deg:+g} deg facing west")):
+        print(f"heading error without compensation, {name} against the roll's (yaw moved by 90 deg): "
+              f"differs by up to {_deg(r[key]):.2f} deg")
+    return r
+
+
+def southern_curves(roll_deg: float = 15.0, dip_deg: float = BERLIN.dip_deg) -> None:
+    """The heading error without compensation at dip -dip against the northern curve: worst errors by dip,
+    and the southern curve against the northern one sign-flipped, moved by half a turn, mirrored (printed)."""
+    for dip in (0.0, 30.0, dip_deg, -dip_deg):
+        d = tilt_compensation_demo(roll_deg, 0.0, dip, tilt_error_deg=1.0)
+        print(f"dip {dip:5.0f} deg, roll {roll_deg:g} deg: worst error uncompensated "
+              f"{_deg(d['worst_uncompensated']):5.1f} deg; compensated with 1 deg tilt error "
+              f"{_deg(d['worst_compensated']):.2f} deg")
+    psi = np.radians(np.arange(-180.0, 180.0, 1.0))
+
+    def e(psi, dip):
+        return heading_error_model(np.radians(roll_deg), 0.0, psi, np.radians(dip))["uncompensated"]
+
+    south = e(psi, -dip_deg)
+    for what, other in (("-e_north(psi)", -e(psi, dip_deg)), ("e_north(psi + 180 deg)", e(psi + np.pi, dip_deg)),
+                        ("-e_north(-psi)", -e(-psi, dip_deg))):
+        print(f"roll {roll_deg:g} deg, dip {-dip_deg:g} deg: e_south(psi) differs from {what:22s} by up to "
+              f"{_deg(np.max(np.abs(heading_error(south, other)))):4.1f} deg")
+
+
+def judge_with_model(rec: Recording, part, here) -> None:
+    """A calibration judged by the World Magnetic Model's field at the lab (``here``), printed.
+
+    The ellipsoid fit scaled to the model's total field ``F`` makes ``|m|`` read F by construction; what
+    the scale cannot force is the **dip**, the angle of the levelled field below the horizontal, nor the
+    horizontal strength. Both are measured on the yaw turns, with the readings as they came and with
+    the fit, beside the model's.
+    """
+    from .lesson05 import check_sweep
+
+    _, t8, m8 = evaluate.distinct_samples(rec.segment(part.sweep))
+    import contextlib
+    import io
+
+    with contextlib.redirect_stdout(io.StringIO()):
+        check = check_sweep(t8, m8, rec)
+    turns = rec.segment(part.yaw_turns)
+    print(f"the model: |B| = {here.total_uT:.1f} uT, horizontal {here.horizontal_uT:.1f} uT, dip "
+          f"{here.dip_deg:.1f} deg")
+    cals = {"readings as they came": check.as_they_came}
+    if check.sweep:
+        cals["ellipsoid fit scaled to the model's F"] = mag.calibrate_ellipsoid(m8, field_uT=here.total_uT, t=t8,
+                                                                               anchor=check.anchor)
+    for name, c in cals.items():
+        F, F_h, dip, how = _measured_field(turns, c)
+        print(f"{name:38s}: |m| {F:5.1f} uT, horizontal {F_h:5.1f} uT, dip {_deg(dip):5.1f} deg "
+              f"(dip minus the model's {_deg(dip) - here.dip_deg:+.1f} deg; {how})")
+    if not check.sweep:
+        print("no calibration sweep in this recording: no fit to judge")
+    if rec.simulated:
+        print("simulated: the field is the simulator's, not the model's, so the differences above measure the two "
+              "figures' difference as much as the calibration")
+    elif not rec.name.startswith("BROAD"):
+        print("the model's field is that of the place set above: set it to where this recording was made")
+
+
+def fresh_heading_sets(n: int = 6, rng=None) -> list[np.ndarray]:
+    """Fresh inputs for 06b's circular-mean exercise: ``n`` arrays of 5 to 40 headings (rad, wrapped to
+    (-pi, pi]), each scattered by up to 20 deg RMS about a random direction; the first two about a direction
+    within 5 deg of due south, where an arithmetic mean fails. ``rng``: a numpy Generator (unseeded by default)."""
+    rng = np.random.default_rng() if rng is None else rng
+    out = []
+    for k in range(int(n)):
+        centre = np.pi + np.radians(rng.uniform(-5.0, 5.0)) if k < 2 else rng.uniform(-np.pi, np.pi)
+        spread = np.radians(rng.uniform(1.0, 20.0))
+        out.append(wrap_angle(centre + rng.normal(0.0, spread, int(rng.integers(5, 41)))))
+    return [out[i] for i in rng.permutation(len(out))]

@@ -13,7 +13,7 @@ import control as ct
 import matplotlib.pyplot as plt
 import numpy as np
 
-from .. import coverage, evaluate, fusion
+from .. import coverage, evaluate, fusion, kalman
 from .. import magnetometer as mag
 from ..complementary import _TWO_PI, TAU, GimbalLockError, recursive, rest_bias, time_constant
 from ..conventions import G, wrap_angle
@@ -974,14 +974,6 @@ def _q6_exercise(ask):
     return lines, values
 
 
-QUESTIONS = (("The crossover of the lesson's tau", _q1_crossover),
-             ("What lowering or raising tau trades (first-order theory, this sensor)", _q2_trade),
-             ("Each sensor alone and the filter against the reference", _q3_sensors),
-             ("The best tau from the trade-off sweep, and why it sits there", _q4_best_tau),
-             ("What the gyro bias does, removed at rest or learned", _q5_bias),
-             ("A crossover without the bias (the exercise)", _q6_exercise))
-
-
 def key(rec: Recording) -> dict[str, Answer]:
     """Lesson 07: the crossover, what tau trades, each sensor against the filter, the best tau, the bias, the exercise.
 
@@ -1004,3 +996,194 @@ MOVE_07_S = 1.0
 
 #: The gyro bias of the lesson's first-order table (deg/s: the y axis of the simulated session's gyro).
 BIAS_07_DPS = 0.3
+
+
+# --------------------------------------------------------------------------------------
+# The core lesson's cells: the comparison, the slider, the exercise, the Kalman filter
+# --------------------------------------------------------------------------------------
+def show_errors(rec: Recording, part: Parts07, estimates) -> None:
+    """The RMS table of ``estimates`` against the truth in ``part.groups`` (deg), or one sentence why it is skipped."""
+    if part.compare("the RMS table"):
+        print(evaluate.format_table(evaluate.rms_table(list(estimates), rec, part.groups)))
+
+
+def estimates(rec: Recording, part: Parts07, cal) -> list:
+    """The lesson's four estimates: the accelerometer alone, the gyro alone (raw, and less the rest bias), and the
+    complementary filter (tau = ``fusion.TAU``, bias from the rest); [] without a gyroscope (said so)."""
+    if not part.needs_gyro("the filter and each sensor alone"):
+        return []
+    return [evaluate.accelerometer_only(rec, cal), evaluate.gyro_only(rec, cal, bias=None),
+            evaluate.gyro_only(rec, cal, bias="rest"),
+            evaluate.on_recording(rec, cal, tau=fusion.TAU, tau_heading=fusion.TAU_HEADING, bias="rest")]
+
+
+def plot_lesson_estimates(rec: Recording, part: Parts07, ests) -> Figure | None:
+    """:func:`plot_estimates` of the accelerometer alone, the gyro less the rest bias and the filter, over the
+    accelerating moves (the tilts to the yaw turns on the simulated session)."""
+    if not ests:
+        return None
+    t0, t1 = (40.0, 108.0) if part.scripted else rec.segments[part.accelerating]
+    return plot_estimates(rec, [ests[0], ests[2], ests[3]], t0=t0, t1=t1)
+
+
+def slider(rec: Recording, part: Parts07) -> widgets.interactive | None:
+    """The crossover slider (:func:`crossover_explorer`) on ``rec``; without a gyroscope, one sentence and None."""
+    if not part.needs_gyro("the slider"):
+        return None
+    return crossover_explorer(prepare(rec, part.groups))
+
+
+#: The slider questions' settings: (tau s, bias removed).
+SLIDER_RUNS = ((0.1, True), (2.0, True), (5.0, True), (20.0, True), (1.0, False), (20.0, False))
+
+
+def slider_answers(rec: Recording, part: Parts07) -> None:
+    """The computed answers to the slider questions (instructor version): RMS roll / pitch per group at the
+    questions' settings, and the share of a one-second move the low-pass passes at 0.5 s and 5 s."""
+    if not part.compare("the crossover study"):
+        return
+    data = prepare(rec, part.groups)
+    for t_, unbiased in SLIDER_RUNS:
+        res = crossover_study(data, t_, unbiased)
+        rms = {g: np.degrees(v) for g, v in res["rms"].items()}
+        print(f"tau {t_:4.1f} s, bias {'removed' if unbiased else 'not removed'}: RMS roll / pitch "
+              + by_group(rms, part.groups, "{g} {v[0]:.2f} / {v[1]:.2f} deg"))
+    lp = [pair_response(t, [2 * np.pi])["lp"][0] for t in (0.5, 5.0)]
+    print(f"|LP| at 2 pi rad/s: {lp[0]:.2f} for tau 0.5 s, {lp[1]:.3f} for tau 5 s "
+          f"(accelerometer alone: {np.degrees(res['rms_acc']):.1f} deg pitch RMS while accelerating)")
+
+
+def fresh_steps(n: int = 6, rng=None) -> list[tuple]:
+    """``n`` fresh inputs of the complementary step: ``(theta_prev, rate, theta_acc, tau, dt)``.
+
+    Drawn at random on every call (``rng`` for a repeatable draw): sequences of 5 to 50 previous
+    estimates and accelerometer angles (rad, within +/-80 deg), gyro rates (rad/s, within +/-6),
+    and one ``tau`` (0.05 to 20 s) and ``dt`` (0.5 to 50 ms) per input.
+    """
+    rng = np.random.default_rng() if rng is None else rng
+    out = []
+    for _ in range(n):
+        m = int(rng.integers(5, 51))
+        lim = np.radians(80.0)
+        out.append((rng.uniform(-lim, lim, m), rng.uniform(-6.0, 6.0, m), rng.uniform(-lim, lim, m),
+                    float(np.exp(rng.uniform(np.log(0.05), np.log(20.0)))),
+                    float(np.exp(rng.uniform(np.log(5e-4), np.log(0.05))))))
+    return out
+
+
+def rest_tilt_noise(rec: Recording, part) -> float:
+    """The accelerometer angle's noise per sample (rad): the standard deviation of its pitch and roll over the
+    opening rest, averaged (printed)."""
+    rest = rec.segment(part.rest)
+    phi, theta = tilt_exact(rest.acc)
+    s = float(np.mean([np.std(wrap_angle(phi - phi[0])), np.std(theta)]))
+    print(f"accelerometer angle noise at rest: {np.degrees(s):.3f} deg per sample ({rest.t[-1] - rest.t[0]:.1f} s "
+          f"of segment {part.rest!r})")
+    return s
+
+
+def kalman_vs_tuned(rec: Recording, part: Parts07, tau_kalman: float) -> None:
+    """The tuned crossover on the recording against the Kalman filter's: the best tau of the trade-off sweep
+    (:data:`TAUS_07`, roll and pitch, quiet and accelerating, bias from the rest removed and raw), and the worst
+    RMS error at the Kalman tau, at the lesson's tau and at the best one (printed)."""
+    if not part.compare("the comparison with the tuned tau"):
+        return
+    grid = np.unique(np.concatenate([TAUS_07, [tau_kalman, fusion.TAU]]))
+    for name, bias in (("bias from the rest removed", "rest"), ("raw gyro", None)):
+        with contextlib.redirect_stdout(io.StringIO()):
+            cv = tradeoff(rec, grid, bias=bias, groups=part.groups)
+        worst = np.degrees(np.maximum(cv["quiet"], cv["accelerating"]).max(axis=1))
+        best = int(np.nanargmin(np.where(np.isfinite(worst), worst, np.inf)))
+        at = {t: worst[int(np.argmin(np.abs(grid - t)))] for t in (tau_kalman, fusion.TAU)}
+        edge = " (the grid's end: the error still falls there)" if best in (0, grid.size - 1) else ""
+        print(f"{name}: tuned tau (best on the grid {grid[0]:g} to {grid[-1]:g} s) {grid[best]:.2f} s{edge}, worst RMS "
+              f"{worst[best]:.2f} deg; at the Kalman tau {tau_kalman:.2f} s {at[tau_kalman]:.2f} deg; at the "
+              f"lesson's {fusion.TAU:g} s {at[fusion.TAU]:.2f} deg")
+
+
+def _q7_step(ask):
+    rng = np.random.default_rng(7)
+    theta_prev, rate, theta_acc, tau, dt = fresh_steps(1, rng)[0]
+    got = kalman.complementary_step(theta_prev[0], rate[0], theta_acc[0], tau, dt)
+    a = tau / (tau + dt)
+    lines = ["theta_k = a (theta_{k-1} + omega dt) + (1 - a) theta_acc with a = tau / (tau + dt): predict with the "
+             "gyro, then move the share 1 - a of the way to the accelerometer's angle (kalman.complementary_step)",
+             f"e.g. theta_prev {theta_prev[0]:+.4f} rad, omega {rate[0]:+.4f} rad/s, theta_acc {theta_acc[0]:+.4f} "
+             f"rad, tau {tau:.3f} s, dt {dt * 1e3:.3f} ms: a = {a:.6f}, theta_k = {float(got):+.6f} rad",
+             "typical slips: a and 1 - a swapped (the estimate follows the accelerometer), the rate not multiplied "
+             "by dt, a = exp(-dt/tau) (the package's recursive filter's pole: close, but not this step)"]
+    return lines, {"a": a, "theta_k": float(got)}
+
+
+def _q8_kalman(ask):
+    r, part = _chosen07(ask)
+    dt = 1.0 / r.fs
+    n_g, sigma = ask.said(noise_levels, r, part)
+    q, rr = kalman.process_noise(n_g, dt), sigma ** 2
+    k0, p0 = kalman.steady_state_gain(q, rr)
+    try:
+        k, p = kalman.dlqe_gain(q, rr)
+    except IMULabError as err:
+        ask.notes.append(f"{err}: the closed form stands in for dlqe")
+        k, p = k0, p0
+    tau = kalman.crossover_tau(k, dt)
+    lines = [f"gyro noise density {np.degrees(n_g):.4f} deg/s/sqrt(Hz): Q = N^2 dt = {q:.3e} rad^2; accelerometer "
+             f"angle noise at rest {np.degrees(sigma):.3f} deg: R = {rr:.3e} rad^2",
+             f"dlqe: K = {k:.5f} (closed form {k0:.5f}); tau = dt (1 - K) / K = {tau:.2f} s "
+             f"(small-gain limit sigma sqrt(dt) / N = {kalman.noise_crossover_tau(sigma, n_g, dt):.2f} s)"]
+    values = {"K": k, "K_closed": k0, "P": p, "tau_kalman_s": tau}
+    if part.truth:
+        out = io.StringIO()
+        with contextlib.redirect_stdout(out):
+            kalman_vs_tuned(r, part, tau)
+        lines += [ln for ln in out.getvalue().splitlines() if ln.strip()]
+    lines.append("the Kalman model knows only white sensor noise; the linear acceleration of the moves and the gyro "
+                 "bias are not in it, and they decide the tuned tau")
+    return lines, values
+
+
+QUESTIONS = (("The crossover of the lesson's tau", _q1_crossover),
+             ("What lowering or raising tau trades (first-order theory, this sensor; 07b)", _q2_trade),
+             ("Each sensor alone and the filter against the reference", _q3_sensors),
+             ("The best tau from the trade-off sweep, and why it sits there (07b)", _q4_best_tau),
+             ("What the gyro bias does: the slider's settings; removed at rest or learned (07b)", _q5_bias),
+             ("A crossover without the bias (07b's exercise)", _q6_exercise),
+             ("The complementary filter's update step (the exercise)", _q7_step),
+             ("The steady-state Kalman filter's crossover against the tuned tau", _q8_kalman))
+
+
+def noise_levels(rec: Recording, part) -> tuple[float, float]:
+    """``(N_g, sigma)``: the gyro's white-noise density (rad/s/sqrt(Hz); the datasheet's for the simulated sensor,
+    else measured at rest; without a gyroscope the ICM-20948 datasheet's, said so) and the accelerometer angle's
+    noise per sample at rest (rad), :func:`rest_tilt_noise`."""
+    if rec.gyr is None:
+        from ..recordings.simulate import ICM20948
+
+        print("No gyroscope in this recording: the gyro's noise density is the ICM-20948 datasheet's "
+              f"({np.degrees(ICM20948.gyro.noise_density):.3f} deg/s/sqrt(Hz)).")
+        n_g = ICM20948.gyro.noise_density
+    else:
+        n_g = lessons.noise_density(rec, part)
+    return float(n_g), rest_tilt_noise(rec, part)
+
+
+def vqf_variants(rec: Recording, cal) -> list:
+    """VQF three ways, each named for the table: online with its defaults, online with ``biasClip`` 5 deg/s (the
+    ICM-20948's zero-rate tolerance) and offline with the same (07b)."""
+    out = []
+    for offline, params, tag in ((False, {}, "default"), (False, {"biasClip": 5.0}, "biasClip 5 deg/s"),
+                                 (True, {"biasClip": 5.0}, "biasClip 5 deg/s")):
+        e = evaluate.vqf_estimate(rec, cal, offline=offline, **params)
+        out.append(e._replace(name=f"{e.name} ({tag})"))
+    return out
+
+
+def acceleration_noise(rec: Recording, part: Parts07) -> float | None:
+    """The accelerometer pitch's error against the truth while the body accelerates, as a standard deviation (rad):
+    what an R that includes the moves would hold (07b); None without a ground truth (said so)."""
+    if not part.compare("the accelerometer's error while accelerating"):
+        return None
+    m = segment_mask(rec, part.groups["accelerating"])
+    _, theta_a = tilt_exact(rec.acc)
+    e = (theta_a - truth(rec)[1])[m]
+    return float(np.std(e))

@@ -2,19 +2,22 @@
 
 from __future__ import annotations
 
+import contextlib
+import io
 import time
 
 import matplotlib.pyplot as plt
 import numpy as np
 
-from .. import complementary, scoring
+from .. import broad, complementary, scoring
 from ..recordings import datasets
 from ..recordings.recording import Recording
-from ..rotations import quat_multiply
+from ..rotations import euler_to_matrix, euler_to_quat, quat_multiply
 from ..validate import IMULabError
 from . import parts as lessons
+from .answers import Answer, _Missing, _needs_reference, answer_key
 from .lesson07 import calibration
-from .selfcheck import FAIL, NOT_DONE, PASS, say
+from .selfcheck import FAIL, NOT_DONE, PASS, check, function_verdict, say
 
 #: BROAD's published TAGP (Laidig et al. 2021, all 39 trials): Madgwick and Mahony, total RMSE (deg).
 MADGWICK_TAGP_DEG, MADGWICK_BETA = 4.96, 0.12
@@ -259,3 +262,276 @@ def tagp_report(search: list[dict], table: list[dict]) -> dict | None:
         print(f"(BROAD's {MADGWICK_TAGP_DEG} deg for Madgwick is the mean over all {len(datasets.BROAD_TRIALS)} "
               f"trials; {these} of them: compare on the same trials.)")
     return out
+
+
+# --------------------------------------------------------------------------------------
+# The exercise on fresh inputs, and the notebook's one-call cells
+# --------------------------------------------------------------------------------------
+_ENU_TO_NWU = np.array([np.sqrt(0.5), 0.0, 0.0, -np.sqrt(0.5)])  # q_z(-90 deg)
+
+
+def course_filter_nwu(gyr, acc, mag, fs, tau: float = 5.0) -> np.ndarray:
+    """The reference for ``my_filter``: :func:`imu_lab.scoring.course_complementary` (bias from the opening
+    rest, ``tau`` s), turned from body -> ENU back to body -> NWU. (N, 4) quaternions [w, x, y, z], each
+    with w >= 0 (q and -q are one attitude; :func:`up_to_sign` makes yours comparable)."""
+    return _w_positive(quat_multiply(_ENU_TO_NWU, scoring.course_complementary(gyr, acc, mag, fs, tau=tau)))
+
+
+def up_to_sign(my_filter):
+    """``my_filter`` with each returned quaternion taken with w >= 0, as :func:`course_filter_nwu` gives them
+    (``...`` and None pass through, so that the self-check can say "not done yet")."""
+    if my_filter is None or my_filter is Ellipsis or not callable(my_filter):
+        return my_filter
+
+    def signed(*args):
+        q = my_filter(*args)
+        return q if q is None or q is Ellipsis else _w_positive(q)
+
+    return signed
+
+
+def worked_filter(gyr, acc, mag, fs, tau: float = 5.0) -> np.ndarray:
+    """The notebook's worked solution of ``my_filter``: the bias from the rest, the recursive filter, quaternions.
+
+    Unlike :func:`imu_lab.scoring.course_complementary` it takes every magnetometer sample for a new reading
+    (a held copy too), as the exercise asks."""
+    bias = complementary.rest_bias(gyr, acc, np.arange(len(gyr)) / fs)
+    est = complementary.recursive(acc, gyr, fs, tau, mag=mag, bias=bias)
+    return euler_to_quat(est.phi, est.theta, est.psi)
+
+
+def _w_positive(q):
+    q = np.asarray(q, dtype=float)
+    if q.ndim != 2 or q.shape[-1] != 4:
+        return q
+    return np.where(q[:, :1] < 0, -q, q)
+
+
+def fresh_imu(n: int = 3, rng=None) -> list[tuple]:
+    """``n`` short random IMU recordings ``(gyr, acc, mag, fs)``, drawn anew on every call (unseeded unless ``rng``).
+
+    Each: a rate of 50 to 200 Hz, 3 s at rest, then 12 s of smooth random roll and pitch (up to 25 deg) and yaw
+    (up to 90 deg); a gyro bias of up to 1 deg/s per axis and white noise; the accelerometer reads
+    ``R^T [0, 0, g]``, the magnetometer ``R^T m`` (field 20 uT north, 45 uT down), both with noise, every sample
+    a new magnetometer reading. SIMULATED, for the self-check only.
+    """
+    rng = np.random.default_rng() if rng is None else rng
+    out = []
+    for _ in range(n):
+        fs = float(rng.uniform(50.0, 200.0))
+        t = np.arange(int(15.0 * fs)) / fs
+        ramp = np.clip((t - 3.0) / 2.0, 0.0, 1.0)
+        angles = []
+        for amp in (np.radians(25), np.radians(25), np.radians(90)):
+            f = rng.uniform(0.05, 0.4, 2)
+            ph = rng.uniform(0, 2 * np.pi, 2)
+            angles.append(ramp * amp * 0.5 * (np.sin(2 * np.pi * f[0] * (t - 3.0) + ph[0]) - np.sin(ph[0])
+                                              + np.sin(2 * np.pi * f[1] * (t - 3.0) + ph[1]) - np.sin(ph[1])))
+        phi, theta, psi = angles
+        R = euler_to_matrix(phi, theta, psi)  # body -> NWU
+        dR = np.gradient(R, 1.0 / fs, axis=0)
+        W = np.einsum("nji,njk->nik", R, dR)  # R^T dR/dt = [w]x, the body rate
+        w = np.column_stack([W[:, 2, 1], W[:, 0, 2], W[:, 1, 0]])
+        gyr = w + rng.uniform(-1, 1, 3) * np.radians(1.0) + rng.normal(0, 0.003, w.shape)
+        acc = np.einsum("nji,j->ni", R, [0.0, 0.0, 9.81]) + rng.normal(0, 0.03, w.shape)
+        mag = np.einsum("nji,j->ni", R, [20.0, 0.0, -45.0]) + rng.normal(0, 0.3, w.shape)
+        out.append((gyr, acc, mag, fs))
+    return out
+
+
+def check_filter(my_filter, n: int = 3) -> None:
+    """The self-check of ``my_filter``: on ``n`` fresh random recordings (:func:`fresh_imu`), against
+    :func:`course_filter_nwu` (the package's filter), to 1e-6 in every quaternion component."""
+    function_verdict("my_filter", up_to_sign(my_filter), course_filter_nwu, fresh_imu(n), tol=1e-6,
+                     hint="the bias from complementary.rest_bias, complementary.recursive(acc, gyr, fs, tau, mag=mag, "
+                          "bias=bias) (acc first), euler_to_quat(est.phi, est.theta, est.psi): body -> NWU")
+
+
+def check_total(answer, my_filter, trial: scoring.Trial | None) -> None:
+    """The self-check of ``my_total_deg`` on the chosen recording, or one sentence on why it cannot be scored."""
+    if answer is None or answer is Ellipsis or my_filter is None or my_filter is Ellipsis:
+        check("total RMSE of your filter", answer, expected=0.0, tol=0.01, unit="deg")  # says "not done yet"
+        return
+    if trial is None or trial.q_ref is None:
+        print("[total RMSE of your filter] not checked: this recording has no reference (ground truth) to score "
+              "against; use the simulated session or a BROAD trial.")
+        return
+    expected = total_deg(my_filter, trial) if callable(my_filter) else None
+    if expected is None:
+        print("[total RMSE of your filter] not checked: your filter gives no score on this recording (above).")
+        return
+    check("total RMSE of your filter", answer, expected=expected, tol=0.01, unit="deg",
+          hint="imu_lab.broad.score(scoring.nwu_to_enu(q), trial.q_ref, trial.movement).total_deg, q = "
+               "my_filter(trial.gyr, trial.acc, trial.mag, trial.fs)")
+
+
+def metric_check(trial: scoring.Trial | None) -> None:
+    """The metric on the reference itself, turned 10 deg about the vertical and tilted 4 deg about east."""
+    if trial is None or trial.q_ref is None:
+        print("This recording has no reference: the metric needs one (use the simulated session or a BROAD trial).")
+        return
+    q = trial.q_ref
+    turn, tilt = np.radians(10.0), np.radians(4.0)
+    q_hdg = quat_multiply([np.cos(turn / 2), 0, 0, np.sin(turn / 2)], q)  # about the vertical (earth frame)
+    q_tlt = quat_multiply([np.cos(tilt / 2), np.sin(tilt / 2), 0, 0], q)  # about east
+    for label, est in (("reference itself", q), ("turned 10 deg", q_hdg), ("tilted 4 deg", q_tlt)):
+        print(f"{label:17s}:", broad.score(est, trial.q_ref, trial.movement))
+
+
+def say_rest_bias(trial: scoring.Trial | None) -> None:
+    """The gyro bias over the recording's opening rest, the one the course's filter removes before it starts."""
+    if trial is None:
+        return
+    try:
+        b = complementary.rest_bias(trial.gyr, trial.acc, np.arange(len(trial.gyr)) / trial.fs)
+    except IMULabError as e:
+        print(f"No gyro bias from an opening rest here: {str(e).split(';')[0]}.")
+        return
+    print(f"gyro bias over the opening rest: {', '.join(f'{v:+.3f}' for v in np.degrees(b))} deg/s (x, y, z); "
+          f"|b| = {np.degrees(np.linalg.norm(b)):.3f} deg/s")
+
+
+def save_results(rows: list[dict], who: str = "me") -> None:
+    """Save the benchmark rows for the class leaderboard (CSV and JSON), or say there is nothing to save."""
+    if not rows:
+        print("No benchmark rows to save.")
+        return
+    saved = scoring.save(rows, datasets.data_dir() / "results" / who)
+    print("saved:", *saved)
+
+
+def chart(board):
+    """:func:`bar_chart`, or one sentence when there is no table."""
+    if not board:
+        print("No table, so no chart.")
+        return None
+    return bar_chart(board)
+
+
+# --------------------------------------------------------------------------------------
+# 09 Your filter on the benchmark: the answer key
+# --------------------------------------------------------------------------------------
+def _trial_of(ask) -> scoring.Trial:
+    def make():
+        with contextlib.redirect_stdout(io.StringIO()):
+            return recording_trial(ask.rec)
+
+    trial = ask.once("trial", make)
+    if trial is None:
+        raise IMULabError("the recording has no gyroscope, so no attitude filter runs on it")
+    return trial
+
+
+def _q1_metric(ask):
+    _needs_reference(ask.rec)
+    trial = _trial_of(ask)
+    q = trial.q_ref
+    turn, tilt = np.radians(10.0), np.radians(4.0)
+    hdg = broad.score(quat_multiply([np.cos(turn / 2), 0, 0, np.sin(turn / 2)], q), q, trial.movement)
+    tlt = broad.score(quat_multiply([np.cos(tilt / 2), np.sin(tilt / 2), 0, 0], q), q, trial.movement)
+    lines = [f"turned 10 deg about the vertical: total {hdg.total_deg:.2f}, heading {hdg.heading_deg:.2f}, inclination "
+             f"{hdg.inclination_deg:.2f} deg", f"tilted 4 deg about east: total {tlt.total_deg:.2f}, heading "
+             f"{tlt.heading_deg:.2f}, inclination {tlt.inclination_deg:.2f} deg", f"{hdg.samples} samples scored"]
+    return lines, {"turn_total_deg": hdg.total_deg, "turn_heading_deg": hdg.heading_deg,
+                   "turn_incl_deg": hdg.inclination_deg, "tilt_total_deg": tlt.total_deg,
+                   "tilt_heading_deg": tlt.heading_deg, "tilt_incl_deg": tlt.inclination_deg, "samples": hdg.samples}
+
+
+def _q2_frames(ask):
+    _needs_reference(ask.rec)
+    trial = _trial_of(ask)
+    nwu = ask.rec.ref_quat if len(ask.rec.ref_quat) == len(trial.q_ref) else None
+    if nwu is None:
+        raise IMULabError("the recording's reference and the scored trial differ in length")
+    left_out = broad.score(nwu, trial.q_ref, trial.movement)
+    back = broad.score(scoring.nwu_to_enu(nwu), trial.q_ref, trial.movement)
+    lines = ["q_ENU = q_z(+90 deg) (x) q_NWU, q_z(+90 deg) = [cos 45 deg, 0, 0, sin 45 deg], multiplied on the left "
+             "(a turn of the earth frame, not of the body)",
+             f"the reference in NWU scored against itself in ENU, conversion left out: total {left_out.total_deg:.2f}, "
+             f"heading {left_out.heading_deg:.2f}, inclination {left_out.inclination_deg:.2f} deg",
+             f"with the conversion: total {back.total_deg:.2f} deg"]
+    return lines, {"left_out_total_deg": left_out.total_deg, "left_out_heading_deg": left_out.heading_deg,
+                   "left_out_incl_deg": left_out.inclination_deg, "converted_total_deg": back.total_deg}
+
+
+def _q3_five_filters(ask):
+    _needs_reference(ask.rec)
+    trial = _trial_of(ask)
+    rows = [scoring.score(trial, e, p) for e in entries(trial, worked_filter) for p in e.params]
+    lines, values = [], {}
+    for r in rows:
+        if r["error"]:
+            lines.append(f"{r['filter']}: not scored ({r['error'][:80]})")
+            continue
+        tot = "-" if r["total_deg"] is None else f"{r['total_deg']:.2f}"
+        hdg = "-" if r["heading_deg"] is None else f"{r['heading_deg']:.2f}"
+        lines.append(f"{r['filter']} ({scoring.params_text(r['params'])}): total {tot}, heading {hdg}, inclination "
+                     f"{r['inclination_deg']:.2f} deg" + (" (the worked solution: the exercise's RMSE)"
+                                                          if r["filter"] == "your filter" else ""))
+        values[r["filter"]] = {k: r[k] for k in ("total_deg", "heading_deg", "inclination_deg")}
+    six, nine = values.get("complementary 6D"), values.get("complementary")
+    if six and nine:
+        same = abs(six["inclination_deg"] - nine["inclination_deg"]) < 0.005
+        lines.append(f"6D inclination {six['inclination_deg']:.2f} deg, 9D {nine['inclination_deg']:.2f} deg"
+                     + (": the same, since in the course's filter the magnetometer feeds the heading only" if same else
+                        ": they differ here"))
+    try:
+        b = complementary.rest_bias(trial.gyr, trial.acc, np.arange(len(trial.gyr)) / trial.fs)
+        values["rest_bias_dps"] = np.degrees(b)
+        lines.append(f"gyro bias over the opening rest: |b| = {np.degrees(np.linalg.norm(b)):.3f} deg/s (the course's "
+                     "filter removes it before it starts; VQF clips its estimate at 2 deg/s, Madgwick has none)")
+    except IMULabError:
+        pass
+    scored = {k: v["total_deg"] for k, v in values.items() if isinstance(v, dict) and v["total_deg"] is not None}
+    if scored:
+        best = min(scored, key=scored.get)
+        lines.append(f"lowest total RMSE here: {best}")
+        values["best"] = best
+    return lines, values
+
+
+def _q4_fails(ask):
+    _needs_reference(ask.rec)
+    trial = _trial_of(ask)
+    row = scoring.score(trial, next(e for e in entries(trial) if e.name == "complementary"))
+    pitch = float(np.degrees(np.nanmax(np.abs(np.arcsin(np.clip(
+        2 * (ask.rec.ref_quat[:, 0] * ask.rec.ref_quat[:, 2] - ask.rec.ref_quat[:, 3] * ask.rec.ref_quat[:, 1]),
+        -1, 1))))))
+    lines = [f"largest |pitch| of the reference: {pitch:.1f} deg",
+             ("the course's filter fails here: " + row["error"][:120]) if row["error"] else
+             "the course's filter runs on this recording (its pitch stays away from +/-90 deg, where Euler angles "
+             "fail; no tau changes that)",
+             "the repair: a quaternion (or rotation-matrix) state instead of Euler angles"]
+    return lines, {"max_pitch_deg": pitch, "fails": bool(row["error"])}
+
+
+def _q5_beat_madgwick(ask):
+    _needs_reference(ask.rec)
+    trial = _trial_of(ask)
+    search = [scoring.score(trial, e, p) for e in [scoring.Entry("complementary", params=scoring.grid(
+        tau=list(TAUS), tau_heading=list(TAU_HEADINGS), tau_bias=list(TAU_BIASES)))] for p in e.params]
+    ok = [r for r in search if not r["error"] and r["total_deg"] is not None]
+    if not ok:
+        raise _Missing("the complementary filter runs at no setting of the search grid on this recording (Q4: gimbal "
+                       "lock), so it has no best setting here")
+    best = min(ok, key=lambda r: r["total_deg"])
+    mad = scoring.score(trial, next(e for e in entries(trial) if e.name == "madgwick"))
+    lines = [f"on this one recording: the complementary filter's best setting ({scoring.params_text(best['params'])})"
+             f" gives {best['total_deg']:.2f} deg total, Madgwick (beta {MADGWICK_BETA}) {mad['total_deg']:.2f} deg",
+             f"BROAD's published TAGP for Madgwick over all 39 trials: {MADGWICK_TAGP_DEG} deg (a fair comparison "
+             "needs the same trials: run the notebook's search on the BROAD trials)"]
+    return lines, {"best_params": best["params"], "best_total_deg": best["total_deg"],
+                   "madgwick_total_deg": mad["total_deg"]}
+
+
+QUESTIONS = (("BROAD's metric: a 10 deg turn about the vertical and a 4 deg tilt", _q1_metric),
+             ("From NWU to ENU, and what leaving the conversion out does", _q2_frames),
+             ("The filters on the recording; 6D against 9D inclination", _q3_five_filters),
+             ("Where the course's complementary filter fails", _q4_fails),
+             ("Can a complementary filter beat Madgwick with one setting?", _q5_beat_madgwick))
+
+
+def key(rec: Recording) -> dict[str, Answer]:
+    """Lesson 09: the metric, the frames, the filters (your filter's RMSE among them), where the course's filter
+    fails, and its best single setting against Madgwick's, all on the one recording given."""
+    return answer_key(rec, QUESTIONS)

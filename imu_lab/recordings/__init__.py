@@ -14,6 +14,8 @@ module              what it holds
 ``frames``          axis maps, reference frames (NWU, ENU, NED), the gravity and gyro-unit checks
 ``datasets``        the BROAD benchmark: download, hash check, ``.mat`` reader
 ``simulate``        the course's digital twin (a simulated ICM-20948)
+``sensor_errors``   the twin's board errors: scale factor, cross-axis, g-sensitivity, temperature drift,
+                    asymmetric soft iron (each with its datasheet or literature figure)
 ``tables``          reading delimited text (separators, decimal commas, encodings)
 ``timing``          time lines, resampling, sample rates and segments
 ``live``            live data from a phone running phyphox (its remote interface, over Wi-Fi)

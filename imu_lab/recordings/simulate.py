@@ -31,13 +31,24 @@ freely): the bias instability of gyro and accelerometer, its correlation time, t
 magnetometer noise, the reading of the +/- tolerances as 3-sigma bounds, the hard- and
 soft-iron distortion of the board.
 
+The board's further errors, each with its datasheet figure, live in
+:mod:`imu_lab.recordings.sensor_errors`: scale-factor error, cross-axis sensitivity
+(misalignment), the gyro's g-sensitivity, the biases' temperature drift on a warm-up curve
+(recorded as ``rec.extras["temp"]``, deg C, by the onboard temperature sensor), and a general
+(asymmetric) soft iron. ``simulate_course(ideal=True)`` leaves them out (the course's earlier,
+ideal twin); ``errors=BoardErrors().without("temperature")`` leaves out one.
+
 Sensor models (per axis, at the IMU sample rate ``fs``)
 -------------------------------------------------------
 Gyroscope and accelerometer::
 
-    y = sat( quant( x + b0 + b_inst(t) + n(t) ) )
+    y = sat( quant( x_in + b0 + b_inst(t) + n(t) ) )
+    x_in = M_g omega + G_g f + k_g (T - T_ref)      (gyro)
+    x_in = M_a f + k_a (T - T_ref)                  (accelerometer)
 
-``x`` the true body rate (rad/s) or specific force (m/s^2); ``b0`` a constant bias drawn
+``omega`` the true body rate (rad/s), ``f`` the true specific force (m/s^2); ``M``, ``G_g``,
+``k`` and the die temperature ``T(t)`` are the board's (:mod:`sensor_errors`; identity and
+zeros for the ideal twin); ``b0`` a constant bias drawn
 once; ``b_inst`` a first-order Gauss-Markov process (:func:`gauss_markov`); ``n`` white
 noise of density ``N`` (:func:`white_noise`); ``quant`` rounds to the LSB of the chosen
 full-scale range and ``sat`` clips to the 16-bit codes (:func:`digitize`).
@@ -46,7 +57,9 @@ Magnetometer (:func:`magnetometer`), in the SENSOR frame::
 
     m_raw = sat( quant( D @ (R^T m_world) + h + n ) )
 
-with D the soft-iron distortion (lesson 05's D; its calibration is S = D^-1), sampled at its own
+with D the soft-iron distortion (lesson 05's D; its calibration is S = D^-1; general, not
+symmetric: D = R P, and no ellipsoid fit can find R, see
+:func:`sensor_errors.general_soft_iron`), sampled at its own
 rate (100 Hz) and held between its samples on the IMU timeline.
 
 Motion and truth
@@ -83,6 +96,16 @@ from ..conventions import G
 from ..rotations import euler_to_quat, quat_conj, quat_multiply, quat_to_matrix
 from ..validate import IMULabError, positive
 from .recording import Recording
+from .sensor_errors import (
+    IDEAL,
+    SOFT_IRON_SYMMETRIC,
+    BoardErrors,
+    apply_board,
+    board_temperature,
+    draw_board,
+    general_soft_iron,
+    temperature_reading,
+)
 
 _DPS = math.pi / 180.0  # one degree per second in rad/s
 
@@ -196,8 +219,8 @@ class AccelSpec:
         return self.range_g * G
 
 
-# A symmetric soft-iron matrix near identity (eigenvalues about 0.92, 1.00, 1.10).
-_SOFT_IRON = ((1.08, 0.03, -0.04), (0.03, 0.93, 0.02), (-0.04, 0.02, 1.01))
+# The board's soft iron: D = R P, P symmetric (eigenvalues about 0.92, 1.00, 1.10), R a 2-deg rotation (assumed).
+_SOFT_IRON = general_soft_iron()
 
 
 @dataclass(frozen=True)
@@ -211,8 +234,10 @@ class MagSpec:
     - ``hard_iron`` h (uT, sensor frame): an additive offset from the board, a few tens of uT.
       Assumed; the datasheet allows the chip's own zero-field offset to reach +/-2000 LSB
       (+/-300 uT) before calibration.
-    - ``soft_iron`` D: a symmetric 3x3 matrix near identity (assumed), the multiplicative
-      distortion (its calibration is S = D^-1). ``D = I`` and ``h = 0`` give an ideal magnetometer.
+    - ``soft_iron`` D: a general 3x3 matrix near identity with det D > 0 (assumed), the multiplicative
+      distortion (its calibration is S = D^-1). The default is ``R P``: P symmetric
+      (:data:`sensor_errors.SOFT_IRON_SYMMETRIC`, the earlier twin's D) and R a rotation of about
+      2 deg (:func:`sensor_errors.general_soft_iron`). ``D = I`` and ``h = 0`` give an ideal magnetometer.
     """
 
     lsb: float = 0.15
@@ -224,10 +249,11 @@ class MagSpec:
 
     def __post_init__(self):
         S = np.asarray(self.soft_iron, dtype=float)
-        if S.shape != (3, 3) or not np.allclose(S, S.T):
-            raise IMULabError(f"soft_iron must be a symmetric 3x3 matrix; got {S.tolist()}")
-        if np.linalg.eigvalsh(S).min() <= 0:
-            raise IMULabError("soft_iron must be positive definite (it scales the field, it cannot flip it)")
+        if S.shape != (3, 3) or not np.all(np.isfinite(S)):
+            raise IMULabError(f"soft_iron must be a 3x3 matrix of numbers; got {S.tolist()}")
+        if np.linalg.det(S) <= 0 or np.linalg.cond(S) > 10:
+            raise IMULabError("soft_iron must have a positive determinant and be near a rotation times a stretch "
+                              "(condition number at most 10): it scales and turns the field, it cannot mirror it")
         if np.shape(self.hard_iron) != (3,):
             raise IMULabError(f"hard_iron must have 3 values (uT); got {self.hard_iron!r}")
         if self.rate <= 0 or self.lsb <= 0 or self.noise_std < 0:
@@ -268,12 +294,20 @@ class LocalField:
 
 @dataclass(frozen=True)
 class IMUSpec:
-    """One part: its name and its three sensors."""
+    """One part: its name, its three sensors and the board's further errors (:class:`sensor_errors.BoardErrors`)."""
 
     part: str = "TDK InvenSense ICM-20948 (AK09916 magnetometer), datasheet DS-000189"
     gyro: GyroSpec = field(default_factory=GyroSpec)
     accel: AccelSpec = field(default_factory=AccelSpec)
     mag: MagSpec = field(default_factory=MagSpec)
+    errors: BoardErrors = field(default_factory=BoardErrors)
+
+    def ideal(self) -> IMUSpec:
+        """The same part as the course's earlier, ideal twin: no board errors, symmetric soft iron (P of D = R P)."""
+        mag = self.mag
+        if mag.soft_iron == _SOFT_IRON:
+            mag = MagSpec(mag.lsb, mag.code_limit, mag.rate, mag.noise_std, mag.hard_iron, SOFT_IRON_SYMMETRIC)
+        return IMUSpec(self.part, self.gyro, self.accel, mag, IDEAL)
 
 
 #: The default part, with every parameter at its default.
@@ -604,13 +638,26 @@ def ground_truth(
     return np.arange(n) / fs, truth, spans
 
 
-def _measure(truth: dict[str, np.ndarray], imu: IMUSpec, fs: float, seed: int, with_mag: bool = True):
-    """Sensor readings for a truth dict; one independent random stream per sensor."""
-    rng_gyr, rng_acc, rng_mag = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(3))
-    gyr = inertial_sensor(truth["true_gyr"], imu.gyro, fs, rng_gyr)
-    acc = inertial_sensor(truth["true_acc"], imu.accel, fs, rng_acc)
-    mag = magnetometer(truth["true_mag"], imu.mag, fs, rng_mag) if with_mag else None
-    return acc, gyr, mag
+def _measure(truth: dict[str, np.ndarray], t: np.ndarray, imu: IMUSpec, fs: float, seed: int, with_mag: bool = True):
+    """Sensor readings and the temperature reading (deg C) for a truth dict; one random stream per sensor.
+
+    Streams 0-2 (gyro, accel, magnetometer noise and biases) are those of the earlier, ideal twin, so
+    ``ideal=True`` repeats its readings; stream 3 draws the board's errors, stream 4 the temperature noise.
+    """
+    rngs = [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(5)]
+    board = draw_board(imu.errors, rngs[3])
+    gyr_in, acc_in = apply_board(truth, t, board)
+    gyr = inertial_sensor(gyr_in, imu.gyro, fs, rngs[0])
+    acc = inertial_sensor(acc_in, imu.accel, fs, rngs[1])
+    mag = magnetometer(truth["true_mag"], imu.mag, fs, rngs[2]) if with_mag else None
+    temp = temperature_reading(board_temperature(t, board.warmup), board.warmup, rngs[4])
+    return acc, gyr, mag, temp
+
+
+def board_of(seed: int = 1, imu: IMUSpec | None = None):
+    """The board errors (:class:`sensor_errors.Board`) that a recording of ``seed`` was made with (default part)."""
+    imu = ICM20948 if imu is None else imu
+    return draw_board(imu.errors, np.random.default_rng(np.random.SeedSequence(seed).spawn(5)[3]))
 
 
 def _imu_from(overrides: dict, allowed: set[str]) -> tuple[IMUSpec, LocalField]:
@@ -626,8 +673,9 @@ def _imu_from(overrides: dict, allowed: set[str]) -> tuple[IMUSpec, LocalField]:
         gyro=overrides.get("gyro", base.gyro),
         accel=overrides.get("accel", base.accel),
         mag=overrides.get("mag", base.mag),
+        errors=overrides.get("errors", base.errors),
     )
-    return imu, overrides.get("field", BERLIN)
+    return (imu.ideal() if overrides.get("ideal") else imu), overrides.get("field", BERLIN)
 
 
 def _command(seed: int, fs: float) -> str:
@@ -652,12 +700,13 @@ def simulate_script(
     The recording has ``simulated=True``, the segments by name, ``mag_rate`` and the
     ground truth: ``ref_quat`` and the extras ``true_gyr`` (rad/s), ``true_acc``
     (noise-free specific force, m/s^2, body), ``lin_acc`` (m/s^2, world) and ``true_mag``
-    (undistorted noise-free field, uT, body).
+    (undistorted noise-free field, uT, body); and ``temp``, the onboard temperature sensor's
+    reading (deg C), a measurement like ``acc``, not a truth.
     """
     fs = positive(fs, "fs", "Hz")
     t, truth, spans = ground_truth(segments, fs, field.world, oversample)
     ref_quat = truth.pop("ref_quat")
-    acc, gyr, mag = _measure(truth, imu, fs, seed)
+    acc, gyr, mag, truth["temp"] = _measure(truth, t, imu, fs, seed)
     return Recording(
         t=t,
         acc=acc,
@@ -677,11 +726,13 @@ def simulate_course(seed: int = 1, fs: float = 200.0, **overrides) -> Recording:
     """The default course session (:func:`course_script`, about 150 s), SIMULATED.
 
     Options (keyword): ``imu`` (an :class:`IMUSpec`), or any of ``gyro``, ``accel``,
-    ``mag`` to replace one sensor's spec, and ``field`` (a :class:`LocalField`). Example:
-    ``simulate_course(gyro=GyroSpec(bias=(0, 0, 0)))``. With no options and seed 1 this
-    is the shipped ``data/sim_course.npz``.
+    ``mag`` to replace one sensor's spec, ``errors`` (a :class:`sensor_errors.BoardErrors`,
+    e.g. ``BoardErrors().without("temperature")``), ``ideal=True`` for the earlier, ideal twin
+    (no board errors, symmetric soft iron; noise, biases and hard iron as before), and ``field``
+    (a :class:`LocalField`). Example: ``simulate_course(gyro=GyroSpec(bias=(0, 0, 0)))``. With
+    no options and seed 1 this is the shipped ``data/sim_course.npz`` (the realistic board).
     """
-    imu, fld = _imu_from(overrides, {"imu", "gyro", "accel", "mag", "field"})
+    imu, fld = _imu_from(overrides, {"imu", "gyro", "accel", "mag", "errors", "ideal", "field"})
     rec = simulate_script(course_script(), seed, fs, imu=imu, field=fld, name="course session")
     if overrides:
         how = f"with options {sorted(overrides)}, which the command line cannot repeat"
@@ -703,13 +754,17 @@ def simulate_stationary(
     field: LocalField = BERLIN,
     attitude_deg: tuple[float, float, float] = (0.0, 0.0, 0.0),
     with_mag: bool = True,
+    ideal: bool = False,
 ) -> Recording:
     """A sensor lying still (level by default) for ``duration_s`` seconds, SIMULATED.
 
     For noise and Allan-deviation lessons; fully vectorised (30 min at 200 Hz takes well
     under a second). ``attitude_deg`` is (roll, pitch, yaw) in degrees. One segment,
-    ``"rest"``; the same extras as :func:`simulate_script`.
+    ``"rest"``; the same extras as :func:`simulate_script`, ``temp`` among them: the board
+    warms up from power-on at t = 0, so its biases drift with ``temp`` unless ``ideal=True``
+    (or ``imu`` has ``errors=IDEAL``).
     """
+    imu = imu.ideal() if ideal else imu
     duration_s, fs = positive(duration_s, "duration_s", "s"), positive(fs, "fs", "Hz")
     n = int(math.floor(duration_s * fs + 1e-9)) + 1
     if n < 2 or n > 5e7:
@@ -725,9 +780,10 @@ def simulate_stationary(
         "lin_acc": np.zeros((n, 3)),
         "true_mag": ones * (R.T @ field.world),
     }
-    acc, gyr, mag = _measure(truth, imu, fs, seed, with_mag)
+    t = np.arange(n) / fs
+    acc, gyr, mag, truth["temp"] = _measure(truth, t, imu, fs, seed, with_mag)
     return Recording(
-        t=np.arange(n) / fs,
+        t=t,
         acc=acc,
         gyr=gyr,
         mag=mag,
