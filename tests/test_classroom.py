@@ -333,7 +333,10 @@ def test_handouts_are_printable_and_hold_no_solution(built):
         assert (out / "labs" / sheet.name).read_text(encoding="utf-8") == sheet.read_text(encoding="utf-8")
         lab = classroom.text_of_html((out / "handouts" / f"{sheet.stem}-lab.html").read_text(encoding="utf-8"))
         assert "Assessment" in lab and "Q1." in lab and "Path A" in lab and "Path B" in lab
-    assert "student version" in (out / "README.md").read_text()
+    readme = (out / "README.md").read_text()
+    assert "student version" in readme and "## The live lab with your phone" in readme  # the lab sheets point there
+    assert "1. Install phyphox" in readme and "fake-phone" in readme
+    assert (out / "data" / "README.md").read_text() == (ROOT / "data" / "README.md").read_text()  # lesson 00 links it
     sliders = classroom.text_of_html((out / "handouts" / "01_tilt_from_gravity.html").read_text(encoding="utf-8"))
     assert "Sliders at their starting values" in sliders and "roll phi (deg) = 20" in sliders
 

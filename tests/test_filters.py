@@ -545,3 +545,38 @@ def test_the_central_difference_exercise_passes_the_right_answer_and_fails_typic
                   lambda x, fs: np.diff(x, axis=0) * fs):  # N-1 rows
         assert function_verdict("c", wrong, lesson04.central_reference, draws, tol=1e-6) == "not yet"
     capsys.readouterr()
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_the_central_noise_gain_exercise_passes_the_derived_gain_and_fails_typical_slips(seed, capsys):
+    from imu_lab.lessons.selfcheck import function_verdict
+
+    draws = lesson04.fresh_sample_rates(rng=seed)
+    assert len(draws) == 6 and all(20.0 <= fs <= 5000.0 for (fs,) in draws)
+    assert lesson04.fresh_sample_rates(rng=seed) == draws  # reproducible with a seed
+    assert function_verdict("g", lambda fs: fs / 2**0.5, lesson04.central_gain_reference, draws, tol=1e-6) == "correct"
+    for wrong in (lambda fs: 2**0.5 * fs,  # the backward difference's gain
+                  lambda fs: fs / 2,  # the weight, not the spread of two samples
+                  lambda fs: fs / 2**0.5 / fs):  # per sample period
+        assert function_verdict("g", wrong, lesson04.central_gain_reference, draws, tol=1e-6) == "not yet"
+    x = np.random.default_rng(seed).standard_normal(200_000)  # the gain is the measured spread of white noise
+    assert np.std(lesson04.central_reference(x, 100.0)) == pytest.approx(lesson04.central_gain_reference(100.0),
+                                                                        rel=0.01)
+    capsys.readouterr()
+
+
+def test_lessons_03_and_04_choose_in_one_line_and_fall_back_without_a_gyroscope(capsys):
+    from dataclasses import replace
+
+    from imu_lab import course_recording
+
+    course = course_recording()
+    for module, axis in ((lesson03, 0), (lesson04, 1)):
+        rec, part = module.choose(course)
+        data = lesson03.roll_rate(rec, part) if module is lesson03 else lesson04.pitch_rate(rec, part)
+        ref = lesson03.prepare(rec, motion=part.sweep, rest=part.rest, axis=axis)
+        np.testing.assert_array_equal(data.gyr, ref.gyr)
+    capsys.readouterr()
+    rec, part = lesson04.choose(replace(course, gyr=None, name="no gyro"))
+    out = capsys.readouterr().out
+    assert "no gyroscope" in out and "lesson 04" in out and rec.gyr is not None

@@ -586,3 +586,32 @@ def test_the_bias_loop_is_critically_damped_at_four_tau(ratio, zeta, rings):
     assert loop["oscillates"] is rings
     assert loop["wn"] == pytest.approx(1 / math.sqrt(5.0 * ratio * 5.0), rel=1e-4)
     assert np.all(np.abs(loop["poles"]) < 1)  # stable
+
+
+def test_lesson07_says_what_limits_the_filters_heading_with_numbers_that_hold(capsys):
+    """Lesson 07's lines under the table: the magnetometer's own heading error (true tilt) with the fit, and with
+    the simulator's exact calibration near noise only, and the filter against the gyro less its rest bias."""
+    from imu_lab import lessons
+
+    course = imu_lab.course_recording()
+    rec, part = lessons.choose(course, verbose=False)
+    rec, part = lesson07.for_filter(rec, part)
+    cal = lesson07.calibration(rec, part)
+    ests = lesson07.estimates(rec, part, cal)
+    capsys.readouterr()
+    lesson07.show_errors(rec, part, ests, cal)
+    out = capsys.readouterr().out
+    table = evaluate.rms_table(ests, rec, part.groups)
+    fit = lesson07.magnetometer_heading_error(rec, cal, part.groups["quiet"])
+    exact = lesson07.magnetometer_heading_error(
+        rec, imu_lab.magnetometer.Calibration(h=lessons.parts.ICM20948.mag.h,
+                                              S=np.linalg.inv(lessons.parts.ICM20948.mag.D), method="exact"),
+        part.groups["quiet"])
+    assert exact[0] < fit[0] and abs(exact[1]) < abs(fit[1])  # the exact calibration removes the slow error
+    assert f"is off by {np.degrees(fit[0]):.2f} deg RMS" in out and f"it would be {np.degrees(exact[0]):.2f}" in out
+    filt, gyro = table[ests[3].name]["quiet"][2], table[ests[2].name]["quiet"][2]
+    assert f"heading RMS of the filter {filt:.2f} deg, of the gyro less its rest bias {gyro:.2f} deg" in out
+    assert ("here the gyro alone gives the better heading" in out) == (filt > gyro)
+    lesson07.kalman_crossover(rec, part)
+    out = capsys.readouterr().out
+    assert "crossover tau = dt (1 - K) / K" in out and "worst RMS: the largest of the four RMS errors" in out

@@ -404,6 +404,8 @@ def test_lesson02_on_a_recording_without_a_gyroscope_says_so_and_runs_on_the_sim
     assert "no gyroscope" in capsys.readouterr().out and rec2.gyr is not None and part2.scripted
     key = lesson02.key(rec)
     assert all(a.missing and "gyroscope" in a.missing for a in key.values())
+    rec3, part3 = lesson02.choose(replace(course_recording(), gyr=None, name="no gyro"))  # the lesson's one line
+    assert "no gyroscope" in capsys.readouterr().out and rec3.gyr is not None and part3.scripted
 
 
 # --------------------------------------------------------------------------------------

@@ -446,3 +446,17 @@ def test_the_circular_mean_exercise_passes_the_reference_and_fails_the_arithmeti
     ref = lambda psi: imu_lab.wrap_angle(np.arctan2(np.mean(np.sin(psi)), np.mean(np.cos(psi))))  # noqa: E731
     assert function_verdict("m", ref, hd.circular_mean, sets, 1e-9, unit="rad", angle=True) == "correct"
     assert function_verdict("m", np.mean, hd.circular_mean, sets, 1e-9, unit="rad", angle=True) == "not yet"
+
+
+def test_true_north_prints_the_field_and_the_yaw_from_true_north_in_one_call(rec, capsys):
+    from imu_lab import earth_field, lessons
+
+    r, part = lessons.choose(rec, verbose=False)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        cal, _ = lesson06.calibration(r, part)
+        capsys.readouterr()
+        here = lesson06.true_north(r, part, cal, 52.512, 13.327)
+    out = capsys.readouterr().out
+    assert here.declination_deg == pytest.approx(earth_field.expected_field(52.512, 13.327).declination_deg)
+    assert "psi_m - D" in out and "as compass bearings" in out and "((" not in out

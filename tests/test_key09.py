@@ -79,7 +79,8 @@ def test_the_phone_clocks_and_one_time_base(capsys):
     lesson08.print_rates(series)
     lesson08.resampling_cost(rec, (t, acc, gyr, mag, fs, (t0, t1)))
     out = capsys.readouterr().out
-    assert "median rate" in out and "rebuilt minus the recording" in out
+    assert "gaps over 1.5 typical intervals" in out and "rebuilt minus the recording" in out
+    assert "median rate" not in out and "Hz (the mean" not in out  # the rate is the exercise's: not given away
 
 
 def test_the_key_of_lesson_08_has_the_rates_and_the_slider_answers():
@@ -119,6 +120,11 @@ def test_my_filter_the_worked_solution_passes_and_the_usual_slips_fail(seed, cap
     assert function_verdict("f", signed(lesson09.worked_filter), ref, inputs, tol=1e-6) == "correct"
     for wrong in (_no_bias, _enu, _tau_2):
         assert function_verdict("f", signed(wrong), ref, inputs, tol=1e-6) == "not yet"
+    # the notebook's self-check calls the student's function as it is (no sign to pick): w > 0 on every input
+    assert min(_worked(*x)[:, 0].min() for x in inputs) > 0.2
+    assert function_verdict("f", _worked, lesson09.course_filter_nwu, inputs, tol=1e-6) == "correct"
+    for wrong in (_no_bias, _enu, _tau_2):
+        assert function_verdict("f", wrong, lesson09.course_filter_nwu, inputs, tol=1e-6) == "not yet"
     capsys.readouterr()
 
 

@@ -481,3 +481,16 @@ def test_against_wmm_names_the_simulators_field_and_the_model(rec, capsys):
     out = capsys.readouterr().out
     assert "WMM-2025 at 52.51 deg N, 13.33 deg E" in out and "the simulator's setting" in out
     assert "dip at rest" in out and "median |m| over the sweep" in out
+    assert "steel" not in out and "((" not in out and "))" not in out  # a simulation has no building
+
+
+def test_the_sweep_is_one_call_for_the_samples_and_their_check(rec, capsys):
+    from imu_lab import lessons
+
+    r, part = lessons.choose(rec, verbose=False)
+    sweep, idx, t, m, check = lesson05.the_sweep(r, part)
+    i2, t2, m2 = evaluate.distinct_samples(r.segment(part.sweep))
+    np.testing.assert_array_equal(idx, i2)
+    np.testing.assert_array_equal(m, m2)
+    assert check.sweep and "A calibration sweep" in capsys.readouterr().out
+    assert lesson05.place_label(BERLIN) == "set near the WMM's values for Berlin"

@@ -1,4 +1,5 @@
 import numpy as np
+import pytest
 
 from imu_lab.lessons.selfcheck import function_verdict as check_function
 from imu_lab.lessons.selfcheck import verdict as check
@@ -135,3 +136,22 @@ def test_slips_are_offered_for_the_answers_unit_only(capsys):
     assert "in Hz where rad/s are expected: multiply by 2 pi" in out[0]
     assert "looks" not in out[1]  # radians of a frequency in rad/s: no degrees hint
     assert "percentage" not in out[2]  # 6.8 is not a fraction
+
+
+def test_a_function_returning_nan_is_told_so(capsys):
+    import imu_lab
+
+    def bad_tilt(acc):
+        return np.arcsin(acc[0] / 9.0), np.arcsin(acc[1] / 9.0)  # arcsin beyond +/-1 gives NaN
+
+    readings = [np.array([9.5, 0.0, 1.0]), np.array([0.0, 0.0, 9.8])]
+    with pytest.warns(RuntimeWarning, match="invalid value encountered in arcsin"):  # numpy's, as a student sees it
+        assert check_function("my_tilt", bad_tilt, imu_lab.tilt_exact, readings, tol=1e-6) == "not yet"
+    out = capsys.readouterr().out
+    assert "test 1 of 2: your function returned NaN or inf at entry 1 of 2" in out and "nan rad" not in out
+
+
+def test_a_long_result_names_the_entry_that_differs(capsys):
+    inputs = [np.arange(10.0)]
+    assert check_function("f", lambda x: x * 1.0 + (x == 7), lambda x: x * 1.0, inputs, tol=1e-9) == "not yet"
+    assert "entry 8 of the 10 values returned is too large by 1" in capsys.readouterr().out

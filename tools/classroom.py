@@ -792,6 +792,16 @@ opens JupyterLab; or on the class's JupyterHub or Binder).
 """
 
 
+def _live_lab() -> str:
+    """The course README's "live lab with your phone" steps, which the lab sheets point to."""
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    head = "### The live lab with your phone"
+    if head not in readme:
+        return ""
+    part = readme.split(head, 1)[1].split("\nThe views are in", 1)[0].split("\n#", 1)[0]
+    return "\n## The live lab with your phone" + part.rstrip() + "\n"
+
+
 def build_student(outdir, notebooks=None, handouts: bool = True, jobs: int | None = None, timeout: int = 300,
                   log=print) -> dict:
     """Write student versions of ``notebooks`` (default: all in notebooks/) and their handouts into ``outdir``.
@@ -806,15 +816,17 @@ def build_student(outdir, notebooks=None, handouts: bool = True, jobs: int | Non
         raise ClassroomError("no notebooks to convert")
     sheets = sorted(LABS.glob("[0-9][0-9]_*.md"))
     # every file it writes, checked before the first is written
-    writes = [MARKER, "README.md", *(f"notebooks/{p.name}" for p in paths), *(f"labs/{s.name}" for s in sheets)]
+    writes = [MARKER, "README.md", "data/README.md", *(f"notebooks/{p.name}" for p in paths),
+              *(f"labs/{s.name}" for s in sheets)]
     if handouts:
         writes += [f"handouts/{s.stem}-lab.html" for s in sheets] + [f"handouts/{p.stem}.html" for p in paths]
     for rel in writes:
         _target(out, rel)
-    for sub in ("notebooks", "labs") + (("handouts",) if handouts else ()):
+    for sub in ("notebooks", "labs", "data") + (("handouts",) if handouts else ()):
         (out / sub).mkdir(parents=True, exist_ok=True)
     (out / MARKER).write_text("written by tools/classroom.py; safe to delete\n")
-    (out / "README.md").write_text(_README)
+    (out / "README.md").write_text(_README + _live_lab())
+    shutil.copy(ROOT / "data" / "README.md", out / "data" / "README.md")  # what the course recording is (lesson 00)
     result = {"outdir": out, "notebooks": {}}
     log(f"writing the student version into {out}")
     students = {}

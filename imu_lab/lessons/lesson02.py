@@ -343,6 +343,12 @@ def with_gyro(rec: Recording, part) -> tuple[Recording, object]:
     return lessons.with_gyro(rec, part, "02", GYRO_MOTION)
 
 
+def choose(rec: Recording) -> tuple[Recording, object]:
+    """Lesson 02's one line: :func:`lessons.choose <imu_lab.lessons.parts.choose>`, then :func:`with_gyro` (a
+    recording without a gyroscope says so and the simulated session stands in)."""
+    return with_gyro(*lessons.choose(rec))
+
+
 def quiet_rest(rest: Recording, verbose: bool = True) -> Recording:
     """``rest`` without the start (or end) of a motion at its edges (:func:`imu_lab.drift.quiet_span`).
 
@@ -690,16 +696,22 @@ def _slider_lines() -> tuple[list[str], dict]:
     mean_end = float(_DPS_INV * d0["mean"][k])
     slope = float(np.polyfit(np.log(d0["t"][100:]), np.log(d0["rms"][100:]), 1)[0])
     t1, t2 = crossover_time(b, n_dens), crossover_time(2 * b, n_dens)
+    e1, e2 = (float(_DPS_INV * total_drift(60.0, bb, n_dens)) for bb in (b, 2 * b))
+    w60 = float(_DPS_INV * n_dens * np.sqrt(60.0))
     dz = drift_demo(b, 0.0, duration=60.0)
     same = bool(np.ptp(dz["runs"], axis=0).max() < 1e-12)
     tac = float(_DPS_INV * total_drift(60.0, np.radians(0.0003), np.radians(0.002)))
     lines = [f"(1) bias 0: only the random walk is left; the rms grows with slope {slope:.2f} on the log-log plot; "
              f"the runs end spread about 0 (mean {mean_end:+.3f} deg, std {spread:.3f} deg after 60 s)",
-             f"(2) doubling the bias moves t* = (N/b)^2 from {t1:.2f} s to {t2:.2f} s: a quarter of the time",
-             f"(3) noise 0: every run is the same straight line b t ({'all equal' if same else 'not all equal'})",
+             f"(2) doubling the bias: the rms after 60 s goes from {e1:.3f} to {e2:.3f} deg, x {e2 / e1:.2f} "
+             f"(not quite 2: the random walk N sqrt(t) = {w60:.3f} deg stays); the bias term b t now carries it; "
+             f"doubling the bias moves t* = (N/b)^2 from {t1:.2f} s to {t2:.2f} s: a quarter of the time",
+             f"(3) noise 0: every run is the same straight line b t ({'all equal' if same else 'not all equal'}), "
+             "slope 1 on the log-log plot",
              f"(4) tactical grade (N = 0.002 deg/s/sqrt(Hz), bias known to 0.0003 deg/s) after 60 s: {tac:.3f} deg rms"]
     return lines, {"rw_slope": slope, "mean_end_deg": mean_end, "spread_end_deg": spread,
-                   "crossover_s": t1, "crossover_double_s": t2, "tactical_deg": tac}
+                   "crossover_s": t1, "crossover_double_s": t2, "tactical_deg": tac,
+                   "rms_60s_deg": e1, "rms_60s_double_deg": e2}
 
 
 def slider_answers() -> None:

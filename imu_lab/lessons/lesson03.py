@@ -560,6 +560,24 @@ def with_gyro(rec: Recording, part, lesson: str = "03", motion: str = "still 5 s
     return fall_back(rec, part, lesson, motion)
 
 
+def choose(rec: Recording, lesson: str = "03") -> tuple[Recording, object]:
+    """Lesson 03's one line: :func:`imu_lab.lessons.choose`, then :func:`with_gyro` (a recording without a
+    gyroscope says so, naming ``lesson``, and the simulated session stands in)."""
+    return with_gyro(*choose_parts(rec), lesson=lesson)
+
+
+def choose_parts(rec: Recording) -> tuple[Recording, object]:
+    """:func:`imu_lab.lessons.parts.choose` (imported late: the lessons package imports this module)."""
+    from .parts import choose as chosen
+
+    return chosen(rec)
+
+
+def roll_rate(rec: Recording, part) -> LessonData:
+    """The roll rate p of ``rec`` at rest and while moving (:func:`prepare` on ``part``'s rest and sweep)."""
+    return prepare(rec, motion=part.sweep, rest=part.rest, axis=0)
+
+
 def say_delay_gap(trade: dict, zeta: float = 1.0, tol: float = 0.2) -> None:
     """Print why, when the lag measured on the motion falls short of the delay at low frequency by more than ``tol``.
 
@@ -756,16 +774,19 @@ def slider_answers(data: LessonData, budget_s: float = 0.025) -> None:
     got = {}
     for wn, zeta in ((100.0, 1.0), (50.0, 1.0), (50.0, 0.5)):
         st = cutoff_study(data, wn, zeta)
-        peak = 20 * np.log10(np.abs(frequency.response(st["H"], np.linspace(0, 2 * wn, 2001))).max())
-        got[wn, zeta] = (st["bandwidth_discrete"], st["delay_discrete"], st["noise_gain"], peak)
+        grid = np.linspace(0, 2 * wn, 2001)
+        mag = np.abs(frequency.response(st["H"], grid))
+        peak = 20 * np.log10(mag.max())
+        got[wn, zeta] = (st["bandwidth_discrete"], st["delay_discrete"], st["noise_gain"], peak,
+                         float(grid[np.argmax(mag)] / wn))
         print(f"wn {wn:5.1f}, zeta {zeta:.1f}: bandwidth {st['bandwidth_discrete']:5.1f} rad/s, "
               f"delay {1e3 * st['delay_discrete']:4.1f} ms, noise left {100 * st['noise_gain']:4.1f} %, "
               f"largest gain {peak:+.2f} dB")
-    (b1, d1, n1, _), (b2, d2, n2, _), (_, d3, n3, p3) = got.values()
+    (b1, d1, n1, _, _), (b2, d2, n2, _, _), (_, d3, n3, p3, at3) = got.values()
     print(f"(1) 100 -> 50 rad/s: bandwidth x {b2 / b1:.2f}, delay x {d2 / d1:.2f}, noise left x {n2 / n1:.3f} "
           f"(1/sqrt 2 = {1 / np.sqrt(2):.3f}, from r^2 tau = T/2)")
-    print(f"(3) zeta 1 -> 0.5 at wn 50: delay x {d3 / d2:.2f}, noise left x {n3 / n2:.2f}, the gain peaks at "
-          f"{p3:+.2f} dB near wn (a resonance)")
+    print(f"(3) zeta 1 -> 0.5 at wn 50: the gain peaks at {p3:+.2f} dB at {at3:.2f} wn (a resonance), noise left "
+          f"x {n3 / n2:.2f} ({'up' if n3 > n2 else 'down'}), delay x {d3 / d2:.2f}")
     if 200.0 < data.nyquist:
         H200 = lowpass(200.0)
         T200 = discretize(H200, data.fs)
@@ -774,8 +795,11 @@ def slider_answers(data: LessonData, budget_s: float = 0.025) -> None:
         where = (f"Tustin parts from continuous by 0.5 dB at {w[np.argmax(apart > 0.5)]:.0f} rad/s, by 1 dB at "
                  f"{w[np.argmax(apart > 1.0)]:.0f} rad/s" if np.any(apart > 1.0) else
                  "Tustin stays within 1 dB of continuous up to Nyquist")
-        print(f"(2) wn 200: -3 dB at {bandwidth(T200):.1f} rad/s = Nyquist ({data.nyquist:.0f} rad/s) / "
-              f"{data.nyquist / bandwidth(T200):.1f}; {where}")
+        s200 = cutoff_study(data, 200.0)
+        print(f"(2) wn 200: noise left {100 * s200['noise_gain']:.1f} % (measured at rest "
+              f"{100 * s200['noise_ratio']:.1f} %), delay {1e3 * s200['delay_discrete']:.1f} ms "
+              f"({s200['delay_discrete'] * data.fs:.1f} samples); -3 dB at {bandwidth(T200):.1f} rad/s = Nyquist "
+              f"({data.nyquist:.0f} rad/s) / {data.nyquist / bandwidth(T200):.1f}; {where}")
     wn = frequency.wn_for_delay(budget_s)
     Hd = discretize(lowpass(wn), data.fs)
     left = noise_gain(Hd)

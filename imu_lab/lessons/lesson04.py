@@ -385,6 +385,11 @@ def slider_answers(data: LessonData, part) -> None:
           f"{lm['peak_omega']:.0f} rad/s; s H(z) differs from s H(s) by 1 dB from {lm['discrete_1db']:.0f} rad/s "
           f"(Nyquist {data.nyquist:.0f} rad/s); at 0.995 Nyquist: s H(s) {lm['near_nyquist_c_db']:+.1f} dB, "
           f"s H(z) {lm['near_nyquist_d_db']:+.1f} dB")
+    moved = [derivative_landmarks(wn=w, fs=data.fs) for w in (40.0, 160.0)]
+    print("(3) moving wn: s H(s) is 3 dB under s at " + ", ".join(
+        f"{m['below_s_3db']:.0f} rad/s for wn {m['wn']:.0f} ({m['below_s_3db'] / m['wn']:.2f} wn)" for m in moved)
+        + " (in proportion to wn); s H(z) parts from s H(s) by 1 dB from " + ", ".join(
+        f"{m['discrete_1db']:.0f} rad/s for wn {m['wn']:.0f}" for m in moved))
     if truth:
         wns = np.arange(10.0, 201.0, 5.0)
         grid = derivative_errors(data, wns)
@@ -401,6 +406,21 @@ def slider_answers(data: LessonData, part) -> None:
         print(f"(5) wn 50, zeta {z:.1f}: noise at rest {st['noise_filtered']:.3f} rad/s^2, delay "
               f"{1e3 * st['delay']:4.1f} ms, largest |s H| / w {lz['peak_over_s']:.2f}, step overshoot "
               f"{lz['step_overshoot_pct']:.0f} %" + error)
+
+
+def choose(rec: Recording) -> tuple[Recording, object]:
+    """Lesson 04's one line: :func:`imu_lab.lessons.choose`, then lesson 03's gyroscope fallback (a recording
+    without a gyroscope says so and the simulated session stands in)."""
+    from .lesson03 import choose as choose03
+
+    return choose03(rec, lesson="04")
+
+
+def pitch_rate(rec: Recording, part) -> LessonData:
+    """The pitch rate q of ``rec`` at rest and while moving (3 s time plots), as the lesson uses it."""
+    from .lesson03 import prepare
+
+    return prepare(rec, motion=part.sweep, rest=part.rest, axis=1, window_s=3.0)
 
 
 # --------------------------------------------------------------------------------------
@@ -437,6 +457,19 @@ def fresh_rates(n: int = 6, rng=None) -> list[tuple[np.ndarray, float]]:
         x += 0.01 * rng.standard_normal(x.shape)
         out.append((x[:, 0] if cols == 1 else x, fs))
     return out
+
+
+def central_gain_reference(fs: float) -> float:
+    """The exercise's second reference: the standard deviation of the central difference of white noise of
+    standard deviation 1 per sample, ``fs / sqrt 2`` (two independent samples, each weighted ``fs / 2``)."""
+    return float(fs) / np.sqrt(2.0)
+
+
+def fresh_sample_rates(n: int = 6, rng=None) -> list[tuple[float]]:
+    """``n`` fresh ``(fs,)`` for the noise-gain self-check: log-uniform from 20 to 5000 Hz, unseeded unless
+    ``rng`` (a numpy Generator or a seed) is given."""
+    rng = np.random.default_rng(rng)
+    return [(float(np.exp(rng.uniform(np.log(20.0), np.log(5000.0)))),) for _ in range(int(n))]
 
 
 def central_on_data(func, data: LessonData) -> None:
@@ -526,6 +559,8 @@ def _q4_central(ask):
     sigma = data.noise_std
     nc, nb = float(np.std(c[rest])), float(np.std(b[rest]))
     lines = ["y[n] = (x[n+1] - x[n-1]) fs / 2 at n = 1 .. N-2: (x[2:] - x[:-2]) * fs / 2",
+             "its noise gain (my_central_gain): two independent samples weighted fs / 2 each, variance 2 (fs / 2)^2, "
+             "so fs / sqrt 2 per unit of sigma",
              f"noise at rest: central {nc:.3f} rad/s^2 (fs sigma / sqrt 2 = {data.fs * sigma / np.sqrt(2):.3f}), "
              f"backward {nb:.3f} rad/s^2 ({nb / nc:.2f} times the central's; 2 for white noise, as the central "
              "difference's gain sin(w T) / T falls back to 0 at Nyquist); it needs the next sample (acausal, one "

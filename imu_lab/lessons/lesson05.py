@@ -677,7 +677,9 @@ def calibrate(rec: Recording, check: SweepCheck, m, t) -> tuple[mag.Calibration,
             print(f"min/max: {err}; it stands at the readings as they came")
             minmax = check.as_they_came
         fit = calibrate_ellipsoid(m, t=t, anchor=check.anchor, check="off")
-    print(f"min/max: h = {_fmt3(minmax.h, '+.2f')} uT, S_ii = {_fmt3(np.diag(minmax.S), '.3f')} (the course's r)")
+    print(f"min/max: h = {_fmt3(minmax.h, '+.2f')} uT, S_ii = {_fmt3(np.diag(minmax.S), '.3f')} (the course's r, "
+          f"a sphere of radius about sqrt(3) F; on the fit's footing S_ii / sqrt(3) = "
+          f"{_fmt3(np.diag(minmax.S) / np.sqrt(3.0), '.3f')})")
     print(f"fit    : h = {_fmt3(fit.h, '+.2f')} uT, S = {np.round(fit.S, 3).tolist()}")
     if rec.simulated:
         h_true, S_true = lessons.true_distortion(rec, m, 1.0)
@@ -738,8 +740,8 @@ def against_wmm(rec: Recording, part, check: SweepCheck, fit, m, latitude_deg: f
         from ..recordings.simulate import BERLIN
 
         print(f"this recording is simulated: its field is the simulator's setting, |B| = {BERLIN.total_uT:g} uT, dip "
-              f"{BERLIN.dip_deg:g} deg ({BERLIN.place}), not the model's: the comparison below is against the model "
-              f"all the same; against the setting, |m| is off by {r - BERLIN.total_uT:+.1f} uT")
+              f"{BERLIN.dip_deg:g} deg ({place_label(BERLIN)}), not the model's: the comparison below is against the "
+              f"model all the same; against the setting, |m| is off by {r - BERLIN.total_uT:+.1f} uT")
     else:
         print("a real recording: the model is right for it only if it was made at the place set (change latitude and "
               "longitude to where it was made)")
@@ -763,14 +765,36 @@ def against_wmm(rec: Recording, part, check: SweepCheck, fit, m, latitude_deg: f
     elif not check.clean:
         print(f"the calibration itself is not to be trusted here ({check.why()}): whatever the numbers above, they do "
               "not judge it")
+    elif rec.simulated:
+        print(("within 10 % and 5 deg" if near else "more than 10 % or 5 deg") + " of the model: the simulated field "
+              "was only set near the model's values, so this measures how far the setting lies from the model as "
+              "much as the calibration; the difference from the setting, above, judges the calibration")
     elif near:
         print("within 10 % and 5 deg of the model: as near as a field indoors, bent by the building's steel, can be "
               "expected to come")
     else:
-        print(
-"more than 10 % or 5 deg from the model: the calibration's scale, the place set, or steel near the "
+        print("more than 10 % or 5 deg from the model: the calibration's scale, the place set, or steel near the "
               "sensor (indoors it changes the field by several uT and the dip by degrees) is to blame; the model "
               "alone cannot tell which")
+
+
+def place_label(field) -> str:
+    """The simulator's place, readable inside parentheses: ``"Berlin (approximate WMM values)"`` becomes
+    ``"set near the WMM's values for Berlin"``."""
+    place = str(getattr(field, "place", "") or "")
+    if "(" in place and "WMM" in place:
+        return f"set near the WMM's values for {place.split('(')[0].strip()}"
+    return place.replace("(", "").replace(")", "")
+
+
+def the_sweep(rec: Recording, part, verbose: bool = True):
+    """The figure-8 sweep of ``rec`` (``part.sweep``), its magnetometer's own samples and their check, in one call:
+    ``(sweep, idx, t8, m, check)``: the segment, the indices of its distinct magnetometer samples (a recording at
+    the accelerometer's rate repeats each one), their times (s) and readings (N, 3) uT, and
+    :func:`check_sweep`'s verdict (printed)."""
+    sweep = rec.segment(part.sweep)
+    idx, t8, m = evaluate.distinct_samples(sweep)
+    return sweep, idx, t8, m, check_sweep(t8, m, rec, verbose=verbose)
 
 
 def _q5_slider(ask):

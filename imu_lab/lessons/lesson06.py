@@ -17,7 +17,7 @@ from ..validate import IMULabError, numbers, radians
 from . import parts as lessons
 from .answers import Answer, _deg, _fmt3, _longest_referenced, answer_key
 from .figures import Live
-from .lesson05 import _sweep
+from .lesson05 import _sweep, place_label
 
 
 def heading_error_model(phi, theta, psi, dip, tilt_error=(0.0, 0.0)) -> dict:
@@ -462,7 +462,7 @@ def key(rec: Recording) -> dict[str, Answer]:
 def sign_and_quadrant(field=BERLIN, yaws_deg=(0, 90, -90, 180, 135, -45)) -> None:
     """A level body at known yaws in ``field``: its reading, and the heading read by atan2 and by atan (printed)."""
     m_world = field.world
-    print(f"the simulator's field ({field.place}): m_I = {_fmt3(m_world, '.2f')} uT "
+    print(f"the simulator's field ({place_label(field)}): m_I = {_fmt3(m_world, '.2f')} uT "
           f"(F = {field.total_uT:g} uT, dip {field.dip_deg:g} deg)")
     for psi_deg in yaws_deg:
         m_b = euler_to_matrix(0.0, 0.0, np.radians(psi_deg)).T @ m_world
@@ -691,7 +691,7 @@ def field_at_the_lab(rec: Recording, part, cal: mag.Calibration, here) -> dict:
               "the Earth's field alone, and the medians above include them")
     if rec.simulated:
         print(f"this recording is simulated: its field is the simulator's, F = {BERLIN.total_uT:g} uT and dip "
-              f"{BERLIN.dip_deg:g} deg, fixed in the simulator (described there as \"{BERLIN.place}\"), not the "
+              f"{BERLIN.dip_deg:g} deg, fixed in the simulator ({place_label(BERLIN)}), not the "
               "model's at the place set above")
         if cal.field_uT is not None:
             print(f"and the calibration scales |m| to the F it was given, {cal.field_uT:g} uT, so |m| cannot "
@@ -740,6 +740,20 @@ def say_true_heading(psi_m: float, psi_true: float, here) -> None:
              f"not psi_m - D, which is {_deg(want):.1f} deg)"))
     print(f"as compass bearings (clockwise): {_deg(wrap_angle(bearing_m)) % 360:.1f} deg magnetic + ({D:+.1f}) deg = "
           f"{_deg(bearing_t) % 360:.1f} deg true")
+
+
+def true_north(rec: Recording, part, cal: mag.Calibration, latitude_deg: float, longitude_deg: float):
+    """Section 5 in one call: the World Magnetic Model's field at the lab beside the recording's
+    (:func:`field_at_the_lab`), the compass's yaw at the start of the turns (:func:`start_heading`) and
+    the same yaw from true north, :func:`imu_lab.earth_field.true_yaw`, psi_m - D (:func:`say_true_heading`);
+    all printed. Returns the model's field at the lab."""
+    from ..earth_field import expected_field, true_yaw
+
+    here = expected_field(latitude_deg, longitude_deg)
+    field_at_the_lab(rec, part, cal, here)
+    psi_m = start_heading(rec, part, cal)
+    say_true_heading(psi_m, float(true_yaw(psi_m, here.declination_deg)), here)
+    return here
 
 
 def fresh_compass_tests(n: int = 8, rng=None) -> list[tuple[np.ndarray, float, float]]:

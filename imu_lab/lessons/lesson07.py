@@ -863,6 +863,10 @@ def _q3_sensors(ask):
         f"the accelerometer alone while accelerating: roll {acc['accelerating'][0]:.2f}, pitch "
         f"{acc['accelerating'][1]:.2f} deg (it reads the acceleration as tilt); the raw gyro over the recording: "
         f"heading {raw['all'][2]:.2f} deg (its bias integrates)"]
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        heading_floor(r, part, cal, table, ests)
+    lines += [ln for ln in out.getvalue().splitlines() if ln.strip()]
     if part.groups["quiet"] == part.groups["accelerating"]:
         ask.notes.append(f"this recording's one motion segment ({part.accelerating!r}) stands for both groups, "
                          "quiet and accelerating")
@@ -1001,10 +1005,68 @@ BIAS_07_DPS = 0.3
 # --------------------------------------------------------------------------------------
 # The core lesson's cells: the comparison, the slider, the exercise, the Kalman filter
 # --------------------------------------------------------------------------------------
-def show_errors(rec: Recording, part: Parts07, estimates) -> None:
-    """The RMS table of ``estimates`` against the truth in ``part.groups`` (deg), or one sentence why it is skipped."""
+def show_errors(rec: Recording, part: Parts07, estimates, cal=None) -> None:
+    """The RMS table of ``estimates`` against the truth in ``part.groups`` (deg), or one sentence why it is skipped;
+    with ``cal``, then :func:`heading_floor`'s lines on what limits the filter's heading."""
     if part.compare("the RMS table"):
-        print(evaluate.format_table(evaluate.rms_table(list(estimates), rec, part.groups)))
+        table = evaluate.rms_table(list(estimates), rec, part.groups)
+        print(evaluate.format_table(table))
+        if cal is not None and len(estimates) == 4:
+            heading_floor(rec, part, cal, table, estimates)
+
+
+def magnetometer_heading_error(rec: Recording, cal, names) -> tuple[float, float, int] | None:
+    """The magnetometer's own heading error in segments ``names``: the calibrated field with the TRUE roll and
+    pitch (so the accelerometer plays no part) against the true heading, at the distinct magnetometer samples
+    with a reference. ``(RMS, mean, samples)`` in rad; None where no such sample is left."""
+    from ..heading import heading_error, heading_from_body
+    from ..rotations import quat_to_euler
+
+    idx, _, m = evaluate.distinct_samples(rec)
+    q = rec.ref_quat[idx]
+    keep = np.all(np.isfinite(q), axis=1) & segment_mask(rec, names)[idx]
+    if not keep.any():
+        return None
+    phi, theta, psi = quat_to_euler(q[keep])
+    e = heading_error(heading_from_body(mag.apply_calibration(m[keep], cal), phi, theta), psi)
+    return float(np.sqrt(np.mean(e ** 2))), float(np.mean(e)), int(keep.sum())
+
+
+def heading_floor(rec: Recording, part: Parts07, cal, table: dict, estimates) -> None:
+    """What limits the filter's heading (printed, numbers of this recording): the magnetometer's own heading error
+    in quiet motion and its mean (the slow part, which the low-pass keeps), on a simulated recording the same with
+    the simulator's exact calibration, beside the filter's and the gyro's (less its rest bias) heading RMS."""
+    if rec.mag is None:
+        return
+    quiet = part.groups["quiet"]
+    got = magnetometer_heading_error(rec, cal, quiet)
+    if got is None:
+        return
+    rms, mean, _ = got
+    g = "quiet" if "quiet" in next(iter(table.values())) else "all"
+    filt, gyro = (float(table[e.name][g][2]) for e in (estimates[3], estimates[2]))  # the table's deg
+    where = "in quiet motion" if g == "quiet" else "over the recording"
+    lines = [f"heading {where}: the magnetometer alone, tilt-corrected with the TRUE roll and pitch (its own error "
+             f"only), is off by {np.degrees(rms):.2f} deg RMS, {np.degrees(mean):+.2f} deg of it on average"]
+    if rec.simulated:
+        exact = mag.Calibration(h=lessons.ICM20948.mag.h, S=np.linalg.inv(lessons.ICM20948.mag.D),
+                                method="the simulator's distortion")
+        ex = magnetometer_heading_error(rec, exact, quiet)
+        if ex is not None:
+            lines.append(f"with the simulator's exact calibration (known only in a simulation) it would be "
+                         f"{np.degrees(ex[0]):.2f} deg RMS, {np.degrees(ex[1]):+.2f} deg on average: the rest is the "
+                         "error of the calibration fitted to the sweep (an ellipsoid fit cannot see a small rotation "
+                         "in the soft iron)")
+    lines.append("the filter's low-pass removes the fast part of that error but keeps its slow part (the mean, and "
+                 "whatever changes more slowly than the heading's crossover), as it keeps the true heading: heading "
+                 f"RMS of the filter {filt:.2f} deg, of the gyro less its rest bias {gyro:.2f} deg "
+                 + ("(the gyro's drift over this recording is smaller than the magnetometer's slow error: here the "
+                    "gyro alone gives the better heading, and the filter's is only as good as the magnetometer's "
+                    + ("calibration)" if rec.simulated else "slow error: its calibration, or a disturbed field)")
+                    if filt > gyro else
+                    "(the gyro's drift over this recording is larger than the magnetometer's slow error: here the "
+                    "filter gives the better heading)"))
+    print("\n".join(lines))
 
 
 def estimates(rec: Recording, part: Parts07, cal) -> list:
@@ -1099,6 +1161,29 @@ def kalman_vs_tuned(rec: Recording, part: Parts07, tau_kalman: float) -> None:
         print(f"{name}: tuned tau (best on the grid {grid[0]:g} to {grid[-1]:g} s) {grid[best]:.2f} s{edge}, worst RMS "
               f"{worst[best]:.2f} deg; at the Kalman tau {tau_kalman:.2f} s {at[tau_kalman]:.2f} deg; at the "
               f"lesson's {fusion.TAU:g} s {at[fusion.TAU]:.2f} deg")
+    print("(worst RMS: the largest of the four RMS errors, roll and pitch, in quiet motion and while accelerating; "
+          "the tuned tau makes it smallest)")
+
+
+def kalman_crossover(rec: Recording, part: Parts07) -> float:
+    """Section 5 in one call: ``Q`` from the gyro's noise density, ``R`` from the accelerometer angle's noise at rest
+    (:func:`noise_levels`), the steady-state gain ``K`` from python-control's ``dlqe`` (and the closed form
+    :func:`imu_lab.kalman.steady_state_gain`), its crossover ``tau = dt (1 - K) / K``, then
+    :func:`kalman_vs_tuned` (printed). Returns the Kalman tau (s)."""
+    dt = 1.0 / rec.fs
+    n_g, sigma = noise_levels(rec, part)
+    q, r = kalman.process_noise(n_g, dt), sigma ** 2
+    k_closed, _ = kalman.steady_state_gain(q, r)
+    try:
+        k, _ = kalman.dlqe_gain(q, r)
+    except IMULabError as err:
+        print(f"{err}: the closed form stands in for dlqe")
+        k = k_closed
+    tau_kf = kalman.crossover_tau(k, dt)
+    print(f"Q = {q:.3e} rad^2, R = {r:.3e} rad^2: K = {k:.5f} (closed form {k_closed:.5f}), "
+          f"crossover tau = dt (1 - K) / K = {tau_kf:.2f} s")
+    kalman_vs_tuned(rec, part, tau_kf)
+    return tau_kf
 
 
 def _q7_step(ask):

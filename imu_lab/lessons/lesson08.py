@@ -86,15 +86,16 @@ def phone_clocks(rec: Recording, clocks: dict | None = None, seed: int = 8) -> d
 
 
 def print_rates(series: dict[str, SensorSeries]) -> None:
-    """One line per sensor: samples, the rate from the median interval, the jitter, and the gaps (drops)."""
+    """One line per sensor: its stamps, their span, the jitter of the intervals and the gaps (dropped samples).
+
+    No rate: finding one that the gaps do not spoil is the exercise of section 5."""
     for kind, s in series.items():
         d = np.diff(s.t)
         h = float(np.median(d))
         gaps = int(np.count_nonzero(d > 1.5 * h))
-        mean_rate = (len(s.t) - 1) / (s.t[-1] - s.t[0])
-        print(f"{CHANNEL_NAMES[kind]:13s} {len(s.t):6d} stamps: median rate {1 / h:7.2f} Hz (the mean interval "
-              f"gives {mean_rate:7.2f} Hz), jitter {1e3 * np.std(d[d <= 1.5 * h]):.3f} ms RMS "
-              f"({100 * np.std(d[d <= 1.5 * h]) / h:.1f} % of a period), {gaps} gaps over 1.5 periods")
+        print(f"{CHANNEL_NAMES[kind]:13s} {len(s.t):6d} stamps over {s.t[-1] - s.t[0]:.2f} s: jitter "
+              f"{1e3 * np.std(d[d <= 1.5 * h]):.3f} ms RMS ({100 * np.std(d[d <= 1.5 * h]) / h:.1f} % of a typical "
+              f"interval), {gaps} gaps over 1.5 typical intervals (dropped samples)")
 
 
 def describe_rates(rec: Recording) -> None:

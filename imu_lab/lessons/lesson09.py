@@ -310,8 +310,9 @@ def _w_positive(q):
 def fresh_imu(n: int = 3, rng=None) -> list[tuple]:
     """``n`` short random IMU recordings ``(gyr, acc, mag, fs)``, drawn anew on every call (unseeded unless ``rng``).
 
-    Each: a rate of 50 to 200 Hz, 3 s at rest, then 12 s of smooth random roll and pitch (up to 25 deg) and yaw
-    (up to 90 deg); a gyro bias of up to 1 deg/s per axis and white noise; the accelerometer reads
+    Each: a rate of 50 to 200 Hz, 3 s at rest, then 12 s of smooth random roll and pitch (up to 50 deg) and yaw
+    (up to 120 deg, so that every attitude's quaternion has w > 0 and a student's needs no choice of sign);
+    a gyro bias of up to 1 deg/s per axis and white noise; the accelerometer reads
     ``R^T [0, 0, g]``, the magnetometer ``R^T m`` (field 20 uT north, 45 uT down), both with noise, every sample
     a new magnetometer reading. SIMULATED, for the self-check only.
     """
@@ -322,7 +323,7 @@ def fresh_imu(n: int = 3, rng=None) -> list[tuple]:
         t = np.arange(int(15.0 * fs)) / fs
         ramp = np.clip((t - 3.0) / 2.0, 0.0, 1.0)
         angles = []
-        for amp in (np.radians(25), np.radians(25), np.radians(90)):
+        for amp in (np.radians(25), np.radians(25), np.radians(60)):  # |yaw| <= 120 deg: w > 0 (no sign to pick)
             f = rng.uniform(0.05, 0.4, 2)
             ph = rng.uniform(0, 2 * np.pi, 2)
             angles.append(ramp * amp * 0.5 * (np.sin(2 * np.pi * f[0] * (t - 3.0) + ph[0]) - np.sin(ph[0])
@@ -339,12 +340,14 @@ def fresh_imu(n: int = 3, rng=None) -> list[tuple]:
     return out
 
 
-def check_filter(my_filter, n: int = 3) -> None:
-    """The self-check of ``my_filter``: on ``n`` fresh random recordings (:func:`fresh_imu`), against
-    :func:`course_filter_nwu` (the package's filter), to 1e-6 in every quaternion component."""
-    function_verdict("my_filter", up_to_sign(my_filter), course_filter_nwu, fresh_imu(n), tol=1e-6,
-                     hint="the bias from complementary.rest_bias, complementary.recursive(acc, gyr, fs, tau, mag=mag, "
-                          "bias=bias) (acc first), euler_to_quat(est.phi, est.theta, est.psi): body -> NWU")
+def check_filter(my_filter, inputs=None, n: int = 3) -> None:
+    """The self-check of ``my_filter``: on fresh random recordings (``inputs``, else ``n`` of :func:`fresh_imu`),
+    against :func:`course_filter_nwu` (the package's filter), to 1e-6 in every quaternion component, each
+    quaternion taken with w >= 0 first (:func:`up_to_sign`: q and -q are one attitude)."""
+    function_verdict("my_filter", up_to_sign(my_filter), course_filter_nwu, fresh_imu(n) if inputs is None else inputs,
+                     tol=1e-6, hint="three steps: remove the gyro bias of the opening rest, run lesson 07's recursive "
+                                    "filter (read its signature: help(complementary.recursive)), turn its Euler angles "
+                                    "into body -> NWU quaternions")
 
 
 def check_total(answer, my_filter, trial: scoring.Trial | None) -> None:
@@ -361,8 +364,8 @@ def check_total(answer, my_filter, trial: scoring.Trial | None) -> None:
         print("[total RMSE of your filter] not checked: your filter gives no score on this recording (above).")
         return
     check("total RMSE of your filter", answer, expected=expected, tol=0.01, unit="deg",
-          hint="imu_lab.broad.score(scoring.nwu_to_enu(q), trial.q_ref, trial.movement).total_deg, q = "
-               "my_filter(trial.gyr, trial.acc, trial.mag, trial.fs)")
+          hint="score my_filter on trial with scoring.score and a scoring.Entry that says its frame is NWU; the "
+               "row it returns holds the total RMSE in degrees")
 
 
 def metric_check(trial: scoring.Trial | None) -> None:

@@ -171,6 +171,12 @@ def function_verdict(
                 return say(name, FAIL, f"test {k + 1}: your function returns {_values(g.shape)}; "
                             f"expected {_values(w.shape)}" + (f"; hint: {hint}" if hint else ""))
             g = g.reshape(w.shape)
+        if not np.all(np.isfinite(g)) and np.all(np.isfinite(w)):
+            bad = int(np.flatnonzero(~np.isfinite(g.ravel()))[0])
+            where = "" if g.ndim == 0 else f" at entry {bad + 1} of {g.size}"
+            return say(name, FAIL, f"test {k + 1} of {len(inputs)}: your function returned NaN or inf{where} "
+                        "(a square root or arcsin of a number out of range, or a division by zero?)"
+                        + (f"; hint: {hint}" if hint else ""))
         diff = g - w
         if np.all(np.abs(diff) <= tol):
             continue
@@ -190,7 +196,8 @@ def function_verdict(
 def _describe(got: np.ndarray, want: np.ndarray, diff: np.ndarray, unit: str = "") -> str:
     """Say how a wrong result is off, without giving the right one away."""
     i = int(np.argmax(np.abs(diff)))
-    part = "the result" if got.ndim == 0 else f"output {i + 1} of {got.size}"
+    part = "the result" if got.ndim == 0 else (f"output {i + 1} of {got.size}" if got.size <= 6
+                                                 else f"entry {i + 1} of the {got.size} values returned")
     gi, wi = float(got.flat[i]), float(want.flat[i])
     if wi != 0 and abs(gi / wi - np.degrees(1.0)) < 1e-3 * np.degrees(1.0):
         return f"{part} is 57.3 times too large: degrees instead of radians?"
