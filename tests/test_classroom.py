@@ -914,7 +914,7 @@ AGREE = [
     ),
     (
         "07_complementary_filter",
-        r"K = (\S+) \(closed form (\S+)\), crossover tau = dt \(1 - K\) / K = (\S+) s",
+        r"K = (\S+) \(closed form (\S+)\), the crossover this gain implies: tau = (\S+) s",
         "07",
         "Q8",
         lambda v: (_f(v["K"], ".5f"), _f(v["K_closed"], ".5f"), _f(v["tau_kalman_s"], ".2f")),

@@ -565,6 +565,24 @@ def test_the_central_noise_gain_exercise_passes_the_derived_gain_and_fails_typic
     capsys.readouterr()
 
 
+def test_the_central_difference_on_the_recording_prints_the_students_gain_not_the_answer(capsys):
+    """Lesson 04's your-turn cell: the noise gain beside the measured noise is the student's own, never fs/sqrt 2."""
+    from imu_lab import course_recording
+
+    rec, part = lesson04.choose(course_recording())
+    data = lesson04.pitch_rate(rec, part)
+    capsys.readouterr()
+    right = lesson04.central_reference
+    for gain, said in ((None, "write my_central_gain"), (lambda fs: ..., "write my_central_gain"),
+                       (lambda fs: [1.0, 2.0], "should return one number"),
+                       (lambda fs: fs / 2**0.5, f"x sigma = {data.fs * data.noise_std / 2**0.5:.3f}")):
+        lesson04.central_on_data(right, data, gain)
+        out = capsys.readouterr().out
+        assert said in out and "sqrt 2 =" not in out and "late" not in out, out
+    lesson04.central_on_data(lambda x, fs: ..., data, lambda fs: fs)
+    assert "write my_central in the exercise cell first" in capsys.readouterr().out
+
+
 def test_lessons_03_and_04_choose_in_one_line_and_fall_back_without_a_gyroscope(capsys):
     from dataclasses import replace
 

@@ -614,4 +614,4 @@ def test_lesson07_says_what_limits_the_filters_heading_with_numbers_that_hold(ca
     assert ("here the gyro alone gives the better heading" in out) == (filt > gyro)
     lesson07.kalman_crossover(rec, part)
     out = capsys.readouterr().out
-    assert "crossover tau = dt (1 - K) / K" in out and "worst RMS: the largest of the four RMS errors" in out
+    assert "the crossover this gain implies: tau = " in out and "worst RMS: the largest of the four RMS errors" in out

@@ -162,6 +162,24 @@ def test_heading_error_with_accelerometer_tilt(turns, cal, exact):
     assert D(2.0) < fit < D(5.0)
 
 
+def test_lesson06_prints_nothing_before_the_exercise_or_section_4_that_answers_them(turns, cal, capsys):
+    """Section 1 shows the two wrong readings, not the exercise's atan2(-m_y, m_x); section 4 prints the tilt errors
+    and the dip, not the law of slider question 3 (the key does), and says why 0.00 deg is added in quadrature."""
+    lesson06.sign_and_quadrant()
+    out = capsys.readouterr().out
+    assert "atan2(m_y, m_x) =   -90.0 deg" in out and "-m_y" not in out
+    notebook, values = lesson06._q2_lines(turns, cal, by_pose=True, law=False)
+    key, key_values = lesson06._q2_lines(turns, cal)
+    assert values == key_values
+    assert not any("tan(dip)" in ln or "eps" in ln for ln in notebook)
+    assert any(ln.startswith("the dip measured on these turns: ") for ln in notebook)
+    assert any("tan(dip) times the larger tilt error" in ln for ln in key)
+    (quad,) = [ln for ln in notebook if "added in quadrature: " in ln]
+    smaller = values["rms_acc_deg"] < values["rms_true_deg"]
+    assert ("0.00 deg (none, as the error is smaller" in quad) == smaller
+    assert smaller or "= sqrt(" in quad
+
+
 def test_tilt_compensation_matters_on_the_recording(turns, cal, exact):
     assert np.degrees(lesson06.error_by_tilt(evaluate.recording_heading(turns, exact, tilt="none"))[0.0][0]) < 2.0
     r = evaluate.recording_heading(turns, cal, tilt="none")

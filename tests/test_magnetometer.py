@@ -482,13 +482,19 @@ def test_against_wmm_names_the_simulators_field_and_the_model(rec, capsys):
     assert "WMM-2025 at 52.51 deg N, 13.33 deg E" in out and "the simulator's setting" in out
     assert "dip at rest" in out and "median |m| over the sweep" in out
     assert "steel" not in out and "((" not in out and "))" not in out  # a simulation has no building
+    sw = lesson05.Sweep(f8, np.arange(len(t)), t, m, check)  # the notebook's form: the sweep as one object
+    lesson05.against_wmm(r, part, sw, fit, 52.51, 13.33, "TU Berlin")
+    assert capsys.readouterr().out == out
 
 
 def test_the_sweep_is_one_call_for_the_samples_and_their_check(rec, capsys):
     from imu_lab import lessons
 
     r, part = lessons.choose(rec, verbose=False)
-    sweep, idx, t, m, check = lesson05.the_sweep(r, part)
+    sw = lesson05.the_sweep(r, part)  # one object (a named tuple: it still unpacks)
+    assert isinstance(sw, lesson05.Sweep)
+    sweep, idx, t, m, check = sw
+    assert sw.m is m and sw.t is t and sw.check is check and sw.segment is sweep
     i2, t2, m2 = evaluate.distinct_samples(r.segment(part.sweep))
     np.testing.assert_array_equal(idx, i2)
     np.testing.assert_array_equal(m, m2)

@@ -320,8 +320,8 @@ def gain_table(wn: float = 80.0, fs: float = 200.0, omegas=(1.0, 10.0, 80.0, 300
         print(f"at {w:5.0f} rad/s the gain (per s) of s is {w:5.0f}, of the backward difference "
               f"{abs(response(fd, w)):5.1f}, of s H(z) {abs(response(D, w)):5.1f}")
     print(f"white-noise gain: backward difference {noise_gain(fd):.1f} /s (sqrt 2 fs = {np.sqrt(2) * fs:.1f}), "
-          f"s H(z) {noise_gain(D):.1f} /s (continuous estimate "
-          f"{np.sqrt(wn**3 / (4 * fs)):.1f})")
+          f"s H(z) {noise_gain(D):.1f} /s (continuous estimate {np.sqrt(wn**3 / (4 * fs)):.1f}: s H(s) on noise "
+          "without a top frequency; the sampled s H(z) falls to gain 0 at Nyquist and lets in less)")
 
 
 def say_rest_noise(data: LessonData, wn: float = 80.0) -> None:
@@ -472,8 +472,11 @@ def fresh_sample_rates(n: int = 6, rng=None) -> list[tuple[float]]:
     return [(float(np.exp(rng.uniform(np.log(20.0), np.log(5000.0)))),) for _ in range(int(n))]
 
 
-def central_on_data(func, data: LessonData) -> None:
-    """Run the student's central difference on the recording's pitch rate: its noise at rest and its error."""
+def central_on_data(func, data: LessonData, gain=None) -> None:
+    """Run the student's central difference on the recording's pitch rate: its noise at rest and its error.
+
+    ``gain`` (the student's ``my_central_gain``, optional): its noise gain at the recording's rate times the
+    gyro's sigma is printed beside the measured noise, as the student's prediction (nothing else predicts it)."""
     _lesson_data(data, "central_on_data")
     got = func(data.gyr, data.fs) if callable(func) else func
     if got is None or got is Ellipsis:
@@ -487,15 +490,20 @@ def central_on_data(func, data: LessonData) -> None:
     raw = finite_difference(data.gyr, data.fs)[1:-1]
     rest = slice(data.rest.start - 1, data.rest.stop - 1)  # the inner samples start one row later
     sigma = data.noise_std
-    print(f"noise at rest: central difference {np.std(yours[rest]):.3f} rad/s^2 (fs sigma / sqrt 2 = "
-          f"{data.fs * sigma / np.sqrt(2):.3f}), backward difference {np.std(raw[rest]):.3f} rad/s^2 "
-          f"(sqrt 2 fs sigma = {np.sqrt(2) * data.fs * sigma:.3f})")
+    g = gain(data.fs) if callable(gain) else None
+    if g is None or g is Ellipsis:
+        predicted = "write my_central_gain to set your prediction beside it"
+    elif np.size(g) == 1 and np.isfinite(np.asarray(g, dtype=float)).all():
+        predicted = f"your my_central_gain x sigma = {float(np.asarray(g, dtype=float).ravel()[0]) * sigma:.3f}"
+    else:
+        predicted = "my_central_gain(fs) should return one number"
+    print(f"noise at rest: central difference {np.std(yours[rest]):.3f} rad/s^2 ({predicted}), backward "
+          f"difference {np.std(raw[rest]):.3f} rad/s^2 (sqrt 2 fs sigma = {np.sqrt(2) * data.fs * sigma:.3f})")
     if data.true_alpha is not None:
         mot = slice(data.motion.start - 1, data.motion.stop - 1)
         truth = data.true_alpha[1:-1][mot]
         print(f"RMS error against the truth while moving: central difference {_rms(yours[mot] - truth):.3f}, "
-              f"backward difference {_rms(raw[mot] - truth):.3f} rad/s^2 (the central one needs the next sample: "
-              "one sample late if run live)")
+              f"backward difference {_rms(raw[mot] - truth):.3f} rad/s^2")
 
 
 # --------------------------------------------------------------------------------------

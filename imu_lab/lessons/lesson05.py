@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import dataclass, replace
+from typing import NamedTuple
 
 import numpy as np
 
@@ -598,14 +599,18 @@ def fresh_sweeps(n: int = 6, rng=None, truth: bool = False) -> list:
 # --------------------------------------------------------------------------------------
 # The figure-8 sweep, drawn from the recording
 # --------------------------------------------------------------------------------------
-def sweep_motion(sweep: Recording, idx, m, title: str = ""):
-    """The sweep as a motion: the tips of the body's x and z axes in the world frame (from the reference attitude,
+def sweep_motion(sweep, idx=None, m=None, title: str = ""):
+    """``sweep`` is a :class:`Sweep` (then ``idx`` and ``m`` are taken from it) or the sweep's Recording.
+
+    The sweep as a motion: the tips of the body's x and z axes in the world frame (from the reference attitude,
     or, without one, the vertical seen from the body, from the accelerometer) and the field's direction in the
     sensor frame (the readings seen from the centre of a sphere fitted to them), coloured by time."""
     import matplotlib.pyplot as plt
 
     from ..rotations import quat_to_matrix
 
+    if isinstance(sweep, Sweep):
+        sweep, idx, m = sweep.segment, sweep.idx, sweep.m
     idx = np.asarray(idx)
     t = sweep.t[idx] - sweep.t[idx][0]
     fig = plt.figure(figsize=(11, 5.2))
@@ -658,14 +663,17 @@ def _metric_error(S_est, S_true) -> float:
     return float(np.linalg.norm(A - B) / np.linalg.norm(B))
 
 
-def calibrate(rec: Recording, check: SweepCheck, m, t) -> tuple[mag.Calibration, mag.Calibration]:
-    """Both calibrations of the sweep ``m`` (N, 3) uT at times ``t``, printed: ``(minmax, fit)``.
+def calibrate(rec: Recording, check, m=None, t=None) -> tuple[mag.Calibration, mag.Calibration]:
+    """Both calibrations of the sweep ``m`` (N, 3) uT at times ``t``, printed: ``(minmax, fit)``. ``check`` is a
+    :class:`Sweep` (then ``m`` and ``t`` come from it) or its :class:`SweepCheck`.
 
     Min/max (:func:`~imu_lab.magnetometer.calibrate_minmax`, the course's r) and the ellipsoid fit
     (:func:`~imu_lab.magnetometer.calibrate_ellipsoid` with ``t``, no field given, so that the sensor's own scale is
     kept). Without a sweep both are the readings as they came. A simulated recording's true distortion is printed
     beside them; on a real one the fits of the two halves of the sweep stand in as the fit's uncertainty.
     """
+    if isinstance(check, Sweep):
+        check, m, t = check.check, check.m, check.t
     if not check.sweep:
         print("no calibration sweep: both calibrations are the readings as they came (none)")
         return check.as_they_came, check.as_they_came
@@ -677,9 +685,10 @@ def calibrate(rec: Recording, check: SweepCheck, m, t) -> tuple[mag.Calibration,
             print(f"min/max: {err}; it stands at the readings as they came")
             minmax = check.as_they_came
         fit = calibrate_ellipsoid(m, t=t, anchor=check.anchor, check="off")
-    print(f"min/max: h = {_fmt3(minmax.h, '+.2f')} uT, S_ii = {_fmt3(np.diag(minmax.S), '.3f')} (the course's r, "
-          f"a sphere of radius about sqrt(3) F; on the fit's footing S_ii / sqrt(3) = "
-          f"{_fmt3(np.diag(minmax.S) / np.sqrt(3.0), '.3f')})")
+    r_mm, r_fit = _minmax_radius(m, minmax), _fit_radius(m, fit)
+    print(f"min/max: h = {_fmt3(minmax.h, '+.2f')} uT, S_ii = {_fmt3(np.diag(minmax.S), '.3f')} (at the course's "
+          f"common radius r = {r_mm:.1f} uT; rescaled to the fit's radius {r_fit:.1f} uT: "
+          f"{_fmt3(np.diag(minmax.S) * r_fit / r_mm, '.3f')})")
     print(f"fit    : h = {_fmt3(fit.h, '+.2f')} uT, S = {np.round(fit.S, 3).tolist()}")
     if rec.simulated:
         h_true, S_true = lessons.true_distortion(rec, m, 1.0)
@@ -703,8 +712,23 @@ def calibrate(rec: Recording, check: SweepCheck, m, t) -> tuple[mag.Calibration,
     return minmax, fit
 
 
-def judge(sweep: Recording, idx, m, check: SweepCheck, minmax, fit) -> None:
-    """The spread of |m| and of the dip over the sweep after each calibration, and the verdict against none."""
+def _minmax_radius(m, minmax) -> float:
+    """The radius r min/max scales every axis's half-range to (the length of the vector of the half-ranges)."""
+    peak = np.abs(np.asarray(m, float) - minmax.h).max(axis=0)
+    return float(np.mean(np.diag(minmax.S) * peak))
+
+
+def _fit_radius(m, fit) -> float:
+    """The median |m| after the ellipsoid fit (the sensor's own scale)."""
+    return float(np.median(np.linalg.norm(fit.apply(m), axis=1)))
+
+
+def judge(sweep, idx=None, m=None, check=None, minmax=None, fit=None) -> None:
+    """The spread of |m| and of the dip over the sweep after each calibration, and the verdict against none.
+    ``judge(sw, minmax, fit)`` with a :class:`Sweep`, or ``judge(segment, idx, m, check, minmax, fit)``."""
+    if isinstance(sweep, Sweep):
+        minmax, fit = idx, m
+        sweep, idx, m, check = sweep.segment, sweep.idx, sweep.m, sweep.check
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         phi, theta = lessons.tilt_at(sweep, idx)
@@ -723,15 +747,21 @@ def judge(sweep: Recording, idx, m, check: SweepCheck, minmax, fit) -> None:
 TU_BERLIN = (52.51, 13.33)
 
 
-def against_wmm(rec: Recording, part, check: SweepCheck, fit, m, latitude_deg: float, longitude_deg: float,
+def against_wmm(rec: Recording, part, check, fit, m, latitude_deg: float, longitude_deg: float = None,
                 place: str = "") -> None:
     """Print the calibrated ``|m|`` of the sweep and the dip at rest (accelerometer tilt) against the WMM's field.
+
+    ``against_wmm(rec, part, sw, fit, LAT, LON, PLACE)`` with a :class:`Sweep` ``sw``, or
+    ``against_wmm(rec, part, check, fit, m, LAT, LON, PLACE)`` with its check and readings.
 
     ``fit`` must keep the sensor's own scale (an ellipsoid fit without ``field_uT``); ``place`` names the location.
     """
     from ..earth_field import expected_field
     from ..tilt import tilt_exact
 
+    if isinstance(check, Sweep):
+        m, latitude_deg, longitude_deg, place = check.m, m, latitude_deg, (longitude_deg or place)
+        check = check.check
     f = expected_field(latitude_deg, longitude_deg)
     print(f"the model at {place or 'the place set'}: {f}")
     calm = check.calm if check.spans and check.calm is not None and check.calm.sum() >= 10 else slice(None)
@@ -787,14 +817,25 @@ def place_label(field) -> str:
     return place.replace("(", "").replace(")", "")
 
 
-def the_sweep(rec: Recording, part, verbose: bool = True):
-    """The figure-8 sweep of ``rec`` (``part.sweep``), its magnetometer's own samples and their check, in one call:
-    ``(sweep, idx, t8, m, check)``: the segment, the indices of its distinct magnetometer samples (a recording at
-    the accelerometer's rate repeats each one), their times (s) and readings (N, 3) uT, and
-    :func:`check_sweep`'s verdict (printed)."""
+class Sweep(NamedTuple):
+    """The figure-8 sweep as one object: ``segment`` (the Recording of ``part.sweep``), ``idx`` (the indices of its
+    distinct magnetometer samples), ``t`` (their times, s), ``m`` (their readings (N, 3), uT) and ``check``
+    (:func:`check_sweep`'s verdict). A named tuple, so ``segment, idx, t, m, check = the_sweep(...)`` works too."""
+
+    segment: Recording
+    idx: np.ndarray
+    t: np.ndarray
+    m: np.ndarray
+    check: SweepCheck
+
+
+def the_sweep(rec: Recording, part, verbose: bool = True) -> Sweep:
+    """The figure-8 sweep of ``rec`` (``part.sweep``), its magnetometer's own samples and their check, in one call,
+    as one :class:`Sweep` (a recording at the accelerometer's rate repeats each magnetometer sample; only the
+    distinct ones are kept); :func:`check_sweep`'s verdict is printed."""
     sweep = rec.segment(part.sweep)
     idx, t8, m = evaluate.distinct_samples(sweep)
-    return sweep, idx, t8, m, check_sweep(t8, m, rec, verbose=verbose)
+    return Sweep(sweep, idx, t8, m, check_sweep(t8, m, rec, verbose=verbose))
 
 
 def _q5_slider(ask):

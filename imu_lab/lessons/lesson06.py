@@ -460,17 +460,19 @@ def key(rec: Recording) -> dict[str, Answer]:
 # The core lesson's cells: one call each, the printing and the skips in here
 # --------------------------------------------------------------------------------------
 def sign_and_quadrant(field=BERLIN, yaws_deg=(0, 90, -90, 180, 135, -45)) -> None:
-    """A level body at known yaws in ``field``: its reading, and the heading read by atan2 and by atan (printed)."""
+    """A level body at known yaws in ``field``: its reading, and the heading read naively by ``atan2(m_y, m_x)`` and
+    by the course notes' ``atan(m_y / m_x)`` (printed). Both are wrong in this convention, one in sign only, the other
+    in sign and quadrant; the right reading is the exercise's, so it is not printed here."""
     m_world = field.world
     print(f"the simulator's field ({place_label(field)}): m_I = {_fmt3(m_world, '.2f')} uT "
           f"(F = {field.total_uT:g} uT, dip {field.dip_deg:g} deg)")
     for psi_deg in yaws_deg:
         m_b = euler_to_matrix(0.0, 0.0, np.radians(psi_deg)).T @ m_world
-        psi = np.degrees(heading(m_b))
+        naive = np.degrees(np.arctan2(m_b[1], m_b[0] + 0.0))
         course = (f"{np.degrees(np.arctan(m_b[1] / m_b[0])):6.1f} deg" if abs(m_b[0]) > 1e-9
                   else "undefined (m_x = 0: division by zero)")
-        print(f"true yaw {psi_deg:5d} deg: m_B = {_fmt3(m_b + 0.0, '6.2f')} uT -> atan2(-m_y, m_x) = {psi:7.1f} deg, "
-              f"atan(m_y / m_x) = {course}")
+        print(f"true yaw {psi_deg:5d} deg: m_B = {_fmt3(m_b + 0.0, '6.2f')} uT -> atan2(m_y, m_x) = "
+              f"{naive + 0.0:7.1f} deg, atan(m_y / m_x) = {course}")
 
 
 def tilt_cost(dip_deg: float = BERLIN.dip_deg, tilts_deg=(2, 5, 10, 15, 30)) -> None:
@@ -601,11 +603,14 @@ def heading_errors(rec: Recording, part, cal: mag.Calibration, results: dict) ->
         from ..recordings.sensor_errors import polar_parts
 
         turns = rec.segment(part.yaw_turns)
-        _, P = polar_parts(ICM20948.mag.D)
+        R, P = polar_parts(ICM20948.mag.D)
+        r_deg = np.degrees(np.arccos(np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)))
+        print(f"the simulator's soft iron D = R P: P symmetric, a stretch along three perpendicular axes; R a "
+              f"rotation by {r_deg:.1f} deg")
         exact = mag.Calibration(h=ICM20948.mag.h, S=np.linalg.inv(ICM20948.mag.D), method="exact")
         no_r = mag.Calibration(h=ICM20948.mag.h, S=np.linalg.inv(P), method="without R")
         for name, c in (("the fitted calibration", cal), ("the simulator's exact calibration", exact),
-                        ("the simulator's calibration without the rotation R of its soft iron D = R P", no_r)):
+                        ("the simulator's calibration without R", no_r)):
             e = evaluate.recording_heading(turns, c)["error"]
             print(f"true tilt, {name}: RMS heading error {_deg(rms(e)):.2f} deg, mean {_deg(np.mean(e)):+.2f} deg")
         print("an ellipsoid fit finds P but never R (|R P m| = |P m|, lesson 05): the rotation it leaves turns the "
@@ -613,14 +618,17 @@ def heading_errors(rec: Recording, part, cal: mag.Calibration, results: dict) ->
 
 
 def show_accelerometer_tilt(rec: Recording, part, cal: mag.Calibration) -> None:
-    """The heading with the accelerometer's tilt against the true tilt's (printed, or skipped without a truth)."""
+    """The heading with the accelerometer's tilt against the true tilt's (printed, or skipped without a truth).
+
+    The tilt errors and the dip measured on the turns, not the law that turns them into a heading error: the
+    student applies the law of the slider experiment (its question 3), which the answer key prints."""
     if not part.compare("the heading with the accelerometer's tilt"):
         return
-    for line in _q2_lines(rec.segment(part.yaw_turns), cal, by_pose=part.scripted)[0]:
+    for line in _q2_lines(rec.segment(part.yaw_turns), cal, by_pose=part.scripted, law=False)[0]:
         print(line)
 
 
-def _q2_lines(turns: Recording, cal: mag.Calibration, by_pose: bool = False):
+def _q2_lines(turns: Recording, cal: mag.Calibration, by_pose: bool = False, law: bool = True):
     res_acc = evaluate.recording_heading(turns, cal, tilt="accelerometer")
     res_true = evaluate.recording_heading(turns, cal, tilt="true")
     idx, _, _ = evaluate.distinct_samples(turns)
@@ -630,22 +638,28 @@ def _q2_lines(turns: Recording, cal: mag.Calibration, by_pose: bool = False):
     e_acc, e_true = hd.rms(res_acc["error"]), hd.rms(res_true["error"])
     added = float(np.sqrt(max(e_acc**2 - e_true**2, 0.0)))  # 0 when the accelerometer does better
     b_acc, b_true = (_deg(np.mean(r["error"])) for r in (res_acc, res_true))
+    if e_acc < e_true:
+        why = (": its tilt error partly offsets the calibration's bias, the mean below"
+               if abs(b_acc) < abs(b_true) else "")
+        quad = f"0.00 deg (none, as the error is smaller with the accelerometer's tilt here{why})"
+    else:
+        quad = (f"{_deg(added):.2f} deg = sqrt({_deg(e_acc):.2f}^2 - {_deg(e_true):.2f}^2), the independent error "
+                "that, combined with the true tilt's, makes the total")
     lines = [f"accelerometer tilt error: roll RMS {e_roll:.2f} deg, pitch RMS {e_pitch:.2f} deg",
              f"RMS heading error with the accelerometer's tilt: {_deg(e_acc):.2f} deg (true tilt: "
-             f"{_deg(e_true):.2f} deg); added in quadrature: {_deg(added):.2f} deg",
+             f"{_deg(e_true):.2f} deg); added in quadrature: {quad}",
              f"mean heading error (its bias): {b_acc:+.2f} deg with the accelerometer's tilt, {b_true:+.2f} deg "
              "with the true tilt"]
-    if e_acc < e_true:
-        why = (": its tilt error partly offsets the bias the calibration leaves" if abs(b_acc) < abs(b_true)
-               else "")
-        lines.append(f"the accelerometer's tilt gives the smaller heading error here{why}; nothing is added")
     dip, eps = _dip_of(turns, cal), max(e_roll, e_pitch)
-    if eps <= 5.0:
+    if not law:
+        lines.append(f"the dip measured on these turns: {_deg(dip):.1f} deg")
+    elif eps <= 5.0:
         lines.append(f"for comparison, tan(dip) times the larger tilt error: the dip measured on these turns "
                      f"{_deg(dip):.1f} deg gives {np.tan(dip) * eps:.2f} deg")
-    else:
-        lines.append(f"a tilt error of {eps:.0f} deg RMS is beyond the few degrees for which a tilt error eps costs "
-                     "about eps tan(dip) of heading: that law does not apply here")
+    if eps > 5.0:
+        lines.append(f"a tilt error of {eps:.0f} deg RMS is beyond the few degrees for which "
+                     + ("the law of the slider experiment holds: it does not apply here" if not law else
+                        "a tilt error eps costs about eps tan(dip) of heading: that law does not apply here"))
     if by_pose:
         by = _by_tilt(res_acc)
         lines.append("by pose: " + ", ".join(f"{c:.0f} deg tilt {_deg(e):.2f} deg" for c, (e, _) in by.items()))

@@ -91,6 +91,11 @@ def _probes(rec: Recording, part, every: bool = False) -> list[tuple[str, int]]:
     return out
 
 
+def choose(rec: Recording) -> tuple[Recording, Parts07]:
+    """This lesson's one line: :func:`imu_lab.lessons.choose`, then :func:`for_filter` (the part the filter runs on)."""
+    return for_filter(*lessons.choose(rec))
+
+
 def for_filter(rec: Recording, part: lessons.Parts) -> tuple[Recording, Parts07]:
     """The recording (and its parts) that this lesson's Euler-angle filter can run on, saying what it leaves out.
 
@@ -1181,7 +1186,7 @@ def kalman_crossover(rec: Recording, part: Parts07) -> float:
         k = k_closed
     tau_kf = kalman.crossover_tau(k, dt)
     print(f"Q = {q:.3e} rad^2, R = {r:.3e} rad^2: K = {k:.5f} (closed form {k_closed:.5f}), "
-          f"crossover tau = dt (1 - K) / K = {tau_kf:.2f} s")
+          f"the crossover this gain implies: tau = {tau_kf:.2f} s")
     kalman_vs_tuned(rec, part, tau_kf)
     return tau_kf
 
