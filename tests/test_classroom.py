@@ -720,7 +720,7 @@ AGREE = [
         )
     ],
     ("06_heading", r"(\d+) magnetometer samples in the turns", "06", "Q1", lambda v: (str(v["n"]),)),
-    ("06_heading", r"full calibration, true tilt: (\S+) deg", "06", "Q1", lambda v: (_f(v["rms_true_deg"], ".2f"),)),
+    ("06_heading", r"ellipsoid fit, true tilt: (\S+) deg", "06", "Q1", lambda v: (_f(v["rms_true_deg"], ".2f"),)),
     *[
         (
             "06_heading",

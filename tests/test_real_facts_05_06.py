@@ -5,35 +5,25 @@ Each figure is read from the notebook's markdown, so the test fails if the prose
 
 import contextlib
 import io
-import json
 import re
 import warnings
 from functools import cache
-from pathlib import Path
 
 import numpy as np
-import pytest
+from helpers import chosen_trial, markdown
 
-import imu_lab
 from imu_lab import coverage, evaluate, lessons
 from imu_lab import heading as hd
 from imu_lab import magnetometer as mag
 from imu_lab.lessons import lesson05
 from imu_lab.rotations import Rx, Ry
 
-ROOT = Path(__file__).resolve().parents[1]
-BROAD = Path(__file__).resolve().parents[1].parent / "shared" / "reference-data" / "broad"
 TRIALS = {"02": "02_undisturbed_slow_rotation_B", "16": "16_undisturbed_fast_translation_B"}
-
-
-def _markdown(name: str) -> str:
-    nb = json.loads((ROOT / "notebooks" / f"{name}.ipynb").read_text(encoding="utf-8"))
-    return "\n".join("".join(c["source"]) for c in nb["cells"] if c["cell_type"] == "markdown")
 
 
 def _quoted(name: str, pattern: str) -> tuple[float, ...]:
     """The numbers that ``pattern`` (whitespace-tolerant) captures in notebook ``name``'s markdown."""
-    text = re.sub(r"\s+", " ", _markdown(name))
+    text = markdown(name)
     found = re.search(pattern, text)
     assert found, f"notebooks/{name}.ipynb no longer quotes {pattern!r}: update this test with the prose"
     return tuple(float(x) for x in found.groups())
@@ -42,13 +32,9 @@ def _quoted(name: str, pattern: str) -> tuple[float, ...]:
 @cache
 def _trial(key: str) -> dict:
     """What lessons 05 and 06 compute on a BROAD trial, as their cells do."""
-    path = BROAD / f"{TRIALS[key]}.mat"
-    if not path.exists():
-        pytest.skip(f"the BROAD trial {TRIALS[key]} is not in ../shared/reference-data/broad (only CI and the "
-                    "developers have it), so the real figures of lessons 05 and 06 cannot be recomputed here")
+    rec, part = chosen_trial(TRIALS[key], "the real figures of lessons 05 and 06")
     with contextlib.redirect_stdout(io.StringIO()), warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        rec, part = lessons.choose(imu_lab.load_broad(path))
         sweep = rec.segment(part.sweep)
         idx, t8, m = evaluate.distinct_samples(sweep)
         check = lesson05.check_sweep(t8, m)

@@ -7,44 +7,39 @@ The lesson's cells are followed as they run: ``lessons.choose``, ``lesson07.for_
 
 import contextlib
 import io
-import json
 import re
 import warnings
 from functools import cache
-from pathlib import Path
 
 import numpy as np
-import pytest
+from helpers import chosen_trial, markdown
 
-import imu_lab
-from imu_lab import evaluate, fusion, lessons
+from imu_lab import evaluate, fusion
 from imu_lab.lessons import lesson07
 
-ROOT = Path(__file__).resolve().parents[1]
-BROAD = Path(__file__).resolve().parents[1].parent / "shared" / "reference-data" / "broad"
 TRIAL = "02_undisturbed_slow_rotation_B"
-NOTEBOOKS = (ROOT / "notebooks" / "07_complementary_filter.ipynb", ROOT / "notebooks" / "07b_kalman_vqf_and_bias.ipynb")
 
 
 def _markdown() -> str:
     """The markdown of lesson 07 and of its going-further notebook 07b, which holds the real figures."""
-    nbs = [json.loads(p.read_text(encoding="utf-8")) for p in NOTEBOOKS]
-    return re.sub(r"\s+", " ", "\n".join("".join(c["source"]) for nb in nbs for c in nb["cells"]
-                                        if c["cell_type"] == "markdown"))
+    return markdown("07_complementary_filter", "07b_kalman_vqf_and_bias")
+
+
+@cache
+def _filtered():
+    """Trial 02 as lesson 07 runs on it: chosen, cut before any gimbal lock, calibrated."""
+    rec, part = lesson07.for_filter(*chosen_trial(TRIAL, "the real figures of lesson 07"))
+    with contextlib.redirect_stdout(io.StringIO()):
+        cal = lesson07.calibration(rec, part)
+    return rec, part, cal
 
 
 @cache
 def _table() -> dict:
     """Lesson 07's RMS table (cell "How much each sensor alone, and the filter, are off") on BROAD trial 02."""
-    path = BROAD / f"{TRIAL}.mat"
-    if not path.exists():
-        pytest.skip(f"the BROAD trial {TRIAL} is not in ../shared/reference-data/broad (only CI and the developers "
-                    "have it), so the real figures of lesson 07 cannot be recomputed here")
+    rec, part, cal = _filtered()
     with contextlib.redirect_stdout(io.StringIO()), warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        rec, part = lessons.choose(imu_lab.load_broad(path))
-        rec, part = lesson07.for_filter(rec, part)
-        cal = lesson07.calibration(rec, part)
         ests = {"acc": evaluate.accelerometer_only(rec, cal), "gyro_rest": evaluate.gyro_only(rec, cal, bias="rest"),
                 "comp": evaluate.on_recording(rec, cal, tau=fusion.TAU, tau_heading=fusion.TAU_HEADING, bias="rest")}
         table = evaluate.rms_table(ests, rec, part.groups)
@@ -72,15 +67,9 @@ def test_each_sensor_alone_on_broad_trial_02_is_as_the_prose_says():
 @cache
 def _vqf_rows() -> tuple[np.ndarray, np.ndarray]:
     """Section 7's comparison cell on BROAD trial 02: the filter and VQF with its defaults, headings relative."""
-    path = BROAD / f"{TRIAL}.mat"
-    if not path.exists():
-        pytest.skip(f"the BROAD trial {TRIAL} is not in ../shared/reference-data/broad, so VQF's figures cannot be "
-                    "recomputed here")
+    rec, part, cal = _filtered()
     with contextlib.redirect_stdout(io.StringIO()), warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        rec, part = lessons.choose(imu_lab.load_broad(path))
-        rec, part = lesson07.for_filter(rec, part)
-        cal = lesson07.calibration(rec, part)
         comp = evaluate.on_recording(rec, cal, tau=fusion.TAU, tau_heading=fusion.TAU_HEADING, bias="rest")
         vqf = evaluate.vqf_estimate(rec, cal)
         t = evaluate.rms_table([comp, vqf], rec, part.groups, heading="relative")
@@ -92,7 +81,5 @@ def test_vqf_with_its_defaults_on_broad_trial_02_is_as_the_summary_says():
     assert (vqf < comp).all(), "VQF with its defaults no longer beats the filter on BROAD trial 02"
     found = re.search(r"On BROAD trial 02 \(real.{0,200}?VQF with its defaults beats it: roll ([\d.]+)°, pitch "
                       r"([\d.]+)°, heading ([\d.]+)° RMS against ([\d.]+)°, ([\d.]+)°, ([\d.]+)°", _markdown())
-    if not found:
-        pytest.skip("lesson 07's summary does not quote VQF on BROAD trial 02 yet (its VQF sentence is the "
-                    "simulated session's)")
+    assert found, "07b no longer quotes VQF with its defaults on BROAD trial 02: update this test with the prose"
     np.testing.assert_allclose([float(x) for x in found.groups()], np.concatenate([vqf, comp]), atol=0.006)

@@ -14,7 +14,6 @@ from ..tilt import (
     course_form_error,
     course_form_valid_up_to,
     gravity_in_body,
-    lever_arm_acceleration,
     remove_lever_arm,
     tilt_course,
     tilt_error,
@@ -343,12 +342,6 @@ def lever_rates(rec: Recording, verbose: bool = True) -> tuple[np.ndarray, np.nd
         w = rec.gyr
     w = np.nan_to_num(np.asarray(w, float))
     return w, np.gradient(w, rec.t, axis=0)
-
-
-def off_centre(rec: Recording, r_cm: float, rates=None) -> np.ndarray:
-    """What an accelerometer ``r_cm`` cm from the recording's own along :data:`LEVER_DIRECTION` reads (m/s^2)."""
-    w, alpha = lever_rates(rec, verbose=False) if rates is None else rates
-    return rec.acc + lever_arm_acceleration(w, alpha, LEVER_DIRECTION * r_cm / 100.0)
 
 
 def lever_arm_study(rec: Recording, r_cm: float = 8.0, wn: float = LEVER_WN, rates=None) -> dict:

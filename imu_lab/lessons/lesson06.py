@@ -277,8 +277,8 @@ def check_spans_same(a, b) -> bool:
 
 
 def label(cal: mag.Calibration) -> str:
-    """How a cell names the calibration in use: "full calibration" for a fit, else its method."""
-    return "full calibration" if cal.method == "ellipsoid fit" else f"no calibration, {cal.method[6:-1]}"
+    """How a cell names the calibration in use: "ellipsoid fit" for a fit, else its method."""
+    return "ellipsoid fit" if cal.method == "ellipsoid fit" else f"no calibration, {cal.method[6:-1]}"
 
 
 def against_none(turns: Recording, cal: mag.Calibration, check) -> dict:
@@ -376,7 +376,7 @@ def _q1_compensation(ask):
     res_true = evaluate.recording_heading(turns, cal, tilt="true")
     res_none = evaluate.recording_heading(turns, cal, tilt="none")
     e_true, e_none = _deg(hd.rms(res_true["error"])), _deg(hd.rms(res_none["error"]))
-    lines = [f"{len(res_true['t'])} magnetometer samples; RMS heading error, full calibration, true tilt: "
+    lines = [f"{len(res_true['t'])} magnetometer samples; RMS heading error, ellipsoid fit, true tilt: "
              f"{e_true:.2f} deg; not tilt-compensated: {e_none:.2f} deg"]
     values = {"n": len(res_true["t"]), "rms_true_deg": float(e_true), "rms_none_deg": float(e_none)}
     for label, res in (("true tilt", res_true), ("no tilt compensation", res_none)):

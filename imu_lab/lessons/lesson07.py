@@ -680,40 +680,6 @@ def tradeoff(rec: Recording, taus, bias="rest", groups: dict | None = None) -> d
     return out
 
 
-def tau_window(curves: dict, limits: dict, column: int = 0) -> tuple[float, float]:
-    """The range of tau (s) over which every group's RMS error stays under its limit (rad).
-
-    ``curves``: a :func:`tradeoff` result; ``limits``: group -> largest RMS error (rad);
-    ``column``: 0 roll, 1 pitch. The edges are interpolated linearly in log(tau) between
-    the grid points. Raises :class:`IMULabError` when no tau on the grid meets all limits.
-    """
-    tau = np.asarray(curves["tau"], float)
-    ok = np.ones(tau.size, bool)
-    for g, lim in limits.items():
-        if g not in curves:
-            have = ", ".join(k for k in curves if k != "tau")
-            raise IMULabError(f"no curve for group {g!r}; the curves have: {have}")
-        ok &= curves[g][:, column] < lim
-    if not ok.any():
-        raise IMULabError("no tau on the grid keeps every error under its limit; loosen the limits or widen the grid")
-    i0, i1 = int(np.argmax(ok)), int(tau.size - 1 - np.argmax(ok[::-1]))
-    if not ok[i0:i1 + 1].all():
-        raise IMULabError("the taus that meet the limits are not one range; use a finer grid")
-
-    def edge(i, j):  # where the binding curve crosses its limit between grid points i (ok) and j (not ok)
-        if j < 0 or j >= tau.size:
-            return tau[i]
-        frac = []
-        for g, lim in limits.items():
-            a, b = curves[g][i, column] - lim, curves[g][j, column] - lim
-            if b >= 0 > a:
-                frac.append(a / (a - b))
-        f = min(frac) if frac else 0.0
-        return float(np.exp(np.log(tau[i]) + f * (np.log(tau[j]) - np.log(tau[i]))))
-
-    return edge(i0, i0 - 1), edge(i1, i1 + 1)
-
-
 def plot_tradeoff(curves: dict, label: str = "", mark: float | None = TAU) -> Figure:
     """RMS error (deg) against tau (s, log axis): one panel per curve set (e.g. raw and bias-corrected gyro).
 

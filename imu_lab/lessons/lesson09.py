@@ -17,7 +17,7 @@ from ..validate import IMULabError
 from . import parts as lessons
 from .answers import Answer, _Missing, _needs_reference, answer_key
 from .lesson07 import calibration
-from .selfcheck import FAIL, NOT_DONE, PASS, check, function_verdict, say
+from .selfcheck import check, function_verdict
 
 #: BROAD's published TAGP (Laidig et al. 2021, all 39 trials): Madgwick and Mahony, total RMSE (deg).
 MADGWICK_TAGP_DEG, MADGWICK_BETA = 4.96, 0.12
@@ -71,51 +71,6 @@ def entries(trial: scoring.Trial | None, my_filter=None, who: str = "") -> list[
     if my_filter is not None:
         out.insert(0, scoring.Entry("your filter", my_filter, [{}], frame="NWU", who=who))
     return out
-
-
-def _quat_angle_deg(p, q) -> np.ndarray:
-    w = np.abs(np.sum(p * q, axis=1) / (np.linalg.norm(p, axis=1) * np.linalg.norm(q, axis=1)))
-    return np.degrees(2 * np.arccos(np.clip(w, 0.0, 1.0)))
-
-
-def check_my_filter(name: str, my_filter, trial: scoring.Trial | None, tol_deg: float = 0.1) -> None:
-    """The student's filter against the course's recursive filter (tau 5 s, bias from rest) on ``trial``.
-
-    Correct when the two attitudes differ by less than ``tol_deg`` (RMS angle): a check that
-    needs no reference, so it runs on any recording with a gyroscope. Prints one verdict.
-    """
-    _verdict(name, my_filter, trial, tol_deg)
-
-
-def _verdict(name, my_filter, trial, tol_deg) -> str | None:
-    if trial is None:
-        return say(name, NOT_DONE, "this recording has no gyroscope; choose one that has")
-    try:
-        ref = quat_multiply(np.array([np.sqrt(0.5), 0, 0, -np.sqrt(0.5)]),
-                            scoring.course_complementary(trial.gyr, trial.acc, trial.mag, trial.fs))
-    except IMULabError as e:
-        print(f"[{name}] cannot be checked on this recording: the course's filter itself stops here "
-              f"({str(e).split('. ')[0]}). Check yours on the simulated session or on BROAD trial 02.")
-        return None
-    try:
-        q = my_filter(trial.gyr, trial.acc, trial.mag, trial.fs)
-    except Exception as e:  # noqa: BLE001 - the student's code: say what went wrong
-        return say(name, FAIL, f"your function raised {type(e).__name__}: {str(e).splitlines()[0][:200]}")
-    if q is Ellipsis or q is None:
-        return say(name, NOT_DONE, "replace the ... in my_filter, then run this check again")
-    q = np.asarray(q, dtype=float)
-    if q.shape != (len(trial.gyr), 4):
-        return say(name, FAIL, f"my_filter must return ({len(trial.gyr)}, 4) quaternions; it returned shape "
-                               f"{q.shape}. Use euler_to_quat(est.phi, est.theta, est.psi)")
-    rms = float(np.sqrt(np.mean(_quat_angle_deg(q, ref) ** 2)))
-    if rms < tol_deg:
-        return say(name, PASS)
-    enu = float(np.sqrt(np.mean(_quat_angle_deg(quat_multiply(np.array([np.sqrt(0.5), 0, 0, -np.sqrt(0.5)]), q),
-                                                ref) ** 2)))
-    hint = ("your quaternions look like body -> ENU: return them in the course's NWU frame" if enu < tol_deg else
-            "run complementary.recursive(acc, gyr, fs, tau, mag=mag, bias=bias) (note the order: acc first) and "
-            "turn est.phi, est.theta, est.psi into quaternions")
-    return say(name, FAIL, f"your attitude differs from the course filter's by {rms:.2f} deg RMS; {hint}")
 
 
 def total_deg(my_filter, trial: scoring.Trial | None) -> float | None:
